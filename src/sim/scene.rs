@@ -164,6 +164,22 @@ pub struct DropSpec {
     /// Gap between the lowest particle and the wall at t = 0, in units of r_p.
     #[serde(default = "default_gap")]
     pub initial_gap_over_radius: f64,
+    /// How the particles are packed: `jammed` (the default: compacted until every particle is
+    /// held by touching neighbours, the paper's random close packing) or `loose` (placed at
+    /// random and only separated, with gaps; below jamming such a drop has no contact network).
+    #[serde(default)]
+    pub packing: PackingKind,
+}
+
+/// How the initial drop is packed (see `sim::packing`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PackingKind {
+    /// Compacted to contact: a force-bearing network of touching particles, not compressed.
+    #[default]
+    Jammed,
+    /// Random placement with overlaps removed: gaps everywhere below close packing.
+    Loose,
 }
 
 fn default_phi() -> f64 {

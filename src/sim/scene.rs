@@ -23,6 +23,7 @@ use crate::config::{self, Checker, Override};
 use crate::error::Result;
 use crate::materials::{Materials, Origin};
 use crate::physics::{self, ImpactNumbers};
+use crate::sim::effects::capillary::BridgeReform;
 use crate::sim::effects::{self, Effect};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -253,15 +254,16 @@ pub struct CapillarySpec {
     pub surface_gradient_cutoff: f64,
     /// Surface detection: re-flag every this many steps (default 50: a re-flag costs more than 50
     /// steps of bridge forces per particle, and the surface moves a small fraction of r_p in
-    /// that time; see `sim::surface`). Only with `reform_bridges`: without it bridges never form
+    /// that time; see `sim::surface`). Not with `bridge_reform = "never"`: then bridges never form
     /// again and the flags of the start are all that is used.
     #[serde(default = "default_surface_interval")]
     pub surface_interval_steps: u64,
-    /// Whether new bridges may form after the start: `true` (default) bridges two surface
-    /// particles when they touch (a liquid bridge forms on contact and ruptures at s_c);
-    /// `false` keeps only the packed drop's bridges.
-    #[serde(default = "yes")]
-    pub reform_bridges: bool,
+    /// Which bridges may form after the start: `within_cutoff` (default: every pair of
+    /// neighbouring surface particles closer than s_c is bridged, the paper's rule read as a
+    /// state), `on_contact` (only surface particles that touch form a new bridge) or `never`
+    /// (only the packed drop's bridges). See `sim::effects::capillary` for what each measured.
+    #[serde(default)]
+    pub bridge_reform: BridgeReform,
 }
 
 fn default_alpha() -> f64 {
@@ -285,9 +287,6 @@ fn default_gradient_cutoff() -> f64 {
 fn default_surface_interval() -> u64 {
     50
 }
-fn yes() -> bool {
-    true
-}
 
 impl Default for CapillarySpec {
     fn default() -> Self {
@@ -299,7 +298,7 @@ impl Default for CapillarySpec {
             surface_kernel_over_radius: default_kernel(),
             surface_gradient_cutoff: default_gradient_cutoff(),
             surface_interval_steps: default_surface_interval(),
-            reform_bridges: true,
+            bridge_reform: BridgeReform::default(),
         }
     }
 }

@@ -19,9 +19,11 @@
 //!   s ≤ s_c is bridged (the packed drop). A bridge then lives until its pair separates past
 //!   s_c, whatever the surface flags do later (a bridge whose particle gets covered keeps its
 //!   liquid). Whether a broken bridge may form again is [`BridgeReform`]; the default,
-//!   [`BridgeReform::OnContact`], lets two surface particles that touch form a new bridge, as
-//!   wetted grains do: a liquid bridge forms on contact and ruptures at a larger distance
-//!   (Willett et al. 2000), the hysteresis that makes s_c a rupture distance.
+//!   [`BridgeReform::WithinCutoff`], bridges every pair of neighbouring surface particles closer
+//!   than s_c, the paper's rule read without memory. [`BridgeReform::OnContact`] forms new
+//!   bridges only on contact, as wetted grains do (a liquid bridge forms on contact and ruptures
+//!   at a larger distance, Willett et al. 2000); measured below, it leaves the surface that the
+//!   spreading drop creates unheld.
 //! * **Energy.** A bridge at separation s holds the surface energy W(s) = ∫_s^{s_c} F ds'
 //!   (closed form in [`CapillaryLaw::bridge_energy_j`]); the capillary potential is −Σ W. A
 //!   bridge breaks at s_c where W = 0, so breaking conserves energy; a bridge that forms at s
@@ -32,18 +34,23 @@
 //! surface detection and keeps no bridge state.
 //!
 //! **Measured in the simulator** (`data/scenes/onset-p2-water.toml`: 400 P2 in water, St ≈ 118 U,
-//! α = 2.9, s_c = 0.3 r_p, 25 t₀, release build, seeds 1–3 at each speed; ejected of 400):
+//! s_c = 0.3 r_p, 25 t₀, jammed packing, release build, seeds 1 and 2; ejected of 400):
 //!
-//! | We_p | 0.5 | 1 | 2 | 3 | 7 | 14 | 28 | 56 |
-//! |---|---|---|---|---|---|---|---|---|
-//! | ejected | 6–13 | 6–13 | 3–26 | 7–28 | 198–220 | 224–334 | 338–358 | 384–387 |
+//! | We_p | 0.5 | 2 | 5 | 10 | 14 | 20 | 40 |
+//! |---|---|---|---|---|---|---|---|
+//! | α = 2.9, `within_cutoff` | 0, 0 | 1, 3 | 154, 133 | 324, 212 | 280, 278 | 362, 265 | 364, 381 |
+//! | α = 10 | 0, 0 | 0, 0 | 1, 1 | 38, 137 | 225, 96 | 206, 194 | 349, 310 |
+//! | α = 16 | 0, 0 | 1, 0 | 0, 0 | 13, 1 | 44, 42 | 230, 150 | 281, 239 |
+//! | α = 2.9, `on_contact` | 10, 19 | | | | 294, 286 | | |
 //!
-//! Every run ejects a few particles by the shared rule, even at We_p = 0.5 (late, after several
-//! t₀), so "no ejection at low We_p" does not hold with these parameters; the drop's break-up
-//! (half the particles) sets in between We_p = 3 and 7, below the paper's onset of 14. With
-//! α = 29 the counts at We_p = 3 and 14 fall to 7–9 and 5–6: the bulk break-up follows α, the
-//! few early ejections do not. Cost (`cargo bench --bench sim -- --quick capillary`, 1,000
-//! particles, one thread): 1.63e6 particle-steps/s without bridges, 1.25e6 with them.
+//! With `on_contact` every run ejected 10–19 particles even at We_p = 0.5, at ~U₀ relative to
+//! the drop and 10–20 r_p from it at the end: particles the spreading drop brings to its surface
+//! were bridged only once they touched, so nothing held them. `within_cutoff` removes that floor.
+//! The onset (first splashes) then follows α roughly linearly, as We_p* ∝ α predicts: about
+//! We_p 2 at α = 2.9, 5–10 at α = 10, 10–14 at α = 16; `splashlab calibrate` fits it. Cost
+//! (`cargo bench --bench sim -- --quick capillary`, 1,000
+//! particles, one thread): 1.63e6 particle-steps/s without bridges, 1.25e6 with them (measured
+//! with `on_contact`, session 1).
 
 use crate::sim::effects::ForceHook;
 use crate::sim::neighbours::NeighbourList;
@@ -61,11 +68,13 @@ pub enum BridgeReform {
     /// Only the bridges of the packed drop at the start; a broken bridge is gone for good (the
     /// paper's words taken literally: bridges "vanish").
     Never,
-    /// Two surface particles that touch (s ≤ 0) form a bridge. The default.
-    #[default]
+    /// Two surface particles that touch (s ≤ 0) form a bridge.
     OnContact,
     /// Every pair of surface particles closer than s_c is bridged, the bridge re-forming as soon
-    /// as a pair comes back within s_c (no hysteresis; a stateless reading of the paper).
+    /// as a pair comes back within s_c (no hysteresis; a stateless reading of the paper). The
+    /// default: with `OnContact`, particles that come to the surface as the drop spreads are
+    /// held by nothing until they touch, and 10–19 of 400 escape at ~U₀ even at We_p = 0.5.
+    #[default]
     WithinCutoff,
 }
 
@@ -313,7 +322,7 @@ pub struct CapillarySettings {
 
 impl Default for CapillarySettings {
     fn default() -> Self {
-        Self { reform: BridgeReform::OnContact, surface: SurfaceDetection::default() }
+        Self { reform: BridgeReform::default(), surface: SurfaceDetection::default() }
     }
 }
 
@@ -501,8 +510,7 @@ impl CapillaryHook {
     }
 
     /// The hook a resolved scene asks for: σ from the liquid, α, s_c, c₁, c₂, the surface
-    /// detection and the reform rule from `[capillary]` (`reform_bridges = true`:
-    /// [`BridgeReform::OnContact`], `false`: [`BridgeReform::Never`]).
+    /// detection and the reform rule (`bridge_reform`) from `[capillary]`.
     pub fn for_scene(scene: &ResolvedScene, particles: &Particles) -> Self {
         let c = &scene.capillary;
         let law = CapillaryLaw {
@@ -513,7 +521,7 @@ impl CapillaryHook {
             c2: c.c2,
         };
         let settings = CapillarySettings {
-            reform: if c.reform_bridges { BridgeReform::OnContact } else { BridgeReform::Never },
+            reform: c.bridge_reform,
             surface: SurfaceDetection {
                 support_over_radius: c.surface_kernel_over_radius,
                 gradient_cutoff: c.surface_gradient_cutoff,

@@ -311,20 +311,15 @@ impl Bridges {
 }
 
 /// Settings of the capillary effect beyond the force law.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CapillarySettings {
-    /// Whether and how bridges form after the start. Default `on_contact`.
+    /// Whether and how bridges form after the start. Default `within_cutoff`.
     pub reform: BridgeReform,
     /// Surface detection settings.
     pub surface: SurfaceDetection,
 }
 
-impl Default for CapillarySettings {
-    fn default() -> Self {
-        Self { reform: BridgeReform::default(), surface: SurfaceDetection::default() }
-    }
-}
 
 /// The capillary effect's whole state: law, settings, surface flags, bridges, and the candidate
 /// pairs (surface pairs near enough to bridge) it checks for new bridges every step.

@@ -12,7 +12,7 @@
 //! the profile-likelihood one and assumes independent runs.
 
 use crate::error::{Error, Result};
-use crate::fit::fit_logistic;
+use crate::fit::{fit_logistic, fit_logistic_firth};
 use crate::sweep::collect;
 use crate::sweep::manifest::Manifest;
 use crate::sweep::plan::{plan, PlanRequest};
@@ -98,7 +98,8 @@ pub struct Onset {
     pub we_p_low: f64,
     /// 95 % interval, high end.
     pub we_p_high: f64,
-    /// How it was found: "logistic" (a fit), "bracket" (no overlap between splashing and
+    /// How it was found: "logistic" (a fit), "firth" (Firth's penalised fit, when splashing and
+    /// dry runs meet at one We_p only), "bracket" (no overlap between splashing and
     /// non-splashing runs: the interval is the gap between them), "above_range" (nothing
     /// splashed: the onset is above the highest We_p run) or "below_range" (everything splashed).
     pub method: &'static str,
@@ -272,19 +273,29 @@ pub fn estimate(x: &[f64], splashed: &[bool]) -> Onset {
             we_p_high: f.ci95.1.exp(),
             method: "logistic",
         },
-        // Overlapping outcomes whose fit fails (quasi-complete separation: splashing and dry
-        // runs meet at one We_p, where both occur): the onset is there, bounded by the nearest
-        // We_p values run on either side.
-        Err(_) => {
-            let below = x.iter().copied().filter(|v| *v < lowest_splash).fold(f64::NEG_INFINITY, f64::max);
-            let above = x.iter().copied().filter(|v| *v > highest_dry).fold(f64::INFINITY, f64::min);
-            Onset {
-                we_p: 0.5 * (lowest_splash + highest_dry),
-                we_p_low: if below.is_finite() { below } else { lowest_splash },
-                we_p_high: if above.is_finite() { above } else { highest_dry },
-                method: "bracket",
+        // Overlapping outcomes whose maximum-likelihood slope is infinite (quasi-complete
+        // separation: splashing and dry runs meet at one We_p, where both occur): Firth's
+        // penalised fit, as `splashlab onset` does; without one either, the onset is at the
+        // shared We_p, bounded by the nearest We_p values run on either side.
+        Err(_) => match fit_logistic_firth(&ln_x, splashed) {
+            Ok(f) => Onset {
+                we_p: f.x50.exp(),
+                we_p_low: f.ci95.0.exp(),
+                we_p_high: f.ci95.1.exp(),
+                method: "firth",
+            },
+            Err(_) => {
+                let below =
+                    x.iter().copied().filter(|v| *v < lowest_splash).fold(f64::NEG_INFINITY, f64::max);
+                let above = x.iter().copied().filter(|v| *v > highest_dry).fold(f64::INFINITY, f64::min);
+                Onset {
+                    we_p: 0.5 * (lowest_splash + highest_dry),
+                    we_p_low: if below.is_finite() { below } else { lowest_splash },
+                    we_p_high: if above.is_finite() { above } else { highest_dry },
+                    method: "bracket",
+                }
             }
-        }
+        },
     }
 }
 
@@ -317,10 +328,13 @@ mod tests {
         assert_eq!(estimate(&x, &[true; 4]).method, "below_range");
         let b = estimate(&x, &[false, false, true, true]);
         assert_eq!((b.method, b.we_p, b.we_p_low, b.we_p_high), ("bracket", 2.5, 2.0, 3.0));
-        // Quasi-complete separation: both outcomes only at 3.
+        // Quasi-complete separation: both outcomes only at 3. No ML fit exists; Firth's does,
+        // with its 50 % point between the dry and splashing neighbours and 3 inside its interval.
         let x = [1.0, 2.0, 3.0, 3.0, 4.0, 5.0];
         let q = estimate(&x, &[false, false, false, true, true, true]);
-        assert_eq!((q.method, q.we_p, q.we_p_low, q.we_p_high), ("bracket", 3.0, 2.0, 4.0));
+        assert_eq!(q.method, "firth");
+        assert!(q.we_p > 2.0 && q.we_p < 4.0, "{q:?}");
+        assert!(q.we_p_low < 3.0 && q.we_p_high > 3.0, "{q:?}");
     }
 
     #[test]

@@ -320,7 +320,6 @@ pub struct CapillarySettings {
     pub surface: SurfaceDetection,
 }
 
-
 /// The capillary effect's whole state: law, settings, surface flags, bridges, and the candidate
 /// pairs (surface pairs near enough to bridge) it checks for new bridges every step.
 #[derive(Debug, Clone)]

@@ -15,9 +15,10 @@ fn colour_at(img: &image::RgbImage, x: f64, y: f64, view: [f64; 4], bar: u32) ->
 #[test]
 fn particles_take_the_colour_of_their_vertical_velocity() {
     let u0 = 2.0;
-    // 2D: four discs in a row moving down fast, down slowly, still, up.
+    // 2D (the x–z plane, as the simulator's 2D runs): four discs in a row moving down fast, down
+    // slowly, still, up.
     let positions = [[0.0, 0.0, 0.0], [3.0, 0.0, 0.0], [6.0, 0.0, 0.0], [9.0, 0.0, 0.0]];
-    let velocities = [[0.0, -u0, 0.0], [0.0, -0.05 * u0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.5 * u0, 0.0]];
+    let velocities = [[0.0, 0.0, -u0], [0.0, 0.0, -0.05 * u0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.5 * u0]];
     let radii = [1.0; 4];
     let view = [-2.0, 11.0, -3.0, 3.0];
     let style = SnapshotStyle { width_px: 690, view_box_m: Some(view), ..SnapshotStyle::default() };
@@ -31,7 +32,7 @@ fn particles_take_the_colour_of_their_vertical_velocity() {
         label: "t/t0 = 2.50",
     };
     let img = render_snapshot(&input, &style);
-    let c: Vec<[u8; 3]> = positions.iter().map(|p| colour_at(&img, p[0], p[1], view, 90)).collect();
+    let c: Vec<[u8; 3]> = positions.iter().map(|p| colour_at(&img, p[0], p[2], view, 90)).collect();
     // Clipped: −U₀ is the darkest blue, +0.5 U₀ the darkest red; −0.05 U₀ is half-way to blue.
     assert_eq!(c[0], diverging_colour(-1.0).0);
     assert_eq!(c[0], [0x21, 0x66, 0xac]);

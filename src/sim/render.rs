@@ -35,7 +35,7 @@ impl Default for SnapshotStyle {
 }
 
 /// The particles to draw: centres, radii and velocities (m, m/s), 2 or 3 dimensions. The
-/// vertical axis is y in 2D and z in 3D.
+/// vertical axis is z in both: the simulator's 2D runs lie in the x–z plane (y = 0).
 #[derive(Debug, Clone, Copy)]
 pub struct SnapshotInput<'a> {
     /// Centres.
@@ -82,8 +82,7 @@ pub fn diverging_colour(x: f64) -> Rgb<u8> {
 
 /// Draw one snapshot.
 pub fn render_snapshot(input: &SnapshotInput, style: &SnapshotStyle) -> RgbImage {
-    let vertical = if input.dimensions == 2 { 1 } else { 2 };
-    let depth = if input.dimensions == 2 { 2 } else { 1 };
+    let (vertical, depth) = (2, 1);
     let n = input.positions.len();
     let [x0, x1, y0, y1] = style.view_box_m.unwrap_or_else(|| fit_box(input, vertical));
     let bar_px = 90u32;
@@ -319,7 +318,8 @@ pub fn film(
     let first = states.first().ok_or_else(|| Error::Failed("no recorded states to film".into()))?;
     let last = states.last().map(|s| s.time_s).unwrap_or(first.time_s);
     let m_per_px = cam.m_per_px();
-    let vertical = if dimensions == 2 { 1 } else { 2 };
+    // The vertical is z in 2D too: the simulator's 2D runs lie in the x–z plane.
+    let vertical = 2;
     let n = radii.len();
     // Centre on the first state that shows the drop (a film may open with empty frames).
     let shown = states.iter().find(|s| !s.positions.is_empty()).unwrap_or(first);

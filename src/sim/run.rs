@@ -633,7 +633,7 @@ pub fn write_pictures(scene: &ResolvedScene, outcome: &Outcome, dir: &Path) -> R
     let dims = scene.dimensions as usize;
     let radii = &outcome.particles.radius_m;
     // One box around every picture's particles (and the wall).
-    let vertical = if dims == 2 { 1 } else { 2 };
+    let vertical = 2; // z, in 2D too (the x–z plane)
     let mut b = [f64::INFINITY, f64::NEG_INFINITY, 0.0_f64, f64::NEG_INFINITY];
     for p in &outcome.pictures {
         for (x, r) in p.positions.iter().zip(radii) {

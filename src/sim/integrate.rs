@@ -18,22 +18,34 @@
 //! 5. forces      F(x, v) with the new positions and the half-step velocities (the dashpot)
 //! 6. half kick   v ← v + (dt/2) F/m
 //!
-//! Every parallel loop gathers per particle (no scattering), and every sum over particles is
-//! taken in fixed chunks added in order, so the result is the same bits for any thread count.
+//!
+
+//! **Pairs once, same bits on any thread count.** Pair forces, the preconditioner and the
+//! solver's matrix–vector product walk the half neighbour list (each pair once, Newton's third
+//! law). On one thread (or for small drops) a pass adds each pair's value to i and subtracts it
+//! from j as it goes; on several threads it writes the pair values to a buffer and then gathers
+//! each particle's sum over its full row, whose order is that serial accumulation's order (see
+//! `neighbours.rs`), so both give the same bits. Every sum over particles is taken in fixed
+//! chunks added in order. Pair constants that depend only on the radii and masses (the contact
+//! stiffness, the dashpot prefactor, the lubrication law) are cached per pair at each rebuild of
+//! the list; the radii and masses must not change after [`Simulation::new`].
 
 use crate::sim::effects::{dry_restitution, gravity, hertz, lubrication, ForceHook};
 use crate::sim::neighbours::NeighbourList;
 use crate::sim::particles::Particles;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::time::Instant;
 
 type V3 = Vector3<f64>;
 
-/// Parallel tasks work on at least this many particles (or list entries).
+/// Parallel tasks work on at least this many particles (or list rows).
 const MIN_LEN: usize = 256;
 /// Sums over particles are taken in chunks of this size, then added in order.
 const SUM_CHUNK: usize = 1024;
+/// Fewer particles than this run every loop serially even on several threads: rayon's task
+/// overhead would cost more than the threads save. Both paths give the same bits.
+const PARALLEL_MIN_PARTICLES: usize = 1024;
 
 /// Lubrication parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,13 +118,84 @@ pub struct SolverStats {
     pub unconverged: u64,
 }
 
+/// A symmetric 3×3 matrix as (xx, yy, zz, xy, xz, yz).
+type Sym = [f64; 6];
+
+#[inline(always)]
+fn sym_add(a: &mut Sym, b: &Sym) {
+    for (x, y) in a.iter_mut().zip(b) {
+        *x += y;
+    }
+}
+
+/// s n nᵀ.
+#[inline(always)]
+fn sym_outer(n: &V3, s: f64) -> Sym {
+    [n.x * n.x * s, n.y * n.y * s, n.z * n.z * s, n.x * n.y * s, n.x * n.z * s, n.y * n.z * s]
+}
+
+/// The inverse of a symmetric positive definite matrix (cofactors over the determinant), or
+/// `fallback` if it is singular.
+#[inline]
+fn sym_inverse(m: &Sym, fallback: Sym) -> Sym {
+    let [xx, yy, zz, xy, xz, yz] = *m;
+    let a = yy * zz - yz * yz;
+    let b = xz * yz - xy * zz;
+    let c = xy * yz - xz * yy;
+    let det = xx * a + xy * b + xz * c;
+    if !(det.is_finite() && det > 0.0) {
+        return fallback;
+    }
+    let inv = 1.0 / det;
+    let d = xx * zz - xz * xz;
+    let e = xy * xz - xx * yz;
+    let f = xx * yy - xy * xy;
+    [a * inv, d * inv, f * inv, b * inv, c * inv, e * inv]
+}
+
+#[inline(always)]
+fn sym_mul(m: &Sym, r: &V3) -> V3 {
+    V3::new(
+        m[0] * r.x + m[3] * r.y + m[4] * r.z,
+        m[3] * r.x + m[1] * r.y + m[5] * r.z,
+        m[4] * r.x + m[5] * r.y + m[2] * r.z,
+    )
+}
+
+/// Per-pair constants for the current neighbour list (indexed like `half_index`).
+#[derive(Default)]
+struct PairCache {
+    /// The list build these belong to (0: none yet).
+    build: u64,
+    /// r_i + r_j.
+    sum_radius_m: Vec<f64>,
+    /// Hertz stiffness K.
+    stiffness: Vec<f64>,
+    /// The dashpot prefactor γ √(m* K) (empty when the dry limit is off).
+    dashpot: Vec<f64>,
+    /// The lubrication law (empty when lubrication is off).
+    lubrication: Vec<lubrication::Law>,
+    /// Pair values for the parallel passes (forces, A p).
+    buffer: Vec<V3>,
+    /// Dissipated power of each particle's own half row (parallel force pass).
+    row_power_w: Vec<f64>,
+}
+
 struct LubState {
+    /// Per pair: dashpot coefficient c (0 beyond the cut-off) and the unit vector i − j.
     c: Vec<f64>,
     n: Vec<V3>,
+    /// Per particle: the wall's law and its coefficient this step.
+    wall_law: Vec<lubrication::Law>,
     wall_c: Vec<f64>,
-    precond: Vec<Matrix3<f64>>,
+    /// Positions predicted for mid-step.
+    midpoint: Vec<V3>,
+    /// The block-Jacobi preconditioner (accumulated, then inverted in place).
+    precond: Vec<Sym>,
     correction: Vec<V3>,
-    // CG work vectors.
+    // CG vectors.
+    b: Vec<V3>,
+    x: Vec<V3>,
     r: Vec<V3>,
     z: Vec<V3>,
     p: Vec<V3>,
@@ -131,7 +214,10 @@ pub struct Simulation {
     pub hooks: Vec<Box<dyn ForceHook>>,
     force: Vec<V3>,
     dissipation_w: Vec<f64>,
+    pairs: PairCache,
     lub: Option<LubState>,
+    /// Force the parallel (Some(true)) or serial (Some(false)) passes, for tests.
+    parallel_override: Option<bool>,
     /// Simulated time (s).
     pub time_s: f64,
     /// Steps taken.
@@ -163,13 +249,120 @@ pub struct Observables {
     pub max_overlap_over_radius: f64,
 }
 
-fn chunked_sum(values: impl IndexedParallelIterator<Item = f64>) -> f64 {
-    let parts: Vec<f64> = values.chunks(SUM_CHUNK).map(|c| c.iter().sum::<f64>()).collect();
-    parts.iter().sum()
+/// `f(i, &mut out[i])` for every i, in parallel or not.
+#[inline]
+fn each<T: Send>(par: bool, out: &mut [T], f: impl Fn(usize, &mut T) + Sync + Send) {
+    if par {
+        out.par_iter_mut().with_min_len(MIN_LEN).enumerate().for_each(|(i, o)| f(i, o));
+    } else {
+        out.iter_mut().enumerate().for_each(|(i, o)| f(i, o));
+    }
 }
 
-fn dot(a: &[V3], b: &[V3]) -> f64 {
-    chunked_sum(a.par_iter().zip(b).map(|(x, y)| x.dot(y)))
+/// Σ f(i, &mut out[i]) over every i (f may update out[i]), in chunks of `SUM_CHUNK` added in
+/// order: the same bits in parallel or not.
+#[inline]
+fn sum_each<T: Send>(par: bool, out: &mut [T], f: impl Fn(usize, &mut T) -> f64 + Sync + Send) -> f64 {
+    let chunk = |(c, part): (usize, &mut [T])| -> f64 {
+        let mut s = 0.0;
+        for (m, o) in part.iter_mut().enumerate() {
+            s += f(c * SUM_CHUNK + m, o);
+        }
+        s
+    };
+    if par {
+        let parts: Vec<f64> = out.par_chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect();
+        parts.iter().fold(0.0, |a, b| a + b)
+    } else {
+        out.chunks_mut(SUM_CHUNK).enumerate().map(chunk).fold(0.0, |a, b| a + b)
+    }
+}
+
+/// Σ f(i) over 0..n, chunked as [`sum_each`].
+#[inline]
+fn sum(par: bool, n: usize, f: impl Fn(usize) -> f64 + Sync + Send) -> f64 {
+    let chunk = |c: usize| -> f64 {
+        let mut s = 0.0;
+        for i in c * SUM_CHUNK..((c + 1) * SUM_CHUNK).min(n) {
+            s += f(i);
+        }
+        s
+    };
+    let chunks = n.div_ceil(SUM_CHUNK);
+    if par {
+        let parts: Vec<f64> = (0..chunks).into_par_iter().map(chunk).collect();
+        parts.iter().fold(0.0, |a, b| a + b)
+    } else {
+        (0..chunks).map(chunk).fold(0.0, |a, b| a + b)
+    }
+}
+
+/// The rows 0..n in groups of `MIN_LEN`, each with its part of a per-pair buffer (a group's
+/// pairs are contiguous in the half list), for parallel passes that write pair values.
+fn row_groups<'a, T>(nl: &NeighbourList, mut buf: &'a mut [T]) -> Vec<(std::ops::Range<usize>, &'a mut [T])> {
+    let n = nl.half_start.len().saturating_sub(1);
+    let mut out = Vec::with_capacity(n.div_ceil(MIN_LEN));
+    let mut lo = 0;
+    while lo < n {
+        let hi = (lo + MIN_LEN).min(n);
+        let len = (nl.half_start[hi] - nl.half_start[lo]) as usize;
+        let (head, tail) = std::mem::take(&mut buf).split_at_mut(len);
+        out.push((lo..hi, head));
+        buf = tail;
+        lo = hi;
+    }
+    out
+}
+
+fn dot(par: bool, a: &[V3], b: &[V3]) -> f64 {
+    sum(par, a.len(), |i| a[i].dot(&b[i]))
+}
+
+/// The normal force of a particle pair (on i, along d = x_i − x_j) and the power its dashpot
+/// dissipates; zero beyond contact.
+#[inline(always)]
+fn contact(d: V3, dv: V3, sum_radius: f64, stiffness: f64, dashpot: Option<f64>) -> (V3, f64) {
+    let dist2 = d.norm_squared();
+    if dist2 >= sum_radius * sum_radius {
+        return (V3::zeros(), 0.0);
+    }
+    let dist = dist2.sqrt();
+    let overlap = sum_radius - dist;
+    let inv = 1.0 / dist;
+    let fe = hertz::force(stiffness, overlap);
+    match dashpot {
+        Some(eta) => {
+            let u = dv.dot(&d) * inv;
+            let fnorm = (fe - dry_restitution::dashpot_at(eta, overlap) * u).max(0.0);
+            (d * (fnorm * inv), (fe - fnorm) * u)
+        }
+        None => (d * (fe * inv), 0.0),
+    }
+}
+
+/// The wall's normal force on a particle (z) and the power its dashpot dissipates.
+#[inline(always)]
+fn wall_contact(e: f64, gamma: Option<f64>, radius: f64, mass: f64, z: f64, vz: f64) -> (f64, f64) {
+    let gap = z - radius;
+    if gap >= 0.0 {
+        return (0.0, 0.0);
+    }
+    let overlap = -gap;
+    let k = hertz::stiffness(e, radius);
+    let fe = hertz::force(k, overlap);
+    match gamma {
+        Some(gm) => {
+            let fnorm = (fe - dry_restitution::dashpot(gm, mass, k, overlap) * vz).max(0.0);
+            (fnorm, (fe - fnorm) * vz)
+        }
+        None => (fe, 0.0),
+    }
+}
+
+/// The lubrication term of one pair in A p: c n (n · (p_i − p_j)).
+#[inline(always)]
+fn drag_term(c: f64, n: &V3, dp: V3) -> V3 {
+    n * (c * n.dot(&dp))
 }
 
 impl Simulation {
@@ -185,12 +378,20 @@ impl Simulation {
             range = range.max(h.range_m());
         }
         let neighbours = NeighbourList::new(range, model.skin_m);
-        let lub = model.lubrication.as_ref().map(|_| LubState {
+        let lub = model.lubrication.as_ref().map(|l| LubState {
             c: Vec::new(),
             n: Vec::new(),
+            wall_law: particles
+                .radius_m
+                .iter()
+                .map(|&r| lubrication::Law::wall(l.wall_viscosity_pa_s, r, l.roughness_ratio, l.cutoff_ratio))
+                .collect(),
             wall_c: vec![0.0; n],
-            precond: vec![Matrix3::identity(); n],
+            midpoint: vec![V3::zeros(); n],
+            precond: vec![[0.0; 6]; n],
             correction: vec![V3::zeros(); n],
+            b: vec![V3::zeros(); n],
+            x: vec![V3::zeros(); n],
             r: vec![V3::zeros(); n],
             z: vec![V3::zeros(); n],
             p: vec![V3::zeros(); n],
@@ -203,7 +404,9 @@ impl Simulation {
             hooks,
             force: vec![V3::zeros(); n],
             dissipation_w: vec![0.0; n],
+            pairs: PairCache::default(),
             lub,
+            parallel_override: None,
             time_s: 0.0,
             steps: 0,
             dissipated_dashpot_j: 0.0,
@@ -231,26 +434,29 @@ impl Simulation {
         self.hooks.iter().flat_map(|h| h.columns(&self.particles)).collect()
     }
 
+    /// Whether this step's loops run in parallel: on more than one thread of the current rayon
+    /// pool, for drops of at least `PARALLEL_MIN_PARTICLES`.
+    fn parallel(&self) -> bool {
+        self.parallel_override.unwrap_or_else(|| {
+            self.particles.len() >= PARALLEL_MIN_PARTICLES && rayon::current_num_threads() > 1
+        })
+    }
+
     /// Advance one step.
     pub fn step(&mut self) {
         let dt = self.model.dt_s;
+        let par = self.parallel();
         let t = Instant::now();
-        self.kick(0.5 * dt);
+        self.kick(0.5 * dt, par);
         let t1 = Instant::now();
         self.timing.integration_s += (t1 - t).as_secs_f64();
         if self.lub.is_some() {
-            self.solve_lubrication();
+            self.solve_lubrication(par);
         }
         let t2 = Instant::now();
         self.timing.lubrication_s += (t2 - t1).as_secs_f64();
-        self.particles
-            .position_m
-            .par_iter_mut()
-            .with_min_len(MIN_LEN)
-            .zip(&self.particles.velocity_m_s)
-            .for_each(|(x, v)| {
-                *x += v * dt;
-            });
+        let v = &self.particles.velocity_m_s;
+        each(par, &mut self.particles.position_m, |i, x| *x += v[i] * dt);
         let t3 = Instant::now();
         self.timing.integration_s += (t3 - t2).as_secs_f64();
         self.update_neighbours();
@@ -259,23 +465,21 @@ impl Simulation {
         self.compute_forces();
         let t5 = Instant::now();
         self.timing.forces_s += (t5 - t4).as_secs_f64();
-        self.kick(0.5 * dt);
-        self.dissipated_dashpot_j += dt * chunked_sum(self.dissipation_w.par_iter().copied());
+        self.kick(0.5 * dt, par);
+        let w = &self.dissipation_w;
+        self.dissipated_dashpot_j += dt * sum(par, w.len(), |i| w[i]);
         self.timing.integration_s += t5.elapsed().as_secs_f64();
         self.time_s += dt;
         self.steps += 1;
     }
 
-    fn kick(&mut self, h: f64) {
-        let p = &mut self.particles;
-        p.velocity_m_s.par_iter_mut().with_min_len(MIN_LEN).zip(&self.force).zip(&p.mass_kg).for_each(
-            |((v, f), m)| {
-                *v += f * (h / m);
-            },
-        );
+    fn kick(&mut self, h: f64, par: bool) {
+        let (f, m) = (&self.force, &self.particles.mass_kg);
+        each(par, &mut self.particles.velocity_m_s, |i, v| *v += f[i] * (h / m[i]));
     }
 
     fn update_neighbours(&mut self) {
+        self.neighbours.parallel = self.parallel();
         if self.neighbours.needs_rebuild(&self.particles.position_m) {
             self.neighbours.build(
                 &self.particles.position_m,
@@ -283,65 +487,125 @@ impl Simulation {
                 self.model.dimensions == 2,
             );
         }
+        if self.pairs.build != self.neighbours.builds {
+            self.cache_pairs();
+        }
     }
 
-    /// Explicit forces at the current positions and velocities (gathered per particle).
+    /// The per-pair constants of the list just built.
+    fn cache_pairs(&mut self) {
+        let Simulation { model, particles, neighbours: nl, pairs, lub, .. } = self;
+        let (rad, mass) = (&particles.radius_m, &particles.mass_kg);
+        let e = model.youngs_modulus_pa;
+        let np = nl.pairs();
+        let owner_of = |i: usize| nl.half_start[i] as usize..nl.half_start[i + 1] as usize;
+        pairs.sum_radius_m.resize(np, 0.0);
+        pairs.stiffness.resize(np, 0.0);
+        pairs.dashpot.resize(if model.dry_damping.is_some() { np } else { 0 }, 0.0);
+        let lm = model.lubrication.as_ref();
+        pairs.lubrication.resize(if lm.is_some() { np } else { 0 }, lubrication::Law::NONE);
+        for i in 0..particles.len() {
+            for k in owner_of(i) {
+                let j = nl.half_index[k] as usize;
+                let lim = rad[i] + rad[j];
+                let r_eff = rad[i] * rad[j] / lim;
+                let stiffness = hertz::stiffness(e, r_eff);
+                pairs.sum_radius_m[k] = lim;
+                pairs.stiffness[k] = stiffness;
+                if let Some(gm) = model.dry_damping {
+                    let m_star = mass[i] * mass[j] / (mass[i] + mass[j]);
+                    pairs.dashpot[k] = dry_restitution::dashpot_prefactor(gm, m_star, stiffness);
+                }
+                if let Some(l) = lm {
+                    pairs.lubrication[k] =
+                        lubrication::Law::pair(l.viscosity_pa_s, r_eff, l.roughness_ratio, l.cutoff_ratio);
+                }
+            }
+        }
+        pairs.buffer.resize(np, V3::zeros());
+        pairs.row_power_w.resize(particles.len(), 0.0);
+        if let Some(st) = lub.as_mut() {
+            st.c.resize(np, 0.0);
+            st.n.resize(np, V3::zeros());
+        }
+        pairs.build = nl.builds;
+    }
+
+    /// Explicit forces at the current positions and velocities.
     fn compute_forces(&mut self) {
-        let Simulation { model, particles, neighbours, force, dissipation_w, hooks, steps, .. } = self;
+        let par = self.parallel();
+        let Simulation { model, particles, neighbours, force, dissipation_w, hooks, steps, pairs, .. } = self;
         let (x, v, rad, mass) =
             (&particles.position_m, &particles.velocity_m_s, &particles.radius_m, &particles.mass_kg);
         let e = model.youngs_modulus_pa;
         let gamma = model.dry_damping;
         let g = model.gravity_m_s2;
         let nl = &*neighbours;
-        force.par_iter_mut().zip(dissipation_w.par_iter_mut()).enumerate().with_min_len(MIN_LEN).for_each(
-            |(i, (f, pw))| {
-                let (xi, vi, ri, mi) = (x[i], v[i], rad[i], mass[i]);
-                let mut fi = V3::zeros();
-                let mut power = 0.0;
-                for &j in nl.row(i) {
-                    let j = j as usize;
-                    let d = xi - x[j];
-                    let lim = ri + rad[j];
-                    let dist2 = d.norm_squared();
-                    if dist2 >= lim * lim {
-                        continue;
-                    }
-                    let dist = dist2.sqrt();
-                    let overlap = lim - dist;
-                    let n = d / dist;
-                    let r_eff = ri * rad[j] / lim;
-                    let k = hertz::stiffness(e, r_eff);
-                    let fe = hertz::force(k, overlap);
-                    let mut fnorm = fe;
-                    if let Some(gm) = gamma {
-                        let m_star = mi * mass[j] / (mi + mass[j]);
-                        let u = (vi - v[j]).dot(&n);
-                        fnorm = (fe - dry_restitution::dashpot(gm, m_star, k, overlap) * u).max(0.0);
-                        power += 0.5 * (fe - fnorm) * u;
-                    }
-                    fi += n * fnorm;
+        let PairCache { sum_radius_m, stiffness, dashpot, buffer, row_power_w, .. } = pairs;
+        let damped = gamma.is_some();
+        let pair = |k: usize, i: usize, j: usize| {
+            let eta = if damped { Some(dashpot[k]) } else { None };
+            contact(x[i] - x[j], v[i] - v[j], sum_radius_m[k], stiffness[k], eta)
+        };
+        // The wall and gravity, after the pairs.
+        let finish = |i: usize, f: &mut V3, pw: &mut f64| {
+            let (fz, p) = wall_contact(e, gamma, rad[i], mass[i], x[i].z, v[i].z);
+            f.z += fz;
+            *pw += p;
+            if let Some(g) = g {
+                f.z += gravity::force_z(mass[i], g);
+            }
+        };
+        let n = particles.len();
+        if !par {
+            force.iter_mut().for_each(|f| *f = V3::zeros());
+            for i in 0..n {
+                let mut fi = force[i];
+                let mut pw = 0.0;
+                for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
+                    let j = nl.half_index[k] as usize;
+                    let (f, p) = pair(k, i, j);
+                    fi += f;
+                    force[j] -= f;
+                    pw += p;
                 }
-                let gap = xi.z - ri;
-                if gap < 0.0 {
-                    let overlap = -gap;
-                    let k = hertz::stiffness(e, ri);
-                    let fe = hertz::force(k, overlap);
-                    let mut fnorm = fe;
-                    if let Some(gm) = gamma {
-                        let u = vi.z;
-                        fnorm = (fe - dry_restitution::dashpot(gm, mi, k, overlap) * u).max(0.0);
-                        power += (fe - fnorm) * u;
+                finish(i, &mut fi, &mut pw);
+                force[i] = fi;
+                dissipation_w[i] = pw;
+            }
+        } else {
+            row_groups(nl, buffer).into_par_iter().zip(row_power_w.par_chunks_mut(MIN_LEN)).for_each(
+                |((rows, part), power)| {
+                    let base = nl.half_start[rows.start] as usize;
+                    for (i, pw) in rows.zip(power) {
+                        let mut s = 0.0;
+                        for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
+                            let (f, p) = pair(k, i, nl.half_index[k] as usize);
+                            part[k - base] = f;
+                            s += p;
+                        }
+                        *pw = s;
                     }
-                    fi.z += fnorm;
-                }
-                if let Some(g) = g {
-                    fi.z += gravity::force_z(mi, g);
-                }
-                *f = fi;
-                *pw = power;
-            },
-        );
+                },
+            );
+            let buffer = &*buffer;
+            force.par_iter_mut().zip(dissipation_w.par_iter_mut()).with_min_len(MIN_LEN).enumerate().for_each(
+                |(i, (f, pw))| {
+                    let (row, own) = (nl.start[i] as usize, nl.start[i + 1] as usize - nl.half_row(i).len());
+                    let mut fi = V3::zeros();
+                    for k in row..own {
+                        fi -= buffer[nl.pair[k] as usize];
+                    }
+                    for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
+                        fi += buffer[k];
+                    }
+                    let mut p = row_power_w[i];
+                    finish(i, &mut fi, &mut p);
+                    *f = fi;
+                    *pw = p;
+                },
+            );
+        }
         for h in hooks.iter_mut() {
             h.prepare(particles, neighbours, *steps);
         }
@@ -351,124 +615,235 @@ impl Simulation {
     }
 
     /// Backward-Euler lubrication: solve (M + dt C) v′ = M v by preconditioned conjugate gradients.
-    fn solve_lubrication(&mut self) {
-        let Simulation { model, particles, neighbours, lub, solver, dissipated_lubrication_j, .. } = self;
+    fn solve_lubrication(&mut self, par: bool) {
+        let Simulation { model, particles, neighbours, lub, solver, dissipated_lubrication_j, pairs, .. } =
+            self;
         let lm = model.lubrication.as_ref().expect("lubrication on");
         let st = lub.as_mut().expect("lubrication state");
         let dt = model.dt_s;
         let nl = &*neighbours;
+        let n = particles.len();
         let (x, rad, mass) = (&particles.position_m, &particles.radius_m, &particles.mass_kg);
-        let entries = nl.entries();
-        st.c.resize(entries, 0.0);
-        st.n.resize(entries, V3::zeros());
-        // Pair coefficients and directions, per list entry (each pair appears twice), at the
-        // positions predicted for mid-step, x + (dt/2) v: the drag then follows the gap by the
-        // midpoint rule, which keeps the approach law second-order in the step.
-        let v = &particles.velocity_m_s;
+        let PairCache { sum_radius_m, lubrication: laws, buffer, .. } = pairs;
+        // Pair coefficients and directions at the positions predicted for mid-step, x + (dt/2) v:
+        // the drag then follows the gap by the midpoint rule, which keeps the approach law
+        // second-order in the step. With them, the block-Jacobi preconditioner M + dt Σ c n nᵀ
+        // (+ the wall), summed in the list's order.
         let h = 0.5 * dt;
-        st.c.par_iter_mut().zip(st.n.par_iter_mut()).enumerate().with_min_len(MIN_LEN).for_each(
-            |(k, (c, n))| {
-                let i = nl.owner[k] as usize;
-                let j = nl.index[k] as usize;
-                let d = (x[i] + v[i] * h) - (x[j] + v[j] * h);
-                let dist = d.norm();
-                let r_eff = rad[i] * rad[j] / (rad[i] + rad[j]);
-                *c = lubrication::pair_coefficient(
-                    lm.viscosity_pa_s,
-                    r_eff,
-                    dist - rad[i] - rad[j],
-                    lm.roughness_ratio,
-                    lm.cutoff_ratio,
-                );
-                *n = if dist > 0.0 { d / dist } else { V3::z() };
-            },
-        );
-        st.wall_c.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(i, c)| {
-            *c = lubrication::wall_coefficient(
-                lm.wall_viscosity_pa_s,
-                rad[i],
-                x[i].z + v[i].z * h - rad[i],
-                lm.roughness_ratio,
-                lm.cutoff_ratio,
+        {
+            let v = &particles.velocity_m_s;
+            each(par, &mut st.midpoint, |i, xm| *xm = x[i] + v[i] * h);
+        }
+        let LubState { c: cs, n: ns, wall_law, wall_c, midpoint: xm, precond, .. } = st;
+        let coefficient = |k: usize, i: usize, j: usize| -> (f64, V3) {
+            let d = xm[i] - xm[j];
+            let dist = d.norm();
+            let c = laws[k].coefficient(dist - sum_radius_m[k]);
+            let n = if c > 0.0 {
+                if dist > 0.0 {
+                    d / dist
+                } else {
+                    V3::z()
+                }
+            } else {
+                V3::zeros()
+            };
+            (c, n)
+        };
+        let diag = |i: usize| -> Sym { [mass[i], mass[i], mass[i], 0.0, 0.0, 0.0] };
+        let finish_precond = |i: usize, b: &mut Sym, wc: &mut f64| {
+            *wc = wall_law[i].coefficient(xm[i].z - rad[i]);
+            b[2] += dt * *wc;
+            let m = mass[i];
+            *b = sym_inverse(b, [1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]);
+        };
+        let mut active = false;
+        if !par {
+            for (i, b) in precond.iter_mut().enumerate() {
+                *b = diag(i);
+            }
+            for i in 0..n {
+                let mut bi = precond[i];
+                for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
+                    let j = nl.half_index[k] as usize;
+                    let (c, nk) = coefficient(k, i, j);
+                    cs[k] = c;
+                    ns[k] = nk;
+                    if c > 0.0 {
+                        active = true;
+                        let o = sym_outer(&nk, dt * c);
+                        sym_add(&mut bi, &o);
+                        sym_add(&mut precond[j], &o);
+                    }
+                }
+                finish_precond(i, &mut bi, &mut wall_c[i]);
+                precond[i] = bi;
+                active |= wall_c[i] > 0.0;
+            }
+        } else {
+            row_groups(nl, cs).into_par_iter().zip(row_groups(nl, ns)).for_each(|((rows, c_part), (_, n_part))| {
+                let base = nl.half_start[rows.start] as usize;
+                for i in rows {
+                    for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
+                        let (c, nk) = coefficient(k, i, nl.half_index[k] as usize);
+                        c_part[k - base] = c;
+                        n_part[k - base] = nk;
+                    }
+                }
+            });
+            let (cs, ns) = (&*cs, &*ns);
+            precond.par_iter_mut().zip(wall_c.par_iter_mut()).with_min_len(MIN_LEN).enumerate().for_each(
+                |(i, (b, wc))| {
+                    let mut bi = diag(i);
+                    for k in nl.start[i] as usize..nl.start[i + 1] as usize {
+                        let p = nl.pair[k] as usize;
+                        if cs[p] > 0.0 {
+                            sym_add(&mut bi, &sym_outer(&ns[p], dt * cs[p]));
+                        }
+                    }
+                    finish_precond(i, &mut bi, wc);
+                    *b = bi;
+                },
             );
-        });
-        let active = st.c.par_iter().any(|&c| c > 0.0) || st.wall_c.par_iter().any(|&c| c > 0.0);
+            active = cs.par_iter().any(|&c| c > 0.0) || wall_c.par_iter().any(|&c| c > 0.0);
+        }
         if !active {
             st.correction.iter_mut().for_each(|c| *c = V3::zeros());
             return;
         }
-        let (cs, ns, wc) = (&st.c, &st.n, &st.wall_c);
-        st.precond.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(i, b)| {
-            let mut m = Matrix3::identity() * mass[i];
-            for k in nl.start[i] as usize..nl.start[i + 1] as usize {
-                if cs[k] > 0.0 {
-                    m += ns[k] * ns[k].transpose() * (dt * cs[k]);
-                }
-            }
-            m[(2, 2)] += dt * wc[i];
-            *b = m.try_inverse().unwrap_or_else(|| Matrix3::identity() / mass[i]);
-        });
-        // A p = M p + dt C p, gathered per particle.
-        let apply = |p: &[V3], out: &mut [V3]| {
-            out.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(i, o)| {
+        let LubState { c: cs, n: ns, wall_c, precond: pc, correction, b, x: xk, r, z, p, q, .. } = st;
+        let (cs, ns, wc, pc) = (&*cs, &*ns, &*wall_c, &*pc);
+        // q = A p = M p + dt C p.
+        let apply = |p: &[V3], out: &mut [V3], buffer: &mut Vec<V3>| {
+            let finish = |i: usize, acc: &mut V3| {
                 let pi = p[i];
-                let mut acc = V3::zeros();
-                for k in nl.start[i] as usize..nl.start[i + 1] as usize {
-                    let c = cs[k];
-                    if c > 0.0 {
-                        let n = ns[k];
-                        acc += n * (c * n.dot(&(pi - p[nl.index[k] as usize])));
-                    }
-                }
                 acc.z += wc[i] * pi.z;
-                *o = pi * mass[i] + acc * dt;
-            });
+                *acc = pi * mass[i] + *acc * dt;
+            };
+            if !par {
+                out.iter_mut().for_each(|o| *o = V3::zeros());
+                for i in 0..n {
+                    let pi = p[i];
+                    let mut acc = out[i];
+                    for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
+                        let c = cs[k];
+                        if c > 0.0 {
+                            let j = nl.half_index[k] as usize;
+                            let t = drag_term(c, &ns[k], pi - p[j]);
+                            acc += t;
+                            out[j] -= t;
+                        }
+                    }
+                    finish(i, &mut acc);
+                    out[i] = acc;
+                }
+            } else {
+                row_groups(nl, buffer).into_par_iter().for_each(|(rows, part)| {
+                    let base = nl.half_start[rows.start] as usize;
+                    for i in rows {
+                        let pi = p[i];
+                        for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
+                            let c = cs[k];
+                            if c > 0.0 {
+                                part[k - base] = drag_term(c, &ns[k], pi - p[nl.half_index[k] as usize]);
+                            }
+                        }
+                    }
+                });
+                let buffer = &*buffer;
+                out.par_iter_mut().with_min_len(MIN_LEN).enumerate().for_each(|(i, o)| {
+                    let own = nl.start[i + 1] as usize - nl.half_row(i).len();
+                    let mut acc = V3::zeros();
+                    for k in nl.start[i] as usize..own {
+                        let pk = nl.pair[k] as usize;
+                        if cs[pk] > 0.0 {
+                            acc -= buffer[pk];
+                        }
+                    }
+                    for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
+                        if cs[k] > 0.0 {
+                            acc += buffer[k];
+                        }
+                    }
+                    finish(i, &mut acc);
+                    *o = acc;
+                });
+            }
         };
         let v = &mut particles.velocity_m_s;
-        let ke_before =
-            chunked_sum(v.par_iter().zip(mass.par_iter()).map(|(v, m)| 0.5 * m * v.norm_squared()));
-        let b_norm =
-            chunked_sum(v.par_iter().zip(mass.par_iter()).map(|(v, m)| m * m * v.norm_squared())).sqrt();
+        let ke_before = sum(par, n, |i| 0.5 * mass[i] * v[i].norm_squared());
+        let b_norm = sum(par, n, |i| mass[i] * mass[i] * v[i].norm_squared()).sqrt();
         // b = M v; start from v + the last correction; r = b − A x.
-        let start: Vec<V3> = v.par_iter().zip(st.correction.par_iter()).map(|(v, c)| v + c).collect();
-        let b: Vec<V3> = v.par_iter().zip(mass.par_iter()).map(|(v, m)| v * *m).collect();
-        let mut xk = start;
-        apply(&xk, &mut st.q);
-        st.r.par_iter_mut().zip(&b).zip(&st.q).for_each(|((r, b), q)| *r = b - q);
+        {
+            let v = &*v;
+            each(par, b, |i, bi| *bi = v[i] * mass[i]);
+            each(par, xk, |i, xi| *xi = v[i] + correction[i]);
+        }
+        apply(xk, q, buffer);
+        let rr = sum_each(par, r, |i, ri| {
+            *ri = b[i] - q[i];
+            ri.norm_squared()
+        });
         let tol = lm.tolerance * b_norm;
         let mut iterations = 0u64;
-        let mut converged = dot(&st.r, &st.r).sqrt() <= tol;
+        let mut converged = rr.sqrt() <= tol;
         if !converged {
-            let pc = &st.precond;
-            st.z.par_iter_mut().zip(&st.r).zip(pc).for_each(|((z, r), m)| *z = m * r);
-            st.p.copy_from_slice(&st.z);
-            let mut rz = dot(&st.r, &st.z);
+            let mut rz = {
+                let r = &*r;
+                sum_each(par, z, |i, zi| {
+                    *zi = sym_mul(&pc[i], &r[i]);
+                    r[i].dot(zi)
+                })
+            };
+            p.copy_from_slice(z);
             while iterations < lm.max_iterations as u64 {
-                apply(&st.p, &mut st.q);
-                let pq = dot(&st.p, &st.q);
+                apply(p, q, buffer);
+                let pq = dot(par, p, q);
                 if pq <= 0.0 {
                     break;
                 }
                 let alpha = rz / pq;
-                xk.par_iter_mut().zip(&st.p).for_each(|(x, p)| *x += p * alpha);
-                st.r.par_iter_mut().zip(&st.q).for_each(|(r, q)| *r -= q * alpha);
+                {
+                    let p = &*p;
+                    each(par, xk, |i, xi| *xi += p[i] * alpha);
+                }
+                let rr = {
+                    let q = &*q;
+                    sum_each(par, r, |i, ri| {
+                        *ri -= q[i] * alpha;
+                        ri.norm_squared()
+                    })
+                };
                 iterations += 1;
-                if dot(&st.r, &st.r).sqrt() <= tol {
+                if rr.sqrt() <= tol {
                     converged = true;
                     break;
                 }
-                st.z.par_iter_mut().zip(&st.r).zip(pc).for_each(|((z, r), m)| *z = m * r);
-                let rz_new = dot(&st.r, &st.z);
+                let rz_new = {
+                    let r = &*r;
+                    sum_each(par, z, |i, zi| {
+                        *zi = sym_mul(&pc[i], &r[i]);
+                        r[i].dot(zi)
+                    })
+                };
                 let beta = rz_new / rz;
                 rz = rz_new;
-                st.p.par_iter_mut().zip(&st.z).for_each(|(p, z)| *p = z + *p * beta);
+                let z = &*z;
+                each(par, p, |i, pi| *pi = z[i] + *pi * beta);
             }
         }
-        st.correction.par_iter_mut().zip(&xk).zip(v.par_iter()).for_each(|((c, x), v)| *c = x - v);
-        v.copy_from_slice(&xk);
-        let ke_after =
-            chunked_sum(v.par_iter().zip(mass.par_iter()).map(|(v, m)| 0.5 * m * v.norm_squared()));
-        *dissipated_lubrication_j += ke_before - ke_after;
+        {
+            let xk = &*xk;
+            {
+                let v = &*v;
+                each(par, correction, |i, c| *c = xk[i] - v[i]);
+            }
+            let ke_after = sum_each(par, v, |i, vi| {
+                *vi = xk[i];
+                0.5 * mass[i] * vi.norm_squared()
+            });
+            *dissipated_lubrication_j += ke_before - ke_after;
+        }
         solver.solves += 1;
         solver.iterations += iterations;
         solver.max_iterations = solver.max_iterations.max(iterations);
@@ -483,37 +858,38 @@ impl Simulation {
         let (x, rad) = (&p.position_m, &p.radius_m);
         let e = self.model.youngs_modulus_pa;
         let nl = &self.neighbours;
-        let per: Vec<(f64, usize, usize, f64)> = (0..p.len())
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .map(|i| {
-                let mut el = 0.0;
-                let mut contacts = 0;
-                let mut worst = 0.0_f64;
-                for &j in nl.row(i) {
-                    let j = j as usize;
-                    let lim = rad[i] + rad[j];
-                    let dist = (x[i] - x[j]).norm();
-                    if dist < lim {
-                        let ov = lim - dist;
-                        el += 0.5 * hertz::energy(hertz::stiffness(e, rad[i] * rad[j] / lim), ov);
-                        if j > i {
-                            contacts += 1;
-                        }
-                        worst = worst.max(ov / rad[i]);
+        let per_particle = |i: usize| {
+            let mut el = 0.0;
+            let mut contacts = 0;
+            let mut worst = 0.0_f64;
+            for &j in nl.row(i) {
+                let j = j as usize;
+                let lim = rad[i] + rad[j];
+                let dist = (x[i] - x[j]).norm();
+                if dist < lim {
+                    let ov = lim - dist;
+                    el += 0.5 * hertz::energy(hertz::stiffness(e, rad[i] * rad[j] / lim), ov);
+                    if j > i {
+                        contacts += 1;
                     }
+                    worst = worst.max(ov / rad[i]);
                 }
-                let gap = x[i].z - rad[i];
-                let wall = if gap < 0.0 {
-                    el += hertz::energy(hertz::stiffness(e, rad[i]), -gap);
-                    worst = worst.max(-gap / rad[i]);
-                    1
-                } else {
-                    0
-                };
-                (el, contacts, wall, worst)
-            })
-            .collect();
+            }
+            let gap = x[i].z - rad[i];
+            let wall = if gap < 0.0 {
+                el += hertz::energy(hertz::stiffness(e, rad[i]), -gap);
+                worst = worst.max(-gap / rad[i]);
+                1
+            } else {
+                0
+            };
+            (el, contacts, wall, worst)
+        };
+        let per: Vec<(f64, usize, usize, f64)> = if self.parallel() {
+            (0..p.len()).into_par_iter().with_min_len(MIN_LEN).map(per_particle).collect()
+        } else {
+            (0..p.len()).map(per_particle).collect()
+        };
         let mut o = Observables { kinetic_j: p.kinetic_energy_j(), ..Default::default() };
         for (el, c, w, worst) in per {
             o.elastic_j += el;
@@ -523,5 +899,87 @@ impl Simulation {
         }
         o.hook_j = self.hooks.iter().map(|h| h.energy_j(p, nl)).sum();
         o
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// A jittered cubic lattice of `side`³ particles, some overlapping, falling on the wall.
+    fn block(side: usize, seed: u64) -> Particles {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let r = 138e-6;
+        let mut p = Particles::default();
+        for a in 0..side {
+            for b in 0..side {
+                for c in 0..side {
+                    let jitter = V3::new(rng.random(), rng.random(), rng.random()) * 0.1 * r;
+                    let x = V3::new(a as f64, b as f64, c as f64) * 2.02 * r + jitter + V3::z() * 1.01 * r;
+                    let v = V3::new(rng.random(), rng.random(), rng.random()) * 0.2 - V3::z();
+                    let rad = r * rng.random_range(0.95..1.05);
+                    p.push(x, v, rad, crate::physics::sphere_mass_kg(rad, 3840.0));
+                }
+            }
+        }
+        p
+    }
+
+    fn run(parallel: bool, dry: bool) -> (Vec<u64>, SolverStats) {
+        let p = block(9, 5);
+        let model = Model {
+            dimensions: 3,
+            youngs_modulus_pa: 50e6,
+            dry_damping: dry.then_some(0.1),
+            lubrication: (!dry).then_some(LubricationModel {
+                viscosity_pa_s: 0.1,
+                wall_viscosity_pa_s: 0.05,
+                roughness_ratio: 0.01,
+                cutoff_ratio: 0.5,
+                tolerance: 1e-10,
+                max_iterations: 100,
+            }),
+            gravity_m_s2: Some(9.81),
+            dt_s: 5e-8,
+            skin_m: 0.2 * 138e-6,
+        };
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        pool.install(|| {
+            let mut sim = Simulation::new(model, p, Vec::new());
+            sim.parallel_override = Some(parallel);
+            for _ in 0..300 {
+                sim.step();
+            }
+            let mut bits = vec![sim.dissipated_j().to_bits()];
+            for (x, v) in sim.particles.position_m.iter().zip(&sim.particles.velocity_m_s) {
+                bits.extend(x.iter().chain(v.iter()).map(|c| c.to_bits()));
+            }
+            (bits, sim.solver.clone())
+        })
+    }
+
+    /// The serial scatter and the parallel gather sum every pair in the same order.
+    #[test]
+    fn serial_and_parallel_passes_give_the_same_bits() {
+        for dry in [true, false] {
+            let (a, sa) = run(false, dry);
+            let (b, _) = run(true, dry);
+            assert!(a == b, "serial and parallel differ (dry: {dry})");
+            if !dry {
+                assert!(sa.iterations > 0, "{sa:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn symmetric_inverse_is_the_inverse() {
+        let m: Sym = [4.0, 5.0, 6.0, 1.0, 0.5, -0.7];
+        let inv = sym_inverse(&m, [0.0; 6]);
+        for e in [V3::x(), V3::y(), V3::z(), V3::new(0.3, -1.0, 2.0)] {
+            let back = sym_mul(&m, &sym_mul(&inv, &e));
+            assert!((back - e).norm() < 1e-12, "{back:?} vs {e:?}");
+        }
+        assert_eq!(sym_inverse(&[0.0; 6], [1.0; 6]), [1.0; 6]);
     }
 }

@@ -1,7 +1,15 @@
 //! Neighbour search: a cell list builds a Verlet list with a skin, rebuilt when some particle has
 //! moved more than half the skin since the last build (then no pair within range can have been
-//! missed). The list is *full* (each pair appears in both particles' rows) so forces are gathered
-//! per particle, which keeps parallel results independent of the thread count.
+//! missed).
+//!
+//! The list is stored twice over the same pairs:
+//! - a *half* list (each pair once, in the row of its lower index: `half_index[half_start[i]..]`
+//!   holds the j > i), which the force loops walk to evaluate each pair once (Newton's third law);
+//! - a *full* list (each pair in both rows), whose row i holds first the partners j < i in
+//!   ascending order, then i's own half row in its order, with `pair[k]` naming the half-list
+//!   entry. That is exactly the order in which a serial pass over the half rows (adding to i,
+//!   subtracting from j) accumulates each particle's sum, so a parallel pass that gathers over the
+//!   full rows gives the same bits: results do not depend on the thread count.
 //!
 //! Hand-written rather than taken from a crate: the list must be the CSR layout the force loops
 //! and the implicit solver read directly, and its range must follow the effects that are on.
@@ -9,15 +17,21 @@
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-/// A Verlet list in compressed rows: the neighbours of i are `index[start[i]..start[i + 1]]`.
+/// A Verlet list in compressed rows (see the module comment for the two layouts).
 #[derive(Debug, Clone, Default)]
 pub struct NeighbourList {
-    /// Row starts, length n + 1.
+    /// Full rows: the neighbours of i are `index[start[i]..start[i + 1]]`; length n + 1.
     pub start: Vec<u32>,
-    /// Neighbour indices.
+    /// Full-row neighbour indices (partners j < i ascending, then the half row of i).
     pub index: Vec<u32>,
-    /// The row of each entry (`owner[k]` is i for k in row i).
+    /// The row of each full entry (`owner[k]` is i for k in row i).
     pub owner: Vec<u32>,
+    /// The half-list entry of each full entry (the pair's number).
+    pub pair: Vec<u32>,
+    /// Half rows: the partners j > i of i are `half_index[half_start[i]..half_start[i + 1]]`.
+    pub half_start: Vec<u32>,
+    /// Half-row partner indices; entry k is pair k.
+    pub half_index: Vec<u32>,
     /// Surface gap (m) within which pairs interact; the list holds gaps below range + skin.
     pub range_m: f64,
     /// The skin (m).
@@ -26,6 +40,9 @@ pub struct NeighbourList {
     reference_m: Vec<Vector3<f64>>,
     /// Number of builds so far.
     pub builds: u64,
+    /// Whether builds and checks may run in parallel on the current rayon pool (the simulator
+    /// sets it per step; off by default).
+    pub parallel: bool,
 }
 
 /// Particles of a row processed per parallel task (below this the overhead dominates).
@@ -37,15 +54,27 @@ impl NeighbourList {
         NeighbourList { range_m, skin_m, ..Default::default() }
     }
 
-    /// The neighbours of particle i.
+    /// The neighbours of particle i (full row).
     #[inline]
     pub fn row(&self, i: usize) -> &[u32] {
         &self.index[self.start[i] as usize..self.start[i + 1] as usize]
     }
 
-    /// Number of entries (twice the number of pairs).
+    /// The partners j > i of particle i (half row; entry `half_start[i] + m` is pair number
+    /// `half_start[i] + m`).
+    #[inline]
+    pub fn half_row(&self, i: usize) -> &[u32] {
+        &self.half_index[self.half_start[i] as usize..self.half_start[i + 1] as usize]
+    }
+
+    /// Number of full entries (twice the number of pairs).
     pub fn entries(&self) -> usize {
         self.index.len()
+    }
+
+    /// Number of pairs.
+    pub fn pairs(&self) -> usize {
+        self.half_index.len()
     }
 
     /// Whether some particle moved more than skin/2 since the last build (or it was never built).
@@ -54,54 +83,91 @@ impl NeighbourList {
             return true;
         }
         let limit2 = 0.25 * self.skin_m * self.skin_m;
-        position_m
-            .par_iter()
-            .with_min_len(4096)
-            .zip(&self.reference_m)
-            .any(|(x, x0)| (x - x0).norm_squared() > limit2)
+        let moved = |(x, x0): (&Vector3<f64>, &Vector3<f64>)| (x - x0).norm_squared() > limit2;
+        if self.parallel && position_m.len() >= 8192 {
+            position_m.par_iter().with_min_len(4096).zip(&self.reference_m).any(moved)
+        } else {
+            position_m.iter().zip(&self.reference_m).any(moved)
+        }
     }
 
     /// Rebuild from the positions and radii.
     pub fn build(&mut self, position_m: &[Vector3<f64>], radius_m: &[f64], two_d: bool) {
         let n = position_m.len();
         self.builds += 1;
-        self.reference_m = position_m.to_vec();
+        self.reference_m.clear();
+        self.reference_m.extend_from_slice(position_m);
         self.start.clear();
         self.index.clear();
         self.owner.clear();
+        self.pair.clear();
+        self.half_start.clear();
+        self.half_index.clear();
         if n == 0 {
             self.start.push(0);
+            self.half_start.push(0);
             return;
         }
         let r_max = radius_m.iter().cloned().fold(0.0, f64::max);
         let reach = self.range_m + self.skin_m;
         let grid = Grid::new(position_m, 2.0 * r_max + reach, two_d);
-        let rows: Vec<Vec<u32>> = (0..n)
-            .into_par_iter()
-            .with_min_len(ROWS_PER_TASK)
-            .map(|i| {
-                let xi = position_m[i];
-                let ri = radius_m[i];
-                let mut row = Vec::with_capacity(16);
-                grid.for_each_near(xi, |j| {
-                    if j != i {
-                        let lim = ri + radius_m[j] + reach;
-                        if (xi - position_m[j]).norm_squared() < lim * lim {
-                            row.push(j as u32);
-                        }
+        let half_row = |i: usize| {
+            let xi = position_m[i];
+            let ri = radius_m[i];
+            let mut row = Vec::with_capacity(16);
+            grid.for_each_near(xi, |j| {
+                if j > i {
+                    let lim = ri + radius_m[j] + reach;
+                    if (xi - position_m[j]).norm_squared() < lim * lim {
+                        row.push(j as u32);
                     }
-                });
-                row
-            })
-            .collect();
+                }
+            });
+            row
+        };
+        let rows: Vec<Vec<u32>> = if self.parallel && n >= 2 * ROWS_PER_TASK {
+            (0..n).into_par_iter().with_min_len(ROWS_PER_TASK).map(half_row).collect()
+        } else {
+            (0..n).map(half_row).collect()
+        };
+        // Half rows, and how many partners below each particle has (its full row's first part).
+        let mut below = vec![0u32; n];
+        self.half_start.reserve(n + 1);
+        self.half_start.push(0);
+        for row in &rows {
+            self.half_index.extend_from_slice(row);
+            self.half_start.push(self.half_index.len() as u32);
+            for &j in row {
+                below[j as usize] += 1;
+            }
+        }
+        // Full rows: partners below (filled in ascending order of the partner), then the half row.
+        let pairs = self.half_index.len();
         self.start.reserve(n + 1);
         self.start.push(0);
         let mut total = 0u32;
-        for (i, row) in rows.iter().enumerate() {
-            total += row.len() as u32;
+        for i in 0..n {
+            total += below[i] + rows[i].len() as u32;
             self.start.push(total);
-            self.index.extend_from_slice(row);
-            self.owner.extend(std::iter::repeat_n(i as u32, row.len()));
+        }
+        self.index.resize(2 * pairs, 0);
+        self.owner.resize(2 * pairs, 0);
+        self.pair.resize(2 * pairs, 0);
+        let mut fill: Vec<u32> = self.start[..n].to_vec();
+        for i in 0..n {
+            let own = (self.start[i] + below[i]) as usize;
+            let h0 = self.half_start[i] as usize;
+            for (m, &j) in rows[i].iter().enumerate() {
+                let k = (h0 + m) as u32;
+                let f = &mut fill[j as usize];
+                self.index[*f as usize] = i as u32;
+                self.pair[*f as usize] = k;
+                *f += 1;
+                self.index[own + m] = j;
+                self.pair[own + m] = k;
+            }
+            let row_end = self.start[i + 1] as usize;
+            self.owner[self.start[i] as usize..row_end].fill(i as u32);
         }
     }
 }
@@ -207,6 +273,23 @@ mod tests {
             want.sort();
             got.sort();
             assert_eq!(got, want, "row {i}");
+        }
+        // The half list holds each pair once, in the row of its lower index, and the full rows
+        // hold the partners below in ascending order, then the half row, each naming its pair.
+        assert_eq!(list.entries(), 2 * list.pairs());
+        for i in 0..n {
+            let row = list.row(i);
+            let below: Vec<u32> = row.iter().copied().filter(|&j| (j as usize) < i).collect();
+            assert!(below.windows(2).all(|w| w[0] < w[1]), "row {i} not ascending below");
+            assert_eq!(&row[below.len()..], list.half_row(i), "row {i}");
+            for (m, &j) in row.iter().enumerate() {
+                let k = list.start[i] as usize + m;
+                assert_eq!(list.owner[k] as usize, i);
+                let p = list.pair[k] as usize;
+                let (lo, hi) = if (j as usize) < i { (j as usize, i as u32) } else { (i, j) };
+                assert!(p >= list.half_start[lo] as usize && p < list.half_start[lo + 1] as usize);
+                assert_eq!(list.half_index[p], hi);
+            }
         }
     }
 }

@@ -69,7 +69,19 @@ pub fn damping_for(e: f64) -> f64 {
 /// η = γ √(m* K) δ^{1/4}, so the damping force is η δ̇.
 #[inline]
 pub fn dashpot(gamma: f64, reduced_mass_kg: f64, stiffness: f64, overlap_m: f64) -> f64 {
-    gamma * (reduced_mass_kg * stiffness).sqrt() * overlap_m.sqrt().sqrt()
+    dashpot_at(dashpot_prefactor(gamma, reduced_mass_kg, stiffness), overlap_m)
+}
+
+/// The part of [`dashpot`] fixed for a pair, γ √(m* K) (the simulator keeps it per pair).
+#[inline]
+pub fn dashpot_prefactor(gamma: f64, reduced_mass_kg: f64, stiffness: f64) -> f64 {
+    gamma * (reduced_mass_kg * stiffness).sqrt()
+}
+
+/// [`dashpot`] from its prefactor: η = prefactor · δ^{1/4}.
+#[inline]
+pub fn dashpot_at(prefactor: f64, overlap_m: f64) -> f64 {
+    prefactor * overlap_m.sqrt().sqrt()
 }
 
 #[cfg(test)]

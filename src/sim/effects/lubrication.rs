@@ -16,6 +16,48 @@
 
 use std::f64::consts::PI;
 
+/// The law of one pair (or of a particle and the wall) with its geometry fixed, c(s): the radii do
+/// not change during a run, so the simulator keeps one per neighbour pair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Law {
+    numerator: f64,
+    cutoff_gap_m: f64,
+    roughness_m: f64,
+}
+
+impl Law {
+    /// No drag at any gap.
+    pub const NONE: Law = Law { numerator: 0.0, cutoff_gap_m: f64::NEG_INFINITY, roughness_m: 1.0 };
+
+    /// Two particles of effective radius `r_eff_m`.
+    pub fn pair(viscosity_pa_s: f64, r_eff_m: f64, roughness_ratio: f64, cutoff_ratio: f64) -> Law {
+        let scale = 2.0 * r_eff_m;
+        Law {
+            numerator: 6.0 * PI * viscosity_pa_s * r_eff_m * r_eff_m,
+            cutoff_gap_m: cutoff_ratio * scale,
+            roughness_m: roughness_ratio * scale,
+        }
+    }
+
+    /// A particle of radius `radius_m` and the wall, with the wall's viscosity β μ.
+    pub fn wall(wall_viscosity_pa_s: f64, radius_m: f64, roughness_ratio: f64, cutoff_ratio: f64) -> Law {
+        Law {
+            numerator: 1.5 * PI * wall_viscosity_pa_s * radius_m * radius_m,
+            cutoff_gap_m: cutoff_ratio * radius_m,
+            roughness_m: roughness_ratio * radius_m,
+        }
+    }
+
+    /// The dashpot coefficient (N·s/m) at surface gap `gap_m`, or 0 beyond the cut-off.
+    #[inline]
+    pub fn coefficient(&self, gap_m: f64) -> f64 {
+        if gap_m >= self.cutoff_gap_m {
+            return 0.0;
+        }
+        self.numerator / (gap_m.max(0.0) + self.roughness_m)
+    }
+}
+
 /// Pair dashpot coefficient (N·s/m), or 0 beyond the cut-off.
 #[inline]
 pub fn pair_coefficient(
@@ -25,11 +67,7 @@ pub fn pair_coefficient(
     roughness_ratio: f64,
     cutoff_ratio: f64,
 ) -> f64 {
-    let scale = 2.0 * r_eff_m;
-    if gap_m >= cutoff_ratio * scale {
-        return 0.0;
-    }
-    6.0 * PI * viscosity_pa_s * r_eff_m * r_eff_m / (gap_m.max(0.0) + roughness_ratio * scale)
+    Law::pair(viscosity_pa_s, r_eff_m, roughness_ratio, cutoff_ratio).coefficient(gap_m)
 }
 
 /// Wall dashpot coefficient (N·s/m) for a particle of radius `radius_m` at gap `gap_m`, with the
@@ -42,10 +80,7 @@ pub fn wall_coefficient(
     roughness_ratio: f64,
     cutoff_ratio: f64,
 ) -> f64 {
-    if gap_m >= cutoff_ratio * radius_m {
-        return 0.0;
-    }
-    1.5 * PI * wall_viscosity_pa_s * radius_m * radius_m / (gap_m.max(0.0) + roughness_ratio * radius_m)
+    Law::wall(wall_viscosity_pa_s, radius_m, roughness_ratio, cutoff_ratio).coefficient(gap_m)
 }
 
 /// The closed form of two spheres closing under lubrication alone (MODEL.md): the closing speed at

@@ -589,22 +589,25 @@ impl Simulation {
                 },
             );
             let buffer = &*buffer;
-            force.par_iter_mut().zip(dissipation_w.par_iter_mut()).with_min_len(MIN_LEN).enumerate().for_each(
-                |(i, (f, pw))| {
+            force
+                .par_iter_mut()
+                .zip(dissipation_w.par_iter_mut())
+                .with_min_len(MIN_LEN)
+                .enumerate()
+                .for_each(|(i, (f, pw))| {
                     let (row, own) = (nl.start[i] as usize, nl.start[i + 1] as usize - nl.half_row(i).len());
                     let mut fi = V3::zeros();
                     for k in row..own {
                         fi -= buffer[nl.pair[k] as usize];
                     }
-                    for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                        fi += buffer[k];
+                    for b in &buffer[nl.half_start[i] as usize..nl.half_start[i + 1] as usize] {
+                        fi += b;
                     }
                     let mut p = row_power_w[i];
                     finish(i, &mut fi, &mut p);
                     *f = fi;
                     *pw = p;
-                },
-            );
+                });
         }
         for h in hooks.iter_mut() {
             h.prepare(particles, neighbours, *steps);
@@ -681,16 +684,18 @@ impl Simulation {
                 active |= wall_c[i] > 0.0;
             }
         } else {
-            row_groups(nl, cs).into_par_iter().zip(row_groups(nl, ns)).for_each(|((rows, c_part), (_, n_part))| {
-                let base = nl.half_start[rows.start] as usize;
-                for i in rows {
-                    for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                        let (c, nk) = coefficient(k, i, nl.half_index[k] as usize);
-                        c_part[k - base] = c;
-                        n_part[k - base] = nk;
+            row_groups(nl, cs).into_par_iter().zip(row_groups(nl, ns)).for_each(
+                |((rows, c_part), (_, n_part))| {
+                    let base = nl.half_start[rows.start] as usize;
+                    for i in rows {
+                        for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
+                            let (c, nk) = coefficient(k, i, nl.half_index[k] as usize);
+                            c_part[k - base] = c;
+                            n_part[k - base] = nk;
+                        }
                     }
-                }
-            });
+                },
+            );
             let (cs, ns) = (&*cs, &*ns);
             precond.par_iter_mut().zip(wall_c.par_iter_mut()).with_min_len(MIN_LEN).enumerate().for_each(
                 |(i, (b, wc))| {

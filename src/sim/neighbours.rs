@@ -180,6 +180,9 @@ pub struct Grid {
     dims: [u64; 3],
     /// (cell key, particle) sorted by key, then particle.
     sorted: Vec<(u64, u32)>,
+    /// Where each cell's run starts in `sorted` (length cells + 1) when the grid has few enough
+    /// cells to hold one entry per cell; empty otherwise (then runs are found by binary search).
+    cell_start: Vec<u32>,
 }
 
 impl Grid {
@@ -201,10 +204,21 @@ impl Grid {
         let cell = cell.max(extent / 2_000_000.0);
         let d = |k: usize| ((hi[k] - lo[k]) / cell).floor() as u64 + 1;
         let dims = [d(0), if two_d { 1 } else { d(1) }, d(2)];
-        let mut grid = Grid { origin: lo, cell_m: cell, dims, sorted: Vec::with_capacity(position_m.len()) };
+        let mut grid = Grid { origin: lo, cell_m: cell, dims, sorted: Vec::new(), cell_start: Vec::new() };
         let mut sorted: Vec<(u64, u32)> =
             position_m.iter().enumerate().map(|(i, x)| (grid.key(grid.cell_of(x)), i as u32)).collect();
         sorted.sort_unstable();
+        let cells = dims.iter().try_fold(1u64, |a, &d| a.checked_mul(d));
+        if let Some(cells) = cells.filter(|&c| c <= 8 * position_m.len() as u64 + 1024) {
+            let mut start = vec![0u32; cells as usize + 1];
+            for e in &sorted {
+                start[e.0 as usize + 1] += 1;
+            }
+            for c in 0..cells as usize {
+                start[c + 1] += start[c];
+            }
+            grid.cell_start = start;
+        }
         grid.sorted = sorted;
         grid
     }
@@ -232,6 +246,13 @@ impl Grid {
                 // The three cells of a row are contiguous in key order.
                 let first = self.key([x0, cy, cz]);
                 let last = self.key([x1, cy, cz]);
+                if !self.cell_start.is_empty() {
+                    let (a, b) = (self.cell_start[first as usize], self.cell_start[last as usize + 1]);
+                    for &(_, j) in &self.sorted[a as usize..b as usize] {
+                        f(j as usize);
+                    }
+                    continue;
+                }
                 let start = self.sorted.partition_point(|e| e.0 < first);
                 for &(k, j) in &self.sorted[start..] {
                     if k > last {

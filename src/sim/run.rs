@@ -249,12 +249,24 @@ pub fn model_for(scene: &ResolvedScene, particles: &Particles) -> Model {
 pub fn simulate(scene: &ResolvedScene, options: &RunOptions) -> Result<Outcome> {
     // The whole loop runs inside the pool: parallel loops called from a pool thread split work
     // directly instead of sending each one across threads, which dominated small drops.
-    let threads = options.threads.unwrap_or_else(rayon::current_num_threads);
+    //
+    // Called from a task of another rayon pool (a sweep running cases in parallel), the default
+    // is one thread, since the caller already fills the cores; and the caller's worker waits on a
+    // plain thread. A pool worker that waits for another pool's `install` steals its own pool's
+    // tasks meanwhile, that is, starts other cases nested inside this one: every run's wall time
+    // then included the runs nested in it, and far more runs than cores ran at once.
+    let nested = rayon::current_thread_index().is_some();
+    let threads = options.threads.unwrap_or_else(|| if nested { 1 } else { rayon::current_num_threads() });
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| Error::Failed(format!("cannot start {threads} threads: {e}")))?;
-    pool.install(|| simulate_here(scene, options, threads))
+    let run = || pool.install(|| simulate_here(scene, options, threads));
+    if nested {
+        std::thread::scope(|s| s.spawn(run).join()).unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    } else {
+        run()
+    }
 }
 
 /// Pack a scene's drop and set up its simulation at t = 0 (for benchmarks and callers that step

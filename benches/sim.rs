@@ -8,6 +8,15 @@
 //! Also the cost of the capillary bridges: the same drop with and without them.
 //!
 //! `cargo bench --bench sim -- --quick` for a short run (`-- --quick capillary` for the last).
+//!
+//! Last measured (2026-12-13, 2-core Xeon VM, **not idle**: other sessions' release builds kept
+//! the load average at 5–7, so every figure is low and noisy, and the 2-thread ones mean little),
+//! one `--quick` run each, before → after the half list / cached pair constants / serial path:
+//! dry-3d (2,873 particles) 1 thread 2.90e6 → 5.11e6, 2 threads 3.40e6 → 4.71e6; wet-3d 1 thread
+//! 0.91e6 → 1.38e6, 2 threads 1.12e6 → 0.95e6 (wet/dry per step, 1 thread: 3.2× → 3.7×, within
+//! the noise; an earlier run of the same code gave 1.90e6, 2.5×); dry drop of 300 / 3,000 /
+//! 30,000 particles on 1 thread 22.9e6 / 4.74e6 / 3.29e6 → 16.9e6 / 6.41e6 / 4.01e6. Measure
+//! again on an idle machine before quoting any of these.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use splashlab::config::Override;

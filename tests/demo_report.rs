@@ -9,6 +9,11 @@ use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
+/// The films and their truth tables: megabytes each, written by the demo but not committed.
+fn is_film(rel: &str) -> bool {
+    rel.starts_with("inputs/render/") && (rel.ends_with("/render.cine") || rel.ends_with("/render_truth.csv"))
+}
+
 fn committed() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("reports/demo")
 }
@@ -26,7 +31,7 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
             } else {
                 let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
                 let case_record = rel.starts_with("inputs/sweep/cases/") && rel.ends_with("/case.json");
-                if rel != "timings.json" && !case_record {
+                if rel != "timings.json" && !case_record && !is_film(&rel) {
                     out.insert(rel, std::fs::read(&p).unwrap());
                 }
             }
@@ -56,8 +61,31 @@ fn committed_demo_report_is_what_the_demo_writes() {
     // Missing stages are stated, never faked.
     let html = String::from_utf8(got["index.html"].clone()).unwrap();
     assert!(html.contains("id=\"demo-stages\""));
-    for stage in ["analysis", "onsets", "simulation", "sweep", "compare"] {
+    for stage in ["analysis", "onsets", "simulation", "sweep", "render", "compare"] {
         assert!(html.contains(&format!("data-stage=\"{stage}\" data-status=\"done\"")), "{stage}");
+    }
+    // The splash, the spread and the bounce were filmed as .cine videos that the analysis read
+    // back: the videos exist (not committed), and their analysis is on the page beside the
+    // simulation's figures, one row and one centre-of-mass plot per film.
+    for run in ["dry-3d-splash", "wet-3d-spread", "bounce-2d-st0.25-beta1"] {
+        let film = out.join("inputs/render").join(run).join("render.cine");
+        let video = splashlab::video::open(&film).unwrap_or_else(|e| panic!("{run}: {e}"));
+        assert!(video.info().frame_count > 50, "{run}: {} frames", video.info().frame_count);
+        let analysed: serde_json::Value =
+            serde_json::from_slice(&got[&format!("inputs/render/{run}/summary.json")]).unwrap();
+        assert!(analysed["impact_speed_m_s"].as_f64().is_some(), "{run}: {analysed}");
+        assert!(html.contains(&format!("<tr data-film=\"{run}\">")), "{run} not in the film table");
+        assert!(got.contains_key(&format!("film_{}.svg", run.replace('.', "_"))), "{run}: no plot");
+    }
+    // The calibration ran: either it gave α, or it refused and the page says why.
+    let result: serde_json::Value = serde_json::from_slice(&got["inputs/calibration/result.json"]).unwrap();
+    assert!(result["evaluations"].as_array().unwrap().len() >= 2, "{result}");
+    if result["refused"] == true {
+        assert!(html.contains("data-stage=\"calibration\" data-status=\"refused\""));
+        assert!(html.contains("The calibration refused") && html.contains("alpha_range"));
+    } else {
+        assert!(html.contains("data-stage=\"calibration\" data-status=\"done\""));
+        assert!(result["alpha"].as_f64().is_some(), "{result}");
     }
     // The simulated runs reach the page: restored energy over St at two wall drags, and the
     // energy budgets of the chosen runs; the sweep's cases each have a summary.

@@ -3,8 +3,14 @@
 
 use assert_cmd::Command;
 
-fn rows(csv: &str) -> Vec<Vec<String>> {
-    csv.lines().map(|l| l.split(',').map(|s| s.to_string()).collect()).collect()
+/// The table's rows, the header first (fields may be quoted: the overrides hold commas).
+fn rows(text: &str) -> Vec<Vec<String>> {
+    csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(text.as_bytes())
+        .records()
+        .map(|r| r.unwrap().iter().map(String::from).collect())
+        .collect()
 }
 
 fn col(table: &[Vec<String>], name: &str) -> usize {
@@ -49,9 +55,10 @@ fn tradeoff_writes_both_ladders_with_a_front() {
         .unwrap()
         .contains("data-series=\"Pareto front\""));
 
-    // Simulator: ten rungs and the reference.
+    // Simulator: ten numerics rungs, two presets, two particle counts, four surface intervals
+    // with capillary bridges, and the two references.
     let s = rows(&std::fs::read_to_string(out.join("tradeoff.csv")).unwrap());
-    assert_eq!(s.len(), 1 + 11, "{s:?}");
+    assert_eq!(s.len(), 1 + 20, "{s:?}");
     let (name, com, bal) = (col(&s, "setting"), col(&s, "com_rms_m"), col(&s, "energy_balance_err_ratio"));
     let get = |n: &str, c: usize| -> f64 {
         s.iter().find(|r| r[name] == n).unwrap_or_else(|| panic!("no rung {n}"))[c].parse().unwrap()
@@ -59,7 +66,31 @@ fn tradeoff_writes_both_ladders_with_a_front() {
     assert_eq!(get("reference", com), 0.0);
     // Fewer steps per contact: a worse energy balance than the reference's.
     assert!(get("steps_per_contact=10", bal) > get("reference", bal));
+    let (parts, refc) = (col(&s, "particles"), col(&s, "reference"));
+    let count = |n: &str| -> f64 { s.iter().find(|r| r[name] == n).unwrap()[parts].parse().unwrap() };
+    // The same drop with about twice and half the particles (r_p scaled by 2^(∓1/3)).
+    let (x2, x05, base) = (count("particles_x2"), count("particles_x0.5"), count("default"));
+    assert!(x2 / base > 1.5 && x2 / base < 2.5, "{x2} vs {base}");
+    assert!(x05 / base > 0.35 && x05 / base < 0.7, "{x05} vs {base}");
+    // The surface-interval rungs against the fine reference with capillary bridges: at the
+    // default time step they balance energy worse than it does, and none is the reference. (On
+    // this 49-particle drop nearly every particle is surface, so the interval itself barely
+    // matters; the committed ladder in reports/tradeoff measures it on 437.)
+    for n in ["10", "50", "200", "1000"] {
+        let rung = format!("surface_interval_steps={n}");
+        let r = s.iter().find(|r| r[name] == rung).unwrap();
+        assert_eq!(r[refc], "capillary reference");
+        assert!(get(&rung, bal) > get("capillary reference", bal), "{rung}");
+        assert!(get(&rung, com) > 0.0, "{rung}");
+    }
+    assert_eq!(get("capillary reference", com), 0.0);
+    // The presets: fewer steps per contact, a worse energy balance.
+    assert!(get("preset=fast", bal) > get("default", bal));
+    assert!(get("preset=precise", bal) < get("default", bal));
     let svg = std::fs::read_to_string(out.join("tradeoff.svg")).unwrap();
+    for g in splashlab::study::tradeoff::SIM_GROUPS {
+        assert!(svg.contains(&format!("data-series=\"{g}\"")), "{g} not on the plot");
+    }
     for p in ["preset fast", "preset default", "preset precise"] {
         assert!(svg.contains(&format!("data-series=\"{p}\"")), "{p} not on the plot");
     }

@@ -17,6 +17,7 @@ pub fn run(a: DemoArgs, quiet: bool) -> anyhow::Result<()> {
             let status = match s.status {
                 StageStatus::Done => "done",
                 StageStatus::Missing => "MISSING",
+                StageStatus::Refused => "REFUSED",
             };
             eprintln!("  {:<32} {status}", s.name);
         }

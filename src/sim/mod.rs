@@ -3,6 +3,7 @@
 //! - [`scene`]: scene files, their checks, and the resolved scene (effects, time step);
 //! - [`packing`]: the initial random packing in the drop's shape;
 //! - [`particles`]: structure-of-arrays particle data;
+//! - [`preset`]: the named accuracy presets (`numerics.preset`);
 //! - [`neighbours`]: cell list and Verlet list;
 //! - [`effects`]: one file per force law, and the time-step rule;
 //! - [`integrate`]: velocity Verlet with implicit lubrication;
@@ -20,6 +21,7 @@ pub mod neighbours;
 pub mod observe;
 pub mod packing;
 pub mod particles;
+pub mod preset;
 pub mod render;
 pub mod run;
 pub mod scene;

@@ -16,6 +16,8 @@
 //! speed_m_s = 1.0
 //! [run]
 //! duration_t0 = 60               # in t0 = r_p / U0, or duration_s
+//! [numerics]                     # optional: every field has a default
+//! preset = "default"             # fast | default | precise (measured error and cost: sim::preset)
 //! ```
 //! Every table and field is listed in the structs below with its meaning, unit and default.
 
@@ -24,6 +26,7 @@ use crate::error::Result;
 use crate::materials::{Materials, Origin};
 use crate::physics::{self, ImpactNumbers};
 use crate::sim::effects::{self, Effect};
+use crate::sim::preset::Preset;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -56,9 +59,9 @@ pub struct SceneFile {
     /// Capillary bridges and surface detection (used by the capillary effect, issue 6).
     #[serde(default)]
     pub capillary: CapillarySpec,
-    /// Numerical settings.
+    /// Numerical settings: a preset and/or fields (see [`NumericsFile`]).
     #[serde(default)]
-    pub numerics: NumericsSpec,
+    pub numerics: NumericsFile,
     /// Duration, outputs and seed.
     #[serde(default)]
     pub run: RunSpec,
@@ -288,10 +291,64 @@ impl Default for CapillarySpec {
     }
 }
 
-/// Numerical settings, with the reasons for their defaults.
+/// The `[numerics]` table as written: an optional accuracy preset (`sim::preset`, whose docs give
+/// each preset's measured error and cost) and any field of [`NumericsSpec`]. The preset's values
+/// are laid over the defaults, and fields given here (or with `--set`) over the preset.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NumericsFile {
+    /// `"fast"`, `"default"` (when absent) or `"precise"`.
+    pub preset: Option<Preset>,
+    /// See [`NumericsSpec::steps_per_contact`].
+    pub steps_per_contact: Option<f64>,
+    /// See [`NumericsSpec::closing_speed_over_impact_speed`].
+    pub closing_speed_over_impact_speed: Option<f64>,
+    /// See [`NumericsSpec::neighbour_skin_over_radius`].
+    pub neighbour_skin_over_radius: Option<f64>,
+    /// See [`NumericsSpec::lubrication_cutoff_over_radius`].
+    pub lubrication_cutoff_over_radius: Option<f64>,
+    /// See [`NumericsSpec::solver_tolerance`].
+    pub solver_tolerance: Option<f64>,
+    /// See [`NumericsSpec::solver_max_iterations`].
+    pub solver_max_iterations: Option<usize>,
+    /// See [`NumericsSpec::packing_overlap_tolerance_over_radius`].
+    pub packing_overlap_tolerance_over_radius: Option<f64>,
+}
+
+impl NumericsFile {
+    /// The settings: defaults, then the preset's values, then the fields given.
+    pub fn resolve(&self) -> NumericsSpec {
+        let preset = self.preset.unwrap_or_default();
+        let p = preset.values();
+        let d = NumericsSpec::default();
+        NumericsSpec {
+            preset,
+            steps_per_contact: self.steps_per_contact.or(p.steps_per_contact).unwrap_or(d.steps_per_contact),
+            closing_speed_over_impact_speed: self
+                .closing_speed_over_impact_speed
+                .unwrap_or(d.closing_speed_over_impact_speed),
+            neighbour_skin_over_radius: self
+                .neighbour_skin_over_radius
+                .unwrap_or(d.neighbour_skin_over_radius),
+            lubrication_cutoff_over_radius: self
+                .lubrication_cutoff_over_radius
+                .unwrap_or(d.lubrication_cutoff_over_radius),
+            solver_tolerance: self.solver_tolerance.or(p.solver_tolerance).unwrap_or(d.solver_tolerance),
+            solver_max_iterations: self.solver_max_iterations.unwrap_or(d.solver_max_iterations),
+            packing_overlap_tolerance_over_radius: self
+                .packing_overlap_tolerance_over_radius
+                .unwrap_or(d.packing_overlap_tolerance_over_radius),
+        }
+    }
+}
+
+/// Numerical settings as resolved, with the reasons for their defaults.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NumericsSpec {
+    /// The accuracy preset these settings started from (`default` when none was named).
+    #[serde(default)]
+    pub preset: Preset,
     /// Time steps per Hertz contact (physics::DEFAULT_STEPS_PER_CONTACT = 40 keeps a collision's
     /// energy to about 1e-4 with velocity Verlet).
     #[serde(default = "default_steps_per_contact")]
@@ -345,6 +402,7 @@ fn default_pack_tolerance() -> f64 {
 impl Default for NumericsSpec {
     fn default() -> Self {
         NumericsSpec {
+            preset: Preset::Default,
             steps_per_contact: default_steps_per_contact(),
             closing_speed_over_impact_speed: default_closing(),
             neighbour_skin_over_radius: default_skin(),
@@ -716,7 +774,8 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
         return Err(c.fail("capillary.surface_interval_steps", "expected at least 1"));
     }
 
-    let n = &s.numerics;
+    let numerics = s.numerics.resolve();
+    let n = &numerics;
     c.within("numerics.steps_per_contact", n.steps_per_contact, 5.0, 1e6)?;
     c.within("numerics.closing_speed_over_impact_speed", n.closing_speed_over_impact_speed, 1.0, 100.0)?;
     c.strictly_within("numerics.neighbour_skin_over_radius", n.neighbour_skin_over_radius, 0.0, 10.0)?;
@@ -772,7 +831,7 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
         gravity_m_s2: s.gravity_m_s2,
         dry_limit: s.dry_limit.clone(),
         capillary: s.capillary.clone(),
-        numerics: s.numerics.clone(),
+        numerics,
         effects,
         numbers,
         t0_s,
@@ -949,6 +1008,16 @@ impl ResolvedScene {
                 e.reason
             );
         }
+        let nm = &self.numerics;
+        let _ = writeln!(
+            o,
+            "  numerics   preset {}: {} steps per contact, solver tolerance {:e}, skin {} r_p, lubrication cut-off {} r_p",
+            nm.preset.name(),
+            nm.steps_per_contact,
+            nm.solver_tolerance,
+            nm.neighbour_skin_over_radius,
+            nm.lubrication_cutoff_over_radius
+        );
         let _ = writeln!(o, "  time step  dt = {:.4e} s, limited by {}", self.dt_s, self.limiting_effect);
         for lim in &self.dt_limits {
             let _ = writeln!(o, "    {:<16} {:.4e} s  {}", lim.effect, lim.dt_s, lim.note);

@@ -12,9 +12,11 @@
 //! 3. **onsets** from the outcomes ([`crate::fit::onset`]);
 //! 4. **simulation** of a few small impacts with the particle simulator (a dry 3D splash, a wet
 //!    3D spread, the 2D drop over St at two wall drags β) and a small **sweep** of the wet drop
-//!    over impact speed through the sweep mechanism ([`crate::study::demo_sim`]); the **render**
-//!    and the **calibration** are listed as missing: they need capillary bridges, which merged
-//!    after the demo's simulation stage was written, and the demo does not drive them yet;
+//!    over impact speed through the sweep mechanism ([`crate::study::demo_sim`]); the splash,
+//!    the spread and the 2D drop meant to bounce are **rendered** as high-speed videos and the
+//!    films analysed beside the simulation's figures ([`crate::study::demo_film`]); a short
+//!    **calibration** of α runs on the simulator ([`crate::study::demo_calibration`]), and when
+//!    it refuses (its α range does not bracket the target) the page says so and why;
 //! 5. **compare**: the report ([`crate::report`]).
 //!
 //! Everything is seeded, so the output is the same bits on every run, apart from
@@ -28,6 +30,7 @@ use crate::fsutil::{write_atomic, write_json_atomic};
 use crate::materials::{Materials, Origin};
 use crate::report::{self, svg::esc, Request};
 use crate::study::demo_sim::{self, SimResult, SweepResult};
+use crate::study::{demo_calibration, demo_film};
 use crate::video::synth::{BallisticDrop, Ejection, ImpactOutcome, SynthCamera};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -58,6 +61,8 @@ pub const SHOWN_RUNS: [&str; 3] = ["dry-3d-splash", "wet-3d-spread", "bounce-2d-
 pub enum StageStatus {
     Done,
     Missing,
+    /// It ran and declined to give a result, for the reason its detail states.
+    Refused,
 }
 
 /// One stage of the demo and what it did (or why it did not run).
@@ -188,7 +193,7 @@ fn recordings(materials: &Materials) -> Result<Vec<Recording>> {
 }
 
 /// Per frame of a side-view analysis: `frames.csv` as the report reads it (time_s, height_m).
-fn frames_csv(a: &Analysis) -> String {
+pub(crate) fn frames_csv(a: &Analysis) -> String {
     let mut s = String::from("frame,time_s,height_m,com_x_px,com_y_px,area_px\n");
     for r in &a.frames {
         let Some(d) = r.drop.as_ref() else { continue };
@@ -359,7 +364,7 @@ pub fn run_demo(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<DemoOutcom
     progress("simulating small impacts");
     let t0 = Instant::now();
     let sim_dir = inputs.join("sim");
-    let sims = demo_sim::run_cases(&sim_dir)?;
+    let (sims, films) = demo_sim::run_cases(&sim_dir, &inputs.join("render"))?;
     for r in &sims {
         timings.push((format!("  run {}", r.case.name), r.summary.wall_time_s));
     }
@@ -373,22 +378,28 @@ pub fn run_demo(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<DemoOutcom
     timings.push(("sweep".to_string(), swept.wall_time_s));
     stages.push(Stage { name: "sweep", status: StageStatus::Done, detail: sweep_detail(&swept) });
 
-    for (name, what) in [
-        (
-            "render",
-            "the simulated impacts rendered as high-speed videos through the synthetic camera and analysed: not \
-             run. The simulator's films (<code>RunOptions.render</code>) merged into this build after this \
-             stage of the demo was written; the demo does not drive them yet.",
+    let analysed = films.iter().filter(|f| f.analysis.is_ok()).count();
+    stages.push(Stage {
+        name: "render",
+        status: StageStatus::Done,
+        detail: format!(
+            "the simulated {} filmed from the side through the synthetic camera (<code>RunOptions.render</code>,              as <code>simulate --render side</code>), written as 16-bit .cine videos, read back and analysed: {analysed}              of {} films analysed; the analysis beside the simulation's figures under <a href=\"#films\">Rendered              films, analysed</a>. Per film <code>inputs/render/RUN/summary.json</code> and <code>frames.csv</code>.",
+            films.iter().map(|f| format!("<code>{}</code>", esc(&f.name))).collect::<Vec<_>>().join(", "),
+            films.len()
         ),
-        (
-            "calibration",
-            "a short calibration of α with s_c = 0.3 r_p to the We_p = 14 onset: not run. It needs capillary \
-             bridges, which merged into this build (<code>splashlab::sim::effects::CAPILLARY_AVAILABLE</code>) \
-             after this stage of the demo was written; the demo does not drive it yet.",
-        ),
-    ] {
-        stages.push(Stage { name, status: StageStatus::Missing, detail: what.to_string() });
+    });
+    for f in &films {
+        timings.push((format!("  film {} (write, read, analyse)", f.name), f.wall_time_s));
     }
+
+    progress("running the calibration");
+    let calibration = demo_calibration::run(&inputs.join("calibration"))?;
+    timings.push(("calibration".to_string(), calibration.wall_time_s));
+    stages.push(Stage {
+        name: "calibration",
+        status: if calibration.refused { StageStatus::Refused } else { StageStatus::Done },
+        detail: demo_calibration::detail(&calibration),
+    });
 
     // 5. The report.
     progress("writing the report");
@@ -419,7 +430,12 @@ pub fn run_demo(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<DemoOutcom
     });
     let index = dir.join("index.html");
     let page = std::fs::read_to_string(&index).map_err(|e| crate::Error::read(&index, e))?;
-    let page = insert_stages(&page, &stages);
+    for f in &films {
+        let p = demo_film::height_plot(f);
+        write_atomic(&dir.join(format!("{}.svg", p.id)), p.to_svg().as_bytes())?;
+        write_atomic(&dir.join(format!("{}.csv", p.id)), p.to_csv().as_bytes())?;
+    }
+    let page = insert_stages(&page, &stages, &demo_film::section(&films));
     // No absolute path of the (staging) folder may remain on the page.
     let page = page.replace(&format!("{}/", dir.display()), "");
     write_atomic(&index, page.as_bytes())?;
@@ -434,7 +450,7 @@ pub fn run_demo(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<DemoOutcom
 }
 
 /// The stage list, placed right under the page's title.
-fn insert_stages(page: &str, stages: &[Stage]) -> String {
+fn insert_stages(page: &str, stages: &[Stage], after: &str) -> String {
     let mut s = String::from(
         "<div class=\"origin\" id=\"demo-stages\"><p><b>splashlab demo</b>: the pipeline end to end on data the \
          project makes itself. Stages:</p><ol>",
@@ -447,16 +463,19 @@ fn insert_stages(page: &str, stages: &[Stage]) -> String {
             match st.status {
                 StageStatus::Done => "done",
                 StageStatus::Missing => "missing",
+                StageStatus::Refused => "refused",
             },
             esc(st.name),
             match st.status {
                 StageStatus::Done => "done",
                 StageStatus::Missing => "<span class=\"warn\">missing</span>",
+                StageStatus::Refused => "<span class=\"warn\">refused</span>",
             },
             st.detail
         );
     }
     s.push_str("</ol></div>");
+    s.push_str(after);
     match page.find("</h1>") {
         Some(i) => format!("{}{}{}", &page[..i + 5], s, &page[i + 5..]),
         None => format!("{s}{page}"),

@@ -12,8 +12,9 @@ use crate::config::Override;
 use crate::error::{Error, Result};
 use crate::fsutil::{write_atomic, write_json_atomic};
 use crate::materials::Materials;
-use crate::sim::run::{simulate, write_timeseries, RunOptions, Summary};
+use crate::sim::run::{simulate, write_timeseries, Outcome, RenderOptions, RunOptions, Summary};
 use crate::sim::scene::{self, ResolvedScene};
+use crate::study::demo_film::{self, FilmResult};
 use crate::sweep::onset::WeberKnob;
 use crate::sweep::sim_runner::SimRunner;
 use crate::sweep::{self, CaseRunner, ImpactScales, RunSettings};
@@ -87,6 +88,7 @@ pub fn report_summary(summary: &Summary, scene: &ResolvedScene) -> Result<Value>
     for key in ["wall_time_s", "particle_steps_per_s", "timing", "threads"] {
         obj.remove(key);
     }
+    obj.insert("numerics_preset".into(), Value::from(scene.numerics.preset.name()));
     if let Some(p) = &scene.particle.name {
         obj.insert("particle".into(), Value::from(p.clone()));
     }
@@ -102,14 +104,20 @@ pub fn report_summary(summary: &Summary, scene: &ResolvedScene) -> Result<Value>
     Ok(v)
 }
 
-/// Run a resolved scene into `out_dir` (which exists): summary and timeseries, no snapshots.
-/// Returns the summary (with its wall time).
-fn run_into(scene: &ResolvedScene, out_dir: &Path, threads: Option<usize>) -> Result<Summary> {
-    let options = RunOptions { quiet: true, threads, ..Default::default() };
+/// Run a resolved scene into `out_dir` (which exists): summary and timeseries, no snapshots,
+/// filmed when `render` says how (filming records positions only: the run is the same bits).
+/// Returns the outcome (its summary with the wall time).
+fn run_into(
+    scene: &ResolvedScene,
+    out_dir: &Path,
+    threads: Option<usize>,
+    render: Option<RenderOptions>,
+) -> Result<Outcome> {
+    let options = RunOptions { quiet: true, threads, render, ..Default::default() };
     let outcome = simulate(scene, &options)?;
     write_timeseries(&out_dir.join("timeseries.csv"), &outcome.timeseries)?;
     write_json_atomic(&out_dir.join("summary.json"), &report_summary(&outcome.summary, scene)?)?;
-    Ok(outcome.summary)
+    Ok(outcome)
 }
 
 fn parse_overrides(texts: &[String]) -> Result<Vec<Override>> {
@@ -124,8 +132,13 @@ pub struct SimResult {
     pub summary: Summary,
 }
 
-/// Write the shipped scenes into `dir/scenes/` and run every case of [`cases`] into `dir/NAME/`.
-pub fn run_cases(dir: &Path) -> Result<Vec<SimResult>> {
+/// The runs the demo films (a splash, a spread and the drop meant to bounce).
+pub const FILMED: [&str; 3] = ["dry-3d-splash", "wet-3d-spread", "bounce-2d-st0.25-beta1"];
+
+/// Write the shipped scenes into `dir/scenes/` and run every case of [`cases`] into `dir/NAME/`;
+/// the runs of [`FILMED`] are also filmed and their films analysed into `film_dir/NAME/`
+/// ([`demo_film::film_and_analyse`]).
+pub fn run_cases(dir: &Path, film_dir: &Path) -> Result<(Vec<SimResult>, Vec<FilmResult>)> {
     let scenes = dir.join("scenes");
     std::fs::create_dir_all(&scenes).map_err(|e| Error::write(&scenes, e))?;
     for (name, text) in SCENES {
@@ -133,20 +146,32 @@ pub fn run_cases(dir: &Path) -> Result<Vec<SimResult>> {
     }
     let materials = Materials::builtin();
     let mut out = vec![];
+    let mut films = vec![];
     for case in cases() {
         let path = scenes.join(format!("{}.toml", case.scene));
         let scene = scene::load_scene(&path, &parse_overrides(&case.overrides)?, &materials)?;
         let run_dir = dir.join(&case.name);
         std::fs::create_dir_all(&run_dir).map_err(|e| Error::write(&run_dir, e))?;
-        let summary = run_into(&scene, &run_dir, None)?;
-        out.push(SimResult { case, dir: run_dir, summary });
+        let render = FILMED.contains(&case.name.as_str()).then(|| demo_film::render_options(&scene));
+        let outcome = run_into(&scene, &run_dir, None, render)?;
+        if let Some(film) = &outcome.film {
+            films.push(demo_film::film_and_analyse(
+                &case.name,
+                &scene,
+                film,
+                &outcome.summary,
+                &outcome.timeseries,
+                &film_dir.join(&case.name),
+            )?);
+        }
+        out.push(SimResult { case, dir: run_dir, summary: outcome.summary });
     }
-    Ok(out)
+    Ok((out, films))
 }
 
 /// The simulator as a sweep's case runner, writing the demo's summary (no wall times, labels
 /// for the report) and no snapshots. Everything else is [`SimRunner`]'s.
-struct DemoSimRunner;
+pub struct DemoSimRunner;
 
 impl CaseRunner for DemoSimRunner {
     fn validate(&self, scene_path: &Path, overrides: &[Override]) -> Result<()> {
@@ -155,7 +180,7 @@ impl CaseRunner for DemoSimRunner {
 
     fn run(&self, scene_path: &Path, overrides: &[Override], out_dir: &Path) -> Result<()> {
         let scene = scene::load_scene(scene_path, overrides, &Materials::builtin())?;
-        run_into(&scene, out_dir, Some(1)).map(|_| ())
+        run_into(&scene, out_dir, Some(1), None).map(|_| ())
     }
 
     fn impact_scales(&self, scene_path: &Path, overrides: &[Override]) -> Result<ImpactScales> {

@@ -2,5 +2,7 @@
 //! ([`demo`]).
 
 pub mod demo;
+pub mod demo_calibration;
+pub mod demo_film;
 pub mod demo_sim;
 pub mod tradeoff;

@@ -11,6 +11,8 @@
 use crate::analysis::{analyze, Analysis, AnalysisSettings, CentroidMode, View};
 use crate::error::Result;
 use crate::report::svg::{self, Axis, Marker, Plot, Point, Scale, Series};
+use crate::sim::preset::Preset;
+use crate::sim::scene::{EffectsChoice, ResolvedScene, SceneFile};
 use crate::video::synth::{BallisticDrop, ImpactOutcome, SynthCamera, TruthRow};
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -20,6 +22,8 @@ use std::time::Instant;
 pub struct Rung {
     /// A short name (`area/bg5/fit`).
     pub setting: String,
+    /// Which part of the ladder it belongs to (one plot series per group).
+    pub group: String,
     /// The settings as `name=value` pairs, for the table.
     pub values: Vec<(String, String)>,
     /// Wall time per run (s), mean over the runs of the rung.
@@ -93,8 +97,18 @@ impl Ladder {
             Axis::new(&format!("error: {}", self.front_error), &self.front_error, Scale::Log),
         );
         let pt = |r: &Rung| Point::xy(r.wall_time_s, self.error_of(r).max(1e-12)).labelled(r.setting.clone());
-        let all: Vec<Point> = self.rungs.iter().map(pt).collect();
-        p.series.push(Series::new("settings", "measured cost", svg::PALETTE[0]).points(all));
+        let mut groups: Vec<&str> = vec![];
+        for r in &self.rungs {
+            if !groups.contains(&r.group.as_str()) {
+                groups.push(&r.group);
+            }
+        }
+        let markers = [Marker::Circle, Marker::Triangle, Marker::Cross, Marker::TriangleDown];
+        for (k, g) in groups.iter().enumerate() {
+            let pts: Vec<Point> = self.rungs.iter().filter(|r| r.group == *g).map(pt).collect();
+            let colour = if k == 0 { svg::PALETTE[0] } else { svg::PALETTE[(6 + k) % svg::PALETTE.len()] };
+            p.series.push(Series::new(*g, "measured cost", colour).marker(markers[k % 4]).points(pts));
+        }
         let mut front: Vec<&Rung> = self.rungs.iter().filter(|r| r.pareto).collect();
         front.sort_by(|a, b| a.wall_time_s.total_cmp(&b.wall_time_s));
         p.series.push(
@@ -248,6 +262,7 @@ pub fn analysis_ladder(seeds: &[u64], background_frames: &[usize]) -> Result<Lad
                 };
                 rungs.push(Rung {
                     setting: format!("{c}/bg{bg}/{}", method.name()),
+                    group: "settings".into(),
                     values: vec![
                         ("centroid".into(), c.into()),
                         ("background_frames".into(), bg.to_string()),
@@ -278,11 +293,11 @@ pub fn analysis_ladder(seeds: &[u64], background_frames: &[usize]) -> Result<Lad
     Ok(ladder)
 }
 
-/// The simulator's numerics ladder: one setting changed at a time from the scene's own, each as
-/// `--set` overrides (name, overrides).
+/// The simulator's numerics ladder: one setting changed at a time from the scene's own, and the
+/// presets other than `default`, each as `--set` overrides (name, overrides).
 pub fn sim_ladder_settings() -> Vec<(String, Vec<String>)> {
     let n = |k: &str, v: &str| (format!("{k}={v}"), vec![format!("numerics.{k}={v}")]);
-    vec![
+    let mut out = vec![
         ("default".to_string(), vec![]),
         n("steps_per_contact", "10"),
         n("steps_per_contact", "20"),
@@ -293,7 +308,11 @@ pub fn sim_ladder_settings() -> Vec<(String, Vec<String>)> {
         n("lubrication_cutoff_over_radius", "1.0"),
         n("solver_tolerance", "1e-4"),
         n("solver_tolerance", "1e-6"),
-    ]
+    ];
+    for p in Preset::ALL.into_iter().filter(|&p| p != Preset::Default) {
+        out.push(n("preset", p.name()));
+    }
+    out
 }
 
 /// The fine reference of the simulator ladder: 160 steps per contact and a 1e-12 solver
@@ -302,18 +321,33 @@ pub fn sim_ladder_settings() -> Vec<(String, Vec<String>)> {
 /// the default leaves out).
 pub const SIM_REFERENCE: [&str; 2] = ["numerics.steps_per_contact=160", "numerics.solver_tolerance=1e-12"];
 
-/// The named accuracy presets, as the rungs of [`sim_ladder_settings`] they are: `fast` the
-/// loosest solver tolerance, `default` the scene defaults, `precise` twice the steps per
-/// contact. Their measured cost and error: `reports/tradeoff/README.md`.
+/// Surface re-flagging of the fine reference with capillary bridges on, in steps: at 160 steps
+/// per contact, 10 steps are 2.5 steps of the default time step (the default re-flags every 50).
+pub const SURFACE_REFERENCE_INTERVAL_STEPS: u64 = 10;
+
+/// The surface-detection intervals of the capillary rungs (steps; the scene default is 50).
+pub const SURFACE_INTERVALS_STEPS: [u64; 4] = [10, 50, 200, 1000];
+
+/// Particle-count factors of the resolution rungs: the same drop with r_p scaled so that it
+/// holds about this many times the particles.
+pub const PARTICLE_COUNT_FACTORS: [f64; 2] = [0.5, 2.0];
+
+/// The named accuracy presets and the rungs of [`sim_ladder_settings`] that run them
+/// (`sim::preset` documents the bundles). Their measured cost and error:
+/// `reports/tradeoff/README.md`.
 pub const PRESETS: [(&str, &str); 3] =
-    [("fast", "solver_tolerance=1e-4"), ("default", "default"), ("precise", "steps_per_contact=80")];
+    [("fast", "preset=fast"), ("default", "default"), ("precise", "preset=precise")];
 
 /// Column names of the simulator ladder's errors.
 pub const SIM_ERRORS: [&str; 4] =
     ["com_rms_m", "restored_energy_err_abs", "ejected_count_err", "energy_balance_err_ratio"];
 
+/// Groups of the simulator ladder (the plot's series).
+pub const SIM_GROUPS: [&str; 4] =
+    ["numerics", "particle count (same drop size)", "surface interval (capillary on)", "reference"];
+
 /// RMS difference of the centre-of-mass height of `rows` from the reference's, the reference
-/// interpolated linearly in time (m).
+/// interpolated linearly in time (m), over the times both cover.
 fn com_rms_m(rows: &[crate::sim::observe::Row], reference: &[crate::sim::observe::Row]) -> f64 {
     let (mut sq, mut n) = (0.0, 0usize);
     for r in rows {
@@ -334,8 +368,67 @@ fn com_rms_m(rows: &[crate::sim::observe::Row], reference: &[crate::sim::observe
     }
 }
 
-/// Run the simulator ladder on a scene file with the user's `overrides` under every setting.
-/// `progress(name)` is called before each run. The front is taken on the centre-of-mass RMS.
+/// The overrides that give the same drop with about `factor` times the particles: r_p (and its
+/// spread) scaled by factor^(−1/d), and the duration and output interval, which a scene gives in
+/// t₀ = r_p/U₀, rescaled so that the run covers the same seconds. A drop given by
+/// `particle_count` gets the count scaled instead of keeping its diameter.
+fn particle_count_overrides(base: &ResolvedScene, file: &SceneFile, factor: f64) -> Vec<String> {
+    let d = base.dimensions as f64;
+    let k = factor.powf(1.0 / d);
+    let r = base.particle.radius_m / k;
+    let t0 = r / base.drop.speed_m_s;
+    let mut o = vec![
+        format!("particle.radius_m={r:e}"),
+        format!("particle.radius_spread_m={:e}", base.particle.radius_spread_m / k),
+        format!("run.output_interval_t0={:e}", base.output_interval_s / t0),
+    ];
+    if file.run.duration_s.is_none() {
+        o.push(format!("run.duration_t0={:e}", base.duration_s / t0));
+    }
+    if let Some(n) = base.drop.particle_count {
+        o.push(format!("drop.particle_count={}", ((n as f64) * factor).round().max(2.0) as usize));
+    }
+    o
+}
+
+/// The override that turns capillary bridges on, or why the scene cannot have them (σ = 0, or
+/// `effects = "auto"` already decided). `None` and no reason: they are on already.
+fn capillary_on(base: &ResolvedScene, file: &SceneFile) -> std::result::Result<Option<String>, String> {
+    use crate::sim::effects::Effect;
+    if base.has(Effect::Capillary) {
+        return Ok(None);
+    }
+    if base.liquid.surface_tension_n_m <= 0.0 {
+        return Err("the scene has no surface tension".into());
+    }
+    match &file.effects {
+        EffectsChoice::List(list) => {
+            let mut names: Vec<String> = list.iter().map(|e| format!("\"{e}\"")).collect();
+            names.push("\"capillary\"".into());
+            Ok(Some(format!("effects=[{}]", names.join(","))))
+        }
+        EffectsChoice::Word(_) => Err("effects = \"auto\" leaves capillary bridges off".into()),
+    }
+}
+
+/// One finished run's errors against a reference run.
+fn errors_against(out: &crate::sim::Outcome, reference: &crate::sim::Outcome) -> Vec<(String, f64)> {
+    let (s, r) = (&out.summary, &reference.summary);
+    vec![
+        (SIM_ERRORS[0].into(), com_rms_m(&out.timeseries, &reference.timeseries)),
+        (SIM_ERRORS[1].into(), (s.restored_energy_ratio - r.restored_energy_ratio).abs()),
+        (SIM_ERRORS[2].into(), (s.ejected_count as f64 - r.ejected_count as f64).abs()),
+        (SIM_ERRORS[3].into(), s.energy.max_balance_error_ratio),
+    ]
+}
+
+/// Run the simulator ladder on a scene file with the user's `overrides` under every setting:
+/// the numerics rungs and presets of [`sim_ladder_settings`] and the particle-count rungs of
+/// [`PARTICLE_COUNT_FACTORS`] against the fine reference [`SIM_REFERENCE`]; and, with capillary
+/// bridges on (turned on when the scene lists its effects and has σ > 0), the surface-detection
+/// intervals of [`SURFACE_INTERVALS_STEPS`] against a fine reference with bridges. `progress(name)`
+/// is called before each run. The front is taken on the centre-of-mass RMS over every rung but the
+/// references.
 pub fn sim_ladder(
     scene_path: &std::path::Path,
     overrides: &[String],
@@ -344,72 +437,110 @@ pub fn sim_ladder(
     use crate::config::Override;
     use crate::sim::{load_scene, simulate, RunOptions};
     let materials = crate::materials::Materials::builtin();
+    let parse = |extra: &[String]| -> Result<Vec<Override>> {
+        overrides.iter().chain(extra).map(|e| Override::parse(e)).collect()
+    };
     let run = |extra: &[String]| -> Result<crate::sim::Outcome> {
-        let mut o = vec![];
-        for e in overrides.iter().chain(extra) {
-            o.push(Override::parse(e)?);
-        }
-        let scene = load_scene(scene_path, &o, &materials)?;
+        let scene = load_scene(scene_path, &parse(extra)?, &materials)?;
         simulate(&scene, &RunOptions { quiet: true, ..RunOptions::default() })
     };
+    let base = load_scene(scene_path, &parse(&[])?, &materials)?;
+    let file: SceneFile = crate::config::load(scene_path, &parse(&[])?)?;
+    let rung =
+        |group: usize, name: &str, extra: &[String], reference: &str, out: &crate::sim::Outcome, errors| {
+            Rung {
+                setting: name.to_string(),
+                group: SIM_GROUPS[group].into(),
+                values: vec![
+                    ("overrides".into(), extra.join(" ")),
+                    ("reference".into(), reference.into()),
+                    ("particles".into(), out.summary.particles.to_string()),
+                ],
+                wall_time_s: out.summary.wall_time_s,
+                errors,
+                pareto: false,
+            }
+        };
+    let zero_errors = |out: &crate::sim::Outcome| -> Vec<(String, f64)> {
+        let mut e: Vec<(String, f64)> = SIM_ERRORS[..3].iter().map(|k| (k.to_string(), 0.0)).collect();
+        e.push((SIM_ERRORS[3].into(), out.summary.energy.max_balance_error_ratio));
+        e
+    };
+
     progress("reference");
-    let reference = run(&SIM_REFERENCE.map(String::from))?;
+    let fine: Vec<String> = SIM_REFERENCE.map(String::from).to_vec();
+    let reference = run(&fine)?;
     let mut rungs = vec![];
     for (name, extra) in sim_ladder_settings() {
         progress(&name);
         let out = run(&extra)?;
-        let s = &out.summary;
-        rungs.push(Rung {
-            setting: name.clone(),
-            values: vec![("overrides".into(), extra.join(" "))],
-            wall_time_s: s.wall_time_s,
-            errors: vec![
-                (SIM_ERRORS[0].into(), com_rms_m(&out.timeseries, &reference.timeseries)),
-                (
-                    SIM_ERRORS[1].into(),
-                    (s.restored_energy_ratio - reference.summary.restored_energy_ratio).abs(),
-                ),
-                (
-                    SIM_ERRORS[2].into(),
-                    (s.ejected_count as f64 - reference.summary.ejected_count as f64).abs(),
-                ),
-                (SIM_ERRORS[3].into(), s.energy.max_balance_error_ratio),
-            ],
-            pareto: false,
-        });
+        rungs.push(rung(0, &name, &extra, "reference", &out, errors_against(&out, &reference)));
     }
-    rungs.push(Rung {
-        setting: "reference".into(),
-        values: vec![("overrides".into(), SIM_REFERENCE.join(" "))],
-        wall_time_s: reference.summary.wall_time_s,
-        errors: vec![
-            (SIM_ERRORS[0].into(), 0.0),
-            (SIM_ERRORS[1].into(), 0.0),
-            (SIM_ERRORS[2].into(), 0.0),
-            (SIM_ERRORS[3].into(), reference.summary.energy.max_balance_error_ratio),
-        ],
-        pareto: false,
-    });
+    for &factor in &PARTICLE_COUNT_FACTORS {
+        let name = format!("particles_x{factor}");
+        progress(&name);
+        let extra = particle_count_overrides(&base, &file, factor);
+        let out = run(&extra)?;
+        rungs.push(rung(1, &name, &extra, "reference", &out, errors_against(&out, &reference)));
+    }
+    let mut refs = vec![rung(3, "reference", &fine, "reference", &reference, zero_errors(&reference))];
+    let capillary_note = match capillary_on(&base, &file) {
+        Err(why) => format!("; no surface-interval rungs: {why}"),
+        Ok(switch) => {
+            let on: Vec<String> = switch.into_iter().collect();
+            let interval = |n: u64| format!("capillary.surface_interval_steps={n}");
+            let mut extra = on.clone();
+            extra.extend(fine.iter().cloned());
+            extra.push(interval(SURFACE_REFERENCE_INTERVAL_STEPS));
+            progress("capillary reference");
+            let cap_ref = run(&extra)?;
+            for &n in &SURFACE_INTERVALS_STEPS {
+                let name = format!("surface_interval_steps={n}");
+                progress(&name);
+                let mut e = on.clone();
+                e.push(interval(n));
+                let out = run(&e)?;
+                rungs.push(rung(2, &name, &e, "capillary reference", &out, errors_against(&out, &cap_ref)));
+            }
+            refs.push(rung(
+                3,
+                "capillary reference",
+                &extra,
+                "capillary reference",
+                &cap_ref,
+                zero_errors(&cap_ref),
+            ));
+            if on.is_empty() {
+                String::new()
+            } else {
+                format!("; capillary rungs with --set {}", on.join(" "))
+            }
+        }
+    };
     let mut ladder = Ladder {
         title: format!(
-            "simulator numerics on {} ({} particles){}",
+            "simulator numerics on {} ({} particles){}{}",
             scene_path.display(),
             reference.summary.particles,
             if overrides.is_empty() {
                 String::new()
             } else {
                 format!(", with --set {}", overrides.join(" --set "))
-            }
+            },
+            capillary_note
         ),
-        reference: format!("a fine run ({})", SIM_REFERENCE.join(", ")),
+        reference: format!(
+            "a fine run ({}; with capillary bridges also capillary.surface_interval_steps={})",
+            SIM_REFERENCE.join(", "),
+            SURFACE_REFERENCE_INTERVAL_STEPS
+        ),
         front_error: SIM_ERRORS[0].into(),
         rungs,
     };
-    // The reference is on the front by construction (zero error): keep it off the front so
+    // The references are on the front by construction (zero error): keep them off the front so
     // the front shows what the cheaper settings buy.
-    let reference_rung = ladder.rungs.pop();
     ladder.mark_front();
-    ladder.rungs.extend(reference_rung);
+    ladder.rungs.extend(refs);
     Ok(ladder)
 }
 
@@ -420,6 +551,7 @@ mod tests {
     fn rung(name: &str, t: f64, e: f64) -> Rung {
         Rung {
             setting: name.into(),
+            group: "settings".into(),
             values: vec![],
             wall_time_s: t,
             errors: vec![("err".into(), e)],

@@ -1,0 +1,91 @@
+//! Named accuracy presets of the simulator's numerics: `numerics.preset = "fast" | "default" |
+//! "precise"` in a scene file (or `--set numerics.preset=fast`).
+//!
+//! A preset is a bundle of `[numerics]` values laid over the defaults; any numerics field the
+//! scene (or `--set`) gives explicitly wins over the preset. The resolved scene records the
+//! preset (`scene.json`: `numerics.preset`) and `splashlab simulate` writes it into
+//! `summary.json` as `numerics_preset`.
+//!
+//! The bundles were chosen from the measured front of `splashlab tradeoff` on `wet-3d` (a 2.5 mm,
+//! 437-particle drop, 40 t₀; `reports/tradeoff/README.md` has the table, the command and the
+//! machine). There, against a fine reference (160 steps per contact, solver tolerance 1e-12),
+//! release build, wall times on a loaded 2-core machine (ratios from one run):
+//!
+//! | preset | what it sets | wall time | COM RMS | energy balance error |
+//! |---|---|---|---|---|
+//! | `fast` | 20 steps per contact, solver tolerance 1e-4 | 1.6 s (0.48× default) | 3.0e-8 m (2.4× default) | 7.8e-3 |
+//! | `default` | the defaults (40 steps per contact, tolerance 1e-6) | 3.4 s | 1.2e-8 m | 3.9e-3 |
+//! | `precise` | 80 steps per contact | 6.0 s (1.8× default) | 5.5e-9 m (0.44× default) | 1.9e-3 |
+//!
+//! The time step sets the energy balance (its error goes as 1/steps per contact) and most of the
+//! trajectory error. Loosening the solver tolerance from 1e-6 to 1e-4 alone costs 7× in
+//! trajectory error (8.6e-8 m) for 12 % less time, so only `fast` does it; tightening it below
+//! 1e-6 bought nothing measurable on top of 80 steps per contact, so `precise` leaves it. No
+//! preset changes the lubrication cut-off: it moves the trajectory 4,000× more than any
+//! numerical setting (5e-5 m), so it is a modelling choice, not an accuracy knob.
+
+use serde::{Deserialize, Serialize};
+
+/// A named bundle of numerics settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// About half the cost of `default`, about twice its trajectory error.
+    Fast,
+    /// The documented defaults of every numerics field.
+    #[default]
+    Default,
+    /// About twice the cost of `default`, under half its trajectory error.
+    Precise,
+}
+
+/// The numerics a preset changes from the defaults (`None`: the default stays).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PresetValues {
+    /// `numerics.steps_per_contact`.
+    pub steps_per_contact: Option<f64>,
+    /// `numerics.solver_tolerance`.
+    pub solver_tolerance: Option<f64>,
+}
+
+impl Preset {
+    /// Every preset, cheapest first.
+    pub const ALL: [Preset; 3] = [Preset::Fast, Preset::Default, Preset::Precise];
+
+    /// The name as written in a scene.
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Fast => "fast",
+            Preset::Default => "default",
+            Preset::Precise => "precise",
+        }
+    }
+
+    /// What the preset sets.
+    pub fn values(self) -> PresetValues {
+        match self {
+            Preset::Fast => PresetValues { steps_per_contact: Some(20.0), solver_tolerance: Some(1e-4) },
+            Preset::Default => PresetValues::default(),
+            Preset::Precise => PresetValues { steps_per_contact: Some(80.0), solver_tolerance: None },
+        }
+    }
+}
+
+/// Add `numerics_preset` to a run folder's `summary.json`, taken from the `numerics.preset` of
+/// the folder's `scene.json` (both written by `sim::run_scene_file`). The summary type lives in
+/// `sim::run`; until it carries the preset itself, the commands that write run folders call this.
+pub fn record_in_summary(run_dir: &std::path::Path) -> crate::Result<()> {
+    use crate::Error;
+    let read = |name: &str| -> crate::Result<serde_json::Value> {
+        let p = run_dir.join(name);
+        let text = std::fs::read_to_string(&p).map_err(|e| Error::read(&p, e))?;
+        serde_json::from_str(&text).map_err(|e| Error::input(&p, "document", e.to_string()))
+    };
+    let scene = read("scene.json")?;
+    let preset = scene.pointer("/numerics/preset").cloned().unwrap_or_else(|| "default".into());
+    let mut summary = read("summary.json")?;
+    if let Some(obj) = summary.as_object_mut() {
+        obj.insert("numerics_preset".into(), preset);
+    }
+    crate::fsutil::write_json_atomic(&run_dir.join("summary.json"), &summary)
+}

@@ -67,7 +67,7 @@ fn committed_demo_report_is_what_the_demo_writes() {
     // The splash, the spread and the bounce were filmed as .cine videos that the analysis read
     // back: the videos exist (not committed), and their analysis is on the page beside the
     // simulation's figures, one row and one centre-of-mass plot per film.
-    for run in ["dry-3d-splash", "wet-3d-spread", "bounce-2d-st0.25-beta1"] {
+    for run in splashlab::study::demo_sim::FILMED {
         let film = out.join("inputs/render").join(run).join("render.cine");
         let video = splashlab::video::open(&film).unwrap_or_else(|e| panic!("{run}: {e}"));
         assert!(video.info().frame_count > 50, "{run}: {} frames", video.info().frame_count);
@@ -93,7 +93,8 @@ fn committed_demo_report_is_what_the_demo_writes() {
     for beta in ["β = 1\"", "β = 0.1\""] {
         assert!(restored.lines().filter(|l| l.contains(beta)).count() >= 3, "{beta}: {restored}");
     }
-    for run in ["dry-3d-splash", "wet-3d-spread", "bounce-2d-st0_25-beta1"] {
+    for run in splashlab::study::demo::SHOWN_RUNS {
+        let run = run.replace('.', "_");
         assert!(got.contains_key(&format!("energy_{run}.svg")), "energy budget of {run}");
     }
     let sweep_cases =

@@ -5,8 +5,11 @@
 use serde::{Deserialize, Serialize};
 
 /// The restored-energy ratio above which a drop that did not splash counts as bounced:
-/// (largest upward centre-of-mass speed / U₀)² ≥ 0.01, i.e. an upward speed of 10 % of U₀.
-pub const BOUNCE_RATIO: f64 = 0.01;
+/// (largest upward centre-of-mass speed / U₀)² ≥ 1e-3, an upward speed of 3 % of U₀. The paper
+/// counts "any upward motion after the impact"; drops that do not bounce here never move upward
+/// at all (their largest upward speed is ≤ 0: `data/scenes/bounce-2d.toml`), while the 2D
+/// bounces at low St restore 1e-3 to 5e-3.
+pub const BOUNCE_RATIO: f64 = 1e-3;
 
 /// One timeseries row (the CSV columns, units in the names).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

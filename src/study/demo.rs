@@ -53,7 +53,7 @@ pub const SEEDS_PER_SPEED: u64 = 3;
 pub const BOUNCES: [(f64, f64); 2] = [(0.5, 0.35), (1.0, 0.28)];
 
 /// The simulated runs whose h(t) and energy budget the page shows.
-pub const SHOWN_RUNS: [&str; 3] = ["dry-3d-splash", "wet-3d-spread", "bounce-2d-st0.25-beta1"];
+pub const SHOWN_RUNS: [&str; 3] = demo_sim::FILMED;
 
 /// Whether a stage ran.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -521,13 +521,22 @@ fn simulation_detail(sims: &[SimResult]) -> String {
             s,
             " <b>Finding: none of the {total_2d} simulated 2D drops bounces in this build</b> (St = {:?}, β = {:?}: \
              the centre of mass never moves upward, restored energy 0), unlike the paper's St = 0.25 bounce \
-             (its Fig. 10) and unlike the synthetic bounce data beside them; the simulated restored-energy \
-             curves lie at zero.",
+             (its Fig. 10); the simulated restored-energy curves lie at zero.",
             demo_sim::STOKES_2D,
             demo_sim::BETAS_2D
         );
     } else {
-        let _ = write!(s, " {bounces_2d} of the {total_2d} simulated 2D drops bounce.");
+        let bouncing: Vec<String> = sims
+            .iter()
+            .filter(|r| r.case.scene == "bounce-2d" && r.summary.bounced)
+            .map(|r| format!("{} (restored energy {:.1e})", r.case.name, r.summary.restored_energy_ratio))
+            .collect();
+        let _ = write!(
+            s,
+            " {bounces_2d} of the {total_2d} simulated 2D drops bounce: {}. The paper's trend (a bounce at low \
+             St, none at St = 2) holds, but at a Stokes number about ten times lower than its St = 0.25.",
+            bouncing.join(", ")
+        );
     }
     s
 }

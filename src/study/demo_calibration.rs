@@ -140,8 +140,8 @@ pub fn detail(c: &CalibrationOutcome) -> String {
             let _ = write!(
                 s,
                 "<b class=\"warn\">The calibration refused</b> (exit status 2 on the command line), so no α is \
-                 reported: <code>{}</code>. A known cause in this build: a floor of a few ejected particles in nearly \
-                 every run, which holds the simulated onset low at every α (<code>reports/calibration/README.md</code>).",
+                 reported: <code>{}</code>. The full calibration and what moves the onset: \
+                 <code>reports/calibration/README.md</code>.",
                 esc(&c.termination)
             );
         }

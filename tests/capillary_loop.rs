@@ -10,6 +10,11 @@
 //!   than the simulation's 3D rule (side view at 0.7 m/s 0 vs 24; bottom view at 2 m/s 27 vs 136). Asserted:
 //!   both see a splash in the bottom view, and the camera never counts more than the simulation.
 //!   Making the counts agree needs a projected variant of the rule (open, see the issue report).
+//! * a real bounce (the 2D drop at St = 0.02, which bounces in this model): both call it a
+//!   bounce; the camera's upward rise of the centre of mass above its lowest point is 24.7 µm
+//!   against the simulation's 26.5 µm (7 %), asserted within 20 %. Its E_p/E_k from that rise is
+//!   2.0e-3 against the simulation's (v_up/U₀)² of 2.4e-3: the drop never leaves the plate, so its
+//!   rise is less than v²/2g (asserted: the camera's value lies between 0.5 and 1.05 of it).
 
 use splashlab::analysis::{analyze, AnalysisSettings, View};
 use splashlab::config::Override;
@@ -156,4 +161,73 @@ fn simulate_writes_pictures_and_a_film_from_the_command_line() {
         .code(2)
         .stderr(predicates::str::contains("--snapshot-times"));
     assert!(!bad.exists());
+}
+
+/// The 2D drop of the paper's bouncing figure at St = 0.02 and β = 0.1, where this model's drop
+/// bounces; g raised to 40 m/s² so the rebound's apex comes within 20 t₀ (the analysis is told
+/// the same g).
+const BOUNCE_2D: &str = r#"
+dimensions = 2
+effects = "auto"
+gravity_m_s2 = 40.0
+[particle]
+name = "P2"
+[liquid]
+stokes = 0.02
+surface_tension_n_m = 0.0
+density_kg_m3 = 1000.0
+[drop]
+shape = "disc"
+diameter_m = 4.7e-3
+packing_fraction = 0.8
+speed_m_s = 1.0
+[wall]
+beta = 0.1
+[run]
+duration_t0 = 20
+snapshot_interval_t0 = 0
+seed = 1
+"#;
+
+#[test]
+fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, BOUNCE_2D).unwrap();
+    let out = dir.path().join("run");
+    let render =
+        RenderOptions { view: View::Side, fps: 20_000.0, um_per_px: 10.0, ..RenderOptions::default() };
+    let options =
+        RunOptions { quiet: true, threads: Some(1), render: Some(render.clone()), ..Default::default() };
+    let sim = run_scene_file(&path, &[], &out, &options).unwrap();
+    // The simulation's own rise of the centre of mass above its lowest point after impact.
+    let mut rows = csv::Reader::from_path(out.join("timeseries.csv")).unwrap();
+    let headers = rows.headers().unwrap().clone();
+    let col = headers.iter().position(|h| h == "com_z_m").unwrap();
+    let z: Vec<f64> = rows.records().map(|r| r.unwrap()[col].parse().unwrap()).collect();
+    let lowest = z.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)).unwrap().0;
+    let sim_rise = z[lowest..].iter().cloned().fold(f64::NEG_INFINITY, f64::max) - z[lowest];
+
+    let mut video = splashlab::video::open(&out.join(&render.file_name)).unwrap();
+    let settings = AnalysisSettings {
+        view: View::Side,
+        um_per_px: 10.0,
+        gravity_m_s2: 40.0,
+        ..AnalysisSettings::default()
+    };
+    let a = analyze(video.as_mut(), &settings).unwrap();
+    let s = a.summary();
+    let rise = s.upward_rise_m.expect("an upward rise");
+    let u = s.impact_speed_m_s.expect("an impact speed");
+    let camera_ratio = 40.0 * rise / (0.5 * u * u);
+    println!(
+        "simulation: restored {:.3e}, COM rise {sim_rise:.3e} m, bounced {}; camera: rise {rise:.3e} m, \
+         E_p/E_k {camera_ratio:.3e}, bounced {:?}, U {u}",
+        sim.restored_energy_ratio, sim.bounced, s.bounced
+    );
+    assert!(sim.bounced && s.bounced == Some(true), "both must see the bounce");
+    assert!((u - 1.0).abs() < 0.01, "U {u}");
+    assert!((rise - sim_rise).abs() < 0.2 * sim_rise, "rise {rise} vs {sim_rise}");
+    let r = camera_ratio / sim.restored_energy_ratio;
+    assert!((0.5..1.05).contains(&r), "E_p/E_k {camera_ratio} vs (v/U)^2 {}", sim.restored_energy_ratio);
 }

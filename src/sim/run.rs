@@ -520,7 +520,7 @@ fn start_film(scene: &ResolvedScene, particles: &Particles, r: &RenderOptions) -
     if !(r.um_per_px.is_finite() && r.um_per_px > 0.0) {
         return Err(Error::usage("--render-um-per-px", "expected a positive scale"));
     }
-    let vertical = if scene.dimensions == 2 { 1 } else { 2 };
+    let vertical = 2; // z, in 2D too (the x–z plane)
     let m_per_px = r.um_per_px * 1e-6;
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for (x, rad) in particles.position_m.iter().zip(&particles.radius_m) {

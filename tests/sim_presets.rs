@@ -67,7 +67,7 @@ fn each_preset_sets_its_bundle_and_the_time_step_follows() {
 #[test]
 fn explicit_fields_win_over_the_preset_in_the_file_and_with_set() {
     let s = with("preset = \"fast\"\nsteps_per_contact = 30", &[]);
-    assert_eq!((s.numerics.steps_per_contact, s.numerics.solver_tolerance), (30.0, 1e-4));
+    assert_eq!((s.numerics.steps_per_contact, s.numerics.solver_tolerance), (30.0, 1e-6));
     let s = with("preset = \"precise\"", &["numerics.solver_tolerance=1e-5"]);
     assert_eq!((s.numerics.steps_per_contact, s.numerics.solver_tolerance), (80.0, 1e-5));
     // The preset itself may come from --set, over the file's.

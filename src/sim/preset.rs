@@ -9,20 +9,20 @@
 //! The bundles were chosen from the measured front of `splashlab tradeoff` on `wet-3d` (a 2.5 mm,
 //! 437-particle drop, 40 t₀; `reports/tradeoff/README.md` has the table, the command and the
 //! machine). There, against a fine reference (160 steps per contact, solver tolerance 1e-12),
-//! release build, wall times on a loaded 2-core machine (ratios from one run):
+//! release build, one run (wall times: the median of the rungs with the default's settings):
 //!
 //! | preset | what it sets | wall time | COM RMS | energy balance error |
 //! |---|---|---|---|---|
-//! | `fast` | 20 steps per contact, solver tolerance 1e-4 | 1.6 s (0.48× default) | 3.0e-8 m (2.4× default) | 7.8e-3 |
-//! | `default` | the defaults (40 steps per contact, tolerance 1e-6) | 3.4 s | 1.2e-8 m | 3.9e-3 |
-//! | `precise` | 80 steps per contact | 6.0 s (1.8× default) | 5.5e-9 m (0.44× default) | 1.9e-3 |
+//! | `fast` | 20 steps per contact | 1.0 s (0.5× default) | 2.7e-8 m (1.6× default) | 9.7e-3 |
+//! | `default` | the defaults (40 steps per contact, tolerance 1e-6) | 2.0 s | 1.7e-8 m | 4.9e-3 |
+//! | `precise` | 80 steps per contact | 3.5 s (1.7× default) | 6.6e-9 m (0.39× default) | 2.4e-3 |
 //!
 //! The time step sets the energy balance (its error goes as 1/steps per contact) and most of the
-//! trajectory error. Loosening the solver tolerance from 1e-6 to 1e-4 alone costs 7× in
-//! trajectory error (8.6e-8 m) for 12 % less time, so only `fast` does it; tightening it below
-//! 1e-6 bought nothing measurable on top of 80 steps per contact, so `precise` leaves it. No
-//! preset changes the lubrication cut-off: it moves the trajectory 4,000× more than any
-//! numerical setting (5e-5 m), so it is a modelling choice, not an accuracy knob.
+//! trajectory error. Loosening the solver tolerance from 1e-6 to 1e-4 makes the trajectory 9×
+//! worse (1.5e-7 m) for no measurable saving, so no preset does it; tightening it below 1e-6
+//! bought nothing measurable on top of 80 steps per contact, so `precise` leaves it. No preset
+//! changes the lubrication cut-off: it moves the trajectory 4,000× more than any numerical
+//! setting (6e-5 m), so it is a modelling choice, not an accuracy knob.
 
 use serde::{Deserialize, Serialize};
 
@@ -64,7 +64,7 @@ impl Preset {
     /// What the preset sets.
     pub fn values(self) -> PresetValues {
         match self {
-            Preset::Fast => PresetValues { steps_per_contact: Some(20.0), solver_tolerance: Some(1e-4) },
+            Preset::Fast => PresetValues { steps_per_contact: Some(20.0), solver_tolerance: None },
             Preset::Default => PresetValues::default(),
             Preset::Precise => PresetValues { steps_per_contact: Some(80.0), solver_tolerance: None },
         }

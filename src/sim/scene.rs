@@ -313,10 +313,10 @@ impl Default for CapillarySpec {
 #[serde(deny_unknown_fields)]
 pub struct NumericsFile {
     /// `"fast"`, `"default"` (when absent) or `"precise"`. Measured on `wet-3d` (437 particles)
-    /// against a fine reference: `fast` (20 steps per contact, solver tolerance 1e-4) costs about
-    /// 0.5× the default for 2.4× its centre-of-mass error (3.0e-8 m) and twice its energy
-    /// balance error (7.8e-3); `precise` (80 steps per contact) about 1.8× for 0.44× (5.5e-9 m,
-    /// 1.9e-3). Table and command: `sim::preset`, `reports/tradeoff/README.md`.
+    /// against a fine reference: `fast` (20 steps per contact) costs about 0.5× the default for
+    /// 1.6× its centre-of-mass error (2.7e-8 m) and twice its energy balance error (9.7e-3);
+    /// `precise` (80 steps per contact) about 1.7× for 0.39× (6.6e-9 m, 2.4e-3). Table and
+    /// command: `sim::preset`, `reports/tradeoff/README.md`.
     pub preset: Option<Preset>,
     /// See [`NumericsSpec::steps_per_contact`].
     pub steps_per_contact: Option<f64>,

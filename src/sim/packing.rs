@@ -12,7 +12,7 @@
 //! `drop.packing = "loose"` stops there: below close packing such a drop has gaps everywhere and
 //! no contact network, so it cannot carry an impact elastically (measured on `bounce-2d` at
 //! St = 0.03, β = 0: restored energy 1e-4 loose against 6.4e-3 jammed). The default,
-//! `"jammed"`, then compacts it ([`compact`]): the drop is pressed toward its centre and relaxed
+//! `"jammed"`, then compacts it (`compact` below): the drop is pressed toward its centre and relaxed
 //! back until its particles just touch, the paper's "random close packing ... not elastically
 //! compressed". Measured: interior coordination within 1 % r_p of contact 5.8 in 3D (dry-3d,
 //! isostatic 6; loose 5.0) and 4.0 in 2D (bounce-2d, isostatic 4), 1,200 sweeps for 2,873

@@ -384,57 +384,38 @@ fn compact(
         }
         separate_once(pos, radii, None, two_d, 1.0);
     }
-    let (more, left) = relax_scaled(pos, radii, None, two_d, tol, 1.0, 20_000);
+    let (more, left) = relax_with(pos, radii, None, two_d, tol, 20_000, |_| 1.0);
     (STEADY_SWEEPS + DECAY_SWEEPS + more, left, region.smallest_scale_holding(pos))
 }
 
-/// Relax overlaps; returns the sweeps used and the largest overlap left (m).
+/// Relax overlaps inside the region, the radii growing from 70 % to full size over the first
+/// 150 sweeps; returns the sweeps used and the largest overlap left (m).
 fn relax(pos: &mut [Vector3<f64>], radii: &[f64], region: &Region, two_d: bool, tol: f64) -> (usize, f64) {
-    relax_from(pos, radii, region, two_d, tol, GROW_SWEEPS)
+    const GROW_SWEEPS: f64 = 150.0;
+    relax_with(pos, radii, Some(region), two_d, tol, 20_000, |sweep| {
+        (0.7 + 0.3 * sweep as f64 / GROW_SWEEPS).min(1.0)
+    })
 }
 
-/// Sweeps over which the radii grow from 70 % to full size at the start of a relaxation.
-const GROW_SWEEPS: usize = 150;
-
-fn relax_from(
-    pos: &mut [Vector3<f64>],
-    radii: &[f64],
-    region: &Region,
-    two_d: bool,
-    tol: f64,
-    grow_sweeps: usize,
-) -> (usize, f64) {
-    const MAX_SWEEPS: usize = 20_000;
-    if pos.len() < 2 {
-        return (0, 0.0);
-    }
-    let mut max_overlap = f64::INFINITY;
-    for sweep in 0..MAX_SWEEPS {
-        let scale =
-            if grow_sweeps == 0 { 1.0 } else { (0.7 + 0.3 * sweep as f64 / grow_sweeps as f64).min(1.0) };
-        let worst = separate_once(pos, radii, Some(region), two_d, scale);
-        max_overlap = worst;
-        if scale >= 1.0 && worst < tol {
-            return (sweep + 1, worst);
-        }
-    }
-    (MAX_SWEEPS, max_overlap)
-}
-
-/// Relax overlaps with the radii scaled by `scale`, for at most `max_sweeps`.
-fn relax_scaled(
+/// Jacobi sweeps with the radii scaled by `scale_at(sweep)` until, at full size, the largest
+/// overlap is below `tol`, for at most `max_sweeps`. Returns the sweeps used and that overlap (m).
+fn relax_with(
     pos: &mut [Vector3<f64>],
     radii: &[f64],
     region: Option<&Region>,
     two_d: bool,
     tol: f64,
-    scale: f64,
     max_sweeps: usize,
+    scale_at: impl Fn(usize) -> f64,
 ) -> (usize, f64) {
+    if pos.len() < 2 {
+        return (0, 0.0);
+    }
     let mut worst = f64::INFINITY;
     for sweep in 0..max_sweeps {
+        let scale = scale_at(sweep);
         worst = separate_once(pos, radii, region, two_d, scale);
-        if worst < tol {
+        if scale >= 1.0 && worst < tol {
             return (sweep + 1, worst);
         }
     }

@@ -11,12 +11,12 @@
 //!
 //! `drop.packing = "loose"` stops there: below close packing such a drop has gaps everywhere and
 //! no contact network, so it cannot carry an impact elastically (measured on `bounce-2d` at
-//! St = 0.03, β = 0: restored energy 1e-4 loose against 6.4e-3 jammed). The default,
+//! St = 0.03, β = 0: restored energy 1e-4 loose against 3.7e-3 jammed). The default,
 //! `"jammed"`, then compacts it (`compact` below): the drop is pressed toward its centre and relaxed
 //! back until its particles just touch, the paper's "random close packing ... not elastically
-//! compressed". Measured: interior coordination within 1 % r_p of contact 5.8 in 3D (dry-3d,
-//! isostatic 6; loose 5.0) and 4.0 in 2D (bounce-2d, isostatic 4), 1,200 sweeps for 2,873
-//! particles (4.7 s against 1.7 s loose, release build). The drop then fills its shape at the
+//! compressed". Measured: interior coordination within 1 % r_p of contact 5.7 in 3D (dry-3d,
+//! isostatic 6; loose 5.0) and 3.8 in 2D (bounce-2d, isostatic 4; loose 3.2), 1,200 sweeps for
+//! 2,873 particles (a 0.01 t₀ run of dry-3d: 4.7 s against 1.7 s loose, release build). The drop then fills its shape at the
 //! packing fraction it jams at; `packing.diameter_m` and `packing.packing_fraction` report the
 //! result.
 //!

@@ -54,6 +54,12 @@ pub struct SnapshotInput<'a> {
     pub label: &'a str,
 }
 
+/// The vertical axis of positions, z in 2D too: the simulator's 2D runs lie in the x–z plane
+/// (y = 0), so one index serves both.
+pub const VERTICAL_AXIS: usize = 2;
+/// The depth axis of a side view (the camera looks along y).
+const DEPTH_AXIS: usize = 1;
+
 /// RdBu (reversed: blue negative), nine ColorBrewer classes.
 const RDBU: [[u8; 3]; 9] = [
     [0x21, 0x66, 0xac],
@@ -82,7 +88,7 @@ pub fn diverging_colour(x: f64) -> Rgb<u8> {
 
 /// Draw one snapshot.
 pub fn render_snapshot(input: &SnapshotInput, style: &SnapshotStyle) -> RgbImage {
-    let (vertical, depth) = (2, 1);
+    let (vertical, depth) = (VERTICAL_AXIS, DEPTH_AXIS);
     let n = input.positions.len();
     let [x0, x1, y0, y1] = style.view_box_m.unwrap_or_else(|| fit_box(input, vertical));
     let bar_px = 90u32;
@@ -318,8 +324,7 @@ pub fn film(
     let first = states.first().ok_or_else(|| Error::Failed("no recorded states to film".into()))?;
     let last = states.last().map(|s| s.time_s).unwrap_or(first.time_s);
     let m_per_px = cam.m_per_px();
-    // The vertical is z in 2D too: the simulator's 2D runs lie in the x–z plane.
-    let vertical = 2;
+    let vertical = VERTICAL_AXIS;
     let n = radii.len();
     // Centre on the first state that shows the drop (a film may open with empty frames).
     let shown = states.iter().find(|s| !s.positions.is_empty()).unwrap_or(first);

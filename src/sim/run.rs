@@ -520,7 +520,7 @@ fn start_film(scene: &ResolvedScene, particles: &Particles, r: &RenderOptions) -
     if !(r.um_per_px.is_finite() && r.um_per_px > 0.0) {
         return Err(Error::usage("--render-um-per-px", "expected a positive scale"));
     }
-    let vertical = 2; // z, in 2D too (the x–z plane)
+    let vertical = render::VERTICAL_AXIS;
     let m_per_px = r.um_per_px * 1e-6;
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for (x, rad) in particles.position_m.iter().zip(&particles.radius_m) {
@@ -645,7 +645,7 @@ pub fn write_pictures(scene: &ResolvedScene, outcome: &Outcome, dir: &Path) -> R
     let dims = scene.dimensions as usize;
     let radii = &outcome.particles.radius_m;
     // One box around every picture's particles (and the wall).
-    let vertical = 2; // z, in 2D too (the x–z plane)
+    let vertical = render::VERTICAL_AXIS;
     let mut b = [f64::INFINITY, f64::NEG_INFINITY, 0.0_f64, f64::NEG_INFINITY];
     for p in &outcome.pictures {
         for (x, r) in p.positions.iter().zip(radii) {

@@ -34,7 +34,6 @@ pub fn run(a: SimulateArgs, quiet: bool) -> anyhow::Result<()> {
         render,
     };
     let summary = run_scene_file(&a.scene, &overrides, &a.out, &options)?;
-    splashlab::sim::preset::record_in_summary(&a.out)?;
     if !quiet {
         eprint!("{}", end_of_run_block(&summary));
     }

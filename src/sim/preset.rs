@@ -3,7 +3,7 @@
 //!
 //! A preset is a bundle of `[numerics]` values laid over the defaults; any numerics field the
 //! scene (or `--set`) gives explicitly wins over the preset. The resolved scene records the
-//! preset (`scene.json`: `numerics.preset`) and `splashlab simulate` writes it into
+//! preset (`scene.json`: `numerics.preset`) and every run writes it into
 //! `summary.json` as `numerics_preset`.
 //!
 //! The bundles were chosen from the measured front of `splashlab tradeoff` on `wet-3d` (a 2.5 mm,
@@ -69,23 +69,4 @@ impl Preset {
             Preset::Precise => PresetValues { steps_per_contact: Some(80.0), solver_tolerance: None },
         }
     }
-}
-
-/// Add `numerics_preset` to a run folder's `summary.json`, taken from the `numerics.preset` of
-/// the folder's `scene.json` (both written by `sim::run_scene_file`). The summary type lives in
-/// `sim::run`; until it carries the preset itself, the commands that write run folders call this.
-pub fn record_in_summary(run_dir: &std::path::Path) -> crate::Result<()> {
-    use crate::Error;
-    let read = |name: &str| -> crate::Result<serde_json::Value> {
-        let p = run_dir.join(name);
-        let text = std::fs::read_to_string(&p).map_err(|e| Error::read(&p, e))?;
-        serde_json::from_str(&text).map_err(|e| Error::input(&p, "document", e.to_string()))
-    };
-    let scene = read("scene.json")?;
-    let preset = scene.pointer("/numerics/preset").cloned().unwrap_or_else(|| "default".into());
-    let mut summary = read("summary.json")?;
-    if let Some(obj) = summary.as_object_mut() {
-        obj.insert("numerics_preset".into(), preset);
-    }
-    crate::fsutil::write_json_atomic(&run_dir.join("summary.json"), &summary)
 }

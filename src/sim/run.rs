@@ -155,6 +155,9 @@ pub struct Summary {
     pub dt_s: f64,
     /// The effect whose limit set dt.
     pub limiting_effect: String,
+    /// The accuracy preset the numerics came from (`numerics.preset`; explicit fields override it).
+    #[serde(default)]
+    pub numerics_preset: crate::sim::preset::Preset,
     /// Wall-clock time of the run (s).
     pub wall_time_s: f64,
     /// particles × steps / wall time.
@@ -468,6 +471,7 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
         steps: sim.steps,
         dt_s: scene.dt_s,
         limiting_effect: scene.limiting_effect.clone(),
+        numerics_preset: scene.numerics.preset,
         wall_time_s,
         particle_steps_per_s: n as f64 * sim.steps as f64 / wall_time_s.max(1e-9),
         restored_energy_ratio: restored,

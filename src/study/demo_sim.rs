@@ -89,7 +89,6 @@ pub fn report_summary(summary: &Summary, scene: &ResolvedScene) -> Result<Value>
     for key in ["wall_time_s", "particle_steps_per_s", "timing", "threads"] {
         obj.remove(key);
     }
-    obj.insert("numerics_preset".into(), Value::from(scene.numerics.preset.name()));
     if let Some(p) = &scene.particle.name {
         obj.insert("particle".into(), Value::from(p.clone()));
     }

@@ -22,8 +22,7 @@ impl CaseRunner for SimRunner {
 
     fn run(&self, scene_path: &Path, overrides: &[Override], out_dir: &Path) -> Result<()> {
         let options = RunOptions { quiet: true, threads: Some(1), ..Default::default() };
-        run_scene_file(scene_path, overrides, out_dir, &options)?;
-        crate::sim::preset::record_in_summary(out_dir)
+        run_scene_file(scene_path, overrides, out_dir, &options).map(|_| ())
     }
 
     fn impact_scales(&self, scene_path: &Path, overrides: &[Override]) -> Result<ImpactScales> {

@@ -17,6 +17,7 @@
 //!
 //! Coordinates: pixel centres at integers, (0, 0) the centre of the top-left pixel, y down.
 
+use crate::union_find::UnionFind;
 use crate::video::Frame;
 
 /// Number of bins of the darkness histogram: the full 16 bits.
@@ -521,32 +522,6 @@ struct Hole {
     right: usize,
     run: Run,
     region: usize,
-}
-
-/// A plain union–find with path halving.
-struct UnionFind {
-    parent: Vec<usize>,
-}
-
-impl UnionFind {
-    fn new(n: usize) -> Self {
-        UnionFind { parent: (0..n).collect() }
-    }
-    fn find(&mut self, mut i: usize) -> usize {
-        while self.parent[i] != i {
-            self.parent[i] = self.parent[self.parent[i]];
-            i = self.parent[i];
-        }
-        i
-    }
-    fn union(&mut self, a: usize, b: usize) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra != rb {
-            // The smaller index becomes the root, so labels follow scan order.
-            let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
-            self.parent[hi] = lo;
-        }
-    }
 }
 
 #[cfg(test)]

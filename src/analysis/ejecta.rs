@@ -8,7 +8,9 @@
 //!
 //! In the video analysis this reads: an object is a connected component other than the drop,
 //! of at least `min_area_px` pixels, dark against the background made before the drop arrived
-//! (so static dust and the plate never count); it is **separated** in every frame it is seen in
+//! (so static dust and the plate never count), seen whole beside the whole drop (neither it nor
+//! the drop cut by the frame's edge: a drop crossing the edge falls apart into pieces there, and
+//! a cut object's centroid is not its own); it is **separated** in every frame it is seen in
 //! (it is its own component, not touching the drop's); it is seen in at least `min_frames` frames,
 //! linked into one track; it **moves away** when its distance from the drop's centre of mass
 //! grows by at least `min_departure_px` over its track; and it **comes back** when its track ends

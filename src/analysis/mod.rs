@@ -451,7 +451,9 @@ pub fn analyze_with_progress(
             let dets: Vec<ejecta::Detection> = comps
                 .iter()
                 .enumerate()
-                .filter(|(j, c)| Some(*j) != drop_idx && c.area_px >= settings.ejecta.min_area_px)
+                .filter(|(j, c)| {
+                    Some(*j) != drop_idx && c.area_px >= settings.ejecta.min_area_px && !c.touches_edge
+                })
                 .map(|(_, c)| {
                     let (dist, gap) = match &drop {
                         Some(d) => {
@@ -477,8 +479,9 @@ pub fn analyze_with_progress(
                     }
                 })
                 .collect();
-            // Only objects seen beside a drop can have left it.
-            if drop.is_some() {
+            // Only objects seen beside a drop can have left it, and only beside the whole drop:
+            // while the drop crosses the frame's edge its cut-off pieces are separate objects.
+            if drop.as_ref().is_some_and(|d| !d.touches_edge) {
                 ejecta_tracker.push(i, &dets, &settings.ejecta);
             }
             records.push(FrameRecord {

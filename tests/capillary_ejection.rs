@@ -102,3 +102,108 @@ fn leaving_particles_count_returning_and_resting_ones_do_not() {
     let s = calm.summary();
     assert!(!s.splashed && s.ejected_count == 0 && s.first_ejection_time_s.is_none());
 }
+
+/// The rule in projection: particles that leave the drop in front of it or behind it (along y)
+/// are hidden in the side view's blob and seen from below; two that fly side by side at
+/// different depths are one blob from the side. Checked against the 3D rule on the same states
+/// and against a slow reference that projects, flood-fills and judges every blob by hand.
+#[test]
+fn the_projected_rule_counts_the_blobs_a_camera_sees() {
+    use splashlab::video::synth::View;
+    let p = dense_packing(300, 3, Shape::Round { r: 1.0 }, 0.58, 0.1, 4);
+    let n = p.positions.len();
+    let mut pos = p.positions.clone();
+    let mut vel = vec![[0.0; 3]; n];
+    let rule = EjectionRule::default();
+    let mut trackers = [
+        EjectionTracker::new(n, 3, rule),
+        EjectionTracker::projected(n, rule, View::Side),
+        EjectionTracker::projected(n, rule, View::Bottom),
+    ];
+    let r = 15.0;
+    // Behind the drop (along +y, at the drop's height): gone in 3D and from below, hidden from the side.
+    pos[0] = [0.0, r + 5.0, 0.0];
+    vel[0] = [0.0, 1.0, 0.0];
+    // Two side by side along +x at depths ±2, 4.5 apart in 3D: two particles, one blob from the
+    // side (the same projected centre up to 0.1), two blobs from below.
+    pos[1] = [r + 6.0, 2.0, 0.0];
+    pos[2] = [r + 6.1, -2.0, 0.0];
+    vel[1] = [1.0, 0.0, 0.0];
+    vel[2] = [1.0, 0.0, 0.0];
+    // Above the drop, rising: hidden from below, seen from the side.
+    pos[3] = [0.0, 0.0, r + 5.0];
+    vel[3] = [0.0, 0.0, 1.0];
+    // Beside the drop but falling back towards it in the picture: no count anywhere.
+    pos[4] = [-(r + 5.0), 0.0, 0.0];
+    vel[4] = [1.0, 0.0, 0.0];
+    for t in trackers.iter_mut() {
+        t.observe(0.0, &p.positions, &vec![[0.0; 3]; n], &p.radii);
+        t.observe(1.0e-3, &pos, &vel, &p.radii);
+    }
+    let [s3, side, bottom] = trackers.map(|t| t.summary());
+    assert_eq!((s3.ejected_count, s3.ejected_clusters), (4, 4), "{s3:?}");
+    assert_eq!(side.ejected_clusters, 2, "side: the pair and the rising one, {side:?}");
+    assert_eq!(bottom.ejected_clusters, 3, "bottom: behind, and the pair as two, {bottom:?}");
+    for (view, depth, got) in
+        [(View::Side, 1, side.ejected_clusters), (View::Bottom, 2, bottom.ejected_clusters)]
+    {
+        assert_eq!(got, reference_blobs(&pos, &vel, &p.radii, depth), "{view:?}");
+    }
+}
+
+/// Slow reference of the projected rule: project by dropping `depth`, flood-fill over all pairs
+/// (gap < 0.3 mean radius in the picture), take the largest blob, count the others whose
+/// area-weighted centre moves away from its centre.
+fn reference_blobs(pos: &[[f64; 3]], vel: &[[f64; 3]], radii: &[f64], depth: usize) -> usize {
+    let n = pos.len();
+    let flat = |v: &[f64; 3]| {
+        let mut q = *v;
+        q[depth] = 0.0;
+        q
+    };
+    let (x, v): (Vec<_>, Vec<_>) = (pos.iter().map(flat).collect(), vel.iter().map(flat).collect());
+    let touching = |i: usize, j: usize| {
+        let d: f64 = (0..3).map(|k| (x[i][k] - x[j][k]).powi(2)).sum::<f64>().sqrt();
+        d - radii[i] - radii[j] < 0.3 * 0.5 * (radii[i] + radii[j])
+    };
+    let mut blob = vec![usize::MAX; n];
+    let mut blobs: Vec<Vec<usize>> = vec![];
+    for start in 0..n {
+        if blob[start] != usize::MAX {
+            continue;
+        }
+        let mut members = vec![start];
+        blob[start] = blobs.len();
+        let mut k = 0;
+        while k < members.len() {
+            let i = members[k];
+            for j in 0..n {
+                if blob[j] == usize::MAX && touching(i, j) {
+                    blob[j] = blobs.len();
+                    members.push(j);
+                }
+            }
+            k += 1;
+        }
+        blobs.push(members);
+    }
+    let centre = |m: &[usize], f: &[[f64; 3]]| -> [f64; 3] {
+        let w: f64 = m.iter().map(|&i| radii[i] * radii[i]).sum();
+        let mut c = [0.0; 3];
+        for &i in m {
+            for k in 0..3 {
+                c[k] += radii[i] * radii[i] * f[i][k] / w;
+            }
+        }
+        c
+    };
+    let main = (0..blobs.len()).max_by_key(|&b| (blobs[b].len(), std::cmp::Reverse(b))).unwrap();
+    let (xm, vm) = (centre(&blobs[main], &x), centre(&blobs[main], &v));
+    (0..blobs.len())
+        .filter(|&b| b != main)
+        .filter(|&b| {
+            let (xb, vb) = (centre(&blobs[b], &x), centre(&blobs[b], &v));
+            (0..3).map(|k| (xb[k] - xm[k]) * (vb[k] - vm[k])).sum::<f64>() > 0.0
+        })
+        .count()
+}

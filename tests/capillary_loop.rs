@@ -9,7 +9,11 @@
 //! * ejections: the camera sees the particles' shadows merge in projection, so it counts fewer
 //!   than the simulation's 3D rule (side view at 0.7 m/s 0 vs 24; bottom view at 2 m/s 27 vs 136). Asserted:
 //!   both see a splash in the bottom view, and the camera never counts more than the simulation.
-//!   Making the counts agree needs a projected variant of the rule (open, see the issue report).
+//!   What the camera can count is the rule applied to the projection (`ejected_blobs_side`,
+//!   `ejected_blobs_bottom`): a splash above its onset (α = 54, U = 2.5 m/s, 20 t₀) gives
+//!   side view, seed 2: 21 particles, 2 blobs, camera 2; bottom view, seed 3: 29 particles,
+//!   11 blobs, camera 11. Asserted: the camera's count within one blob of the projected count,
+//!   which is at least one and at most the particle count.
 //! * a real bounce (the 2D drop at St = 0.02, which bounces in this model): both call it a
 //!   bounce; the camera's upward rise of the centre of mass above its lowest point is 24.7 µm
 //!   against the simulation's 26.5 µm (7 %), asserted within 20 %. Its E_p/E_k from that rise is
@@ -230,4 +234,67 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
     assert!((rise - sim_rise).abs() < 0.2 * sim_rise, "rise {rise} vs {sim_rise}");
     let r = camera_ratio / sim.restored_energy_ratio;
     assert!((0.5..1.05).contains(&r), "E_p/E_k {camera_ratio} vs (v/U)^2 {}", sim.restored_energy_ratio);
+}
+
+/// A small wet drop above its splash onset: P2 in water with capillary bridges at the calibrated
+/// α = 54 (`reports/calibration`: We_p* ≈ 14 on this drop), hit at 2.5 m/s (We_p ≈ 68), 20 t₀ so
+/// the ejecta fly clear. A few tens of its ~222 particles leave, as a few blobs in either view.
+const WET_SPLASH: &str = r#"
+dimensions = 3
+effects = ["hertz", "lubrication", "gravity", "capillary"]
+[particle]
+name = "P2"
+[liquid]
+name = "water"
+[drop]
+shape = "sphere"
+diameter_m = 2.0e-3
+packing_fraction = 0.59
+speed_m_s = 2.5
+[wall]
+beta = 0.5
+[capillary]
+alpha = 54.0
+s_c_over_r = 0.3
+[run]
+duration_t0 = 20
+snapshot_interval_t0 = 0
+seed = 1
+"#;
+
+/// The camera's ejected count is the simulation's projected blob count, within one blob: the
+/// camera also needs a blob to be seen in two frames and to move 2 px further from the drop
+/// (`analysis::ejecta`), so a blob that separates in the last frames or drifts off slowly is
+/// the simulation's and not yet the camera's; and it joins shadows whose pixels touch after blur
+/// and threshold (a gap of about a pixel, 0.15 r_p at 20 µm/px) where the rule joins discs
+/// closer than 0.3 r_p in the picture, so two blobs just apart may be one for the rule.
+fn assert_camera_counts_the_projected_blobs(view: View, seed: u64) {
+    let render = RenderOptions { view, fps: 20_000.0, um_per_px: 20.0, ..RenderOptions::default() };
+    let (sim, a) = film_and_analyse(WET_SPLASH, &[&format!("run.seed={seed}")], render, 9.80665);
+    let s = a.summary();
+    let projected = match view {
+        View::Side => sim.ejected_blobs_side,
+        View::Bottom => sim.ejected_blobs_bottom.expect("a 3D run has a bottom count"),
+    };
+    println!(
+        "{view:?}, seed {seed}: simulation {} particles ejected, {projected} blobs in projection; camera {} ejected",
+        sim.ejected_count, s.ejected_count
+    );
+    assert!(projected >= 1, "a splash the camera can see, or the test tests little");
+    assert!(projected <= sim.ejected_count, "blobs {projected} vs particles {}", sim.ejected_count);
+    assert!(
+        s.ejected_count.abs_diff(projected) <= 1,
+        "camera {} vs the simulation's projected {projected}",
+        s.ejected_count
+    );
+}
+
+#[test]
+fn a_simulated_splash_filmed_from_the_side_counts_the_simulations_projected_blobs() {
+    assert_camera_counts_the_projected_blobs(View::Side, 2);
+}
+
+#[test]
+fn a_simulated_splash_filmed_from_below_counts_the_simulations_projected_blobs() {
+    assert_camera_counts_the_projected_blobs(View::Bottom, 3);
 }

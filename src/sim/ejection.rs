@@ -19,9 +19,27 @@
 //! Clusters are found by union–find over the pairs of a cell grid, O(N) per observation; the
 //! simulation observes at its output interval, so a particle that leaves and rejoins between two
 //! observations is never seen to leave, as in a video between two frames.
+//!
+//! # What a camera can count: the rule in projection
+//!
+//! A camera sees the particles' shadows, not the particles: discs that overlap in the picture
+//! are one blob, whatever their depth. [`EjectionTracker::projected`] applies the same three
+//! conditions to the projection onto a camera's image plane (the depth coordinate dropped:
+//! y for a side view, z for a bottom view; 2D runs lie in the x–z plane, so their side view is
+//! the run itself): two particles are joined when their *projected* surface gap is below the
+//! same `contact_gap_over_r` · r̄_ij, the main blob is the largest, and a blob is ejected when
+//! it is outside the main blob at the end of the run and its centre moves away from the main
+//! blob's centre in the picture, (X_b − X)·(V_b − V) > 0. Centres in projection are weighted by
+//! r², the disc's area in the picture (the camera's area centroid). [`EjectionSummary`]'s
+//! `ejected_clusters` of a projected tracker is the number of such blobs, the figure the video
+//! analysis's ejected-track count (`analysis::ejecta`) can be held to.
 
+use crate::sim::render::VERTICAL_AXIS;
 use crate::sim::surface::CellGrid;
+use crate::union_find::UnionFind;
+use crate::video::synth::View;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// The rule's one parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -39,34 +57,51 @@ impl Default for EjectionRule {
 }
 
 /// Connected components of the contact graph: a label per particle (labels are the smallest
-/// particle index in the component).
+/// particle index in the component). Give projected positions ([`project`]) for the blobs of a
+/// picture.
 pub fn cluster_labels(positions: &[[f64; 3]], radii: &[f64], contact_gap_over_r: f64) -> Vec<usize> {
     let n = positions.len();
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn find(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
-    }
     if n == 0 {
         return Vec::new();
     }
+    let mut sets = UnionFind::new(n);
     let rmax = radii.iter().cloned().fold(0.0, f64::max);
     let range = 2.0 * rmax * (1.0 + contact_gap_over_r);
     CellGrid::new(positions, range).for_each_pair(positions, range, |i, j, _, dist| {
         let mean_r = 0.5 * (radii[i] + radii[j]);
         if dist - radii[i] - radii[j] < contact_gap_over_r * mean_r {
-            let (a, b) = (find(&mut parent, i), find(&mut parent, j));
-            if a != b {
-                // Union by smaller root, so the label is the component's smallest index.
-                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-                parent[hi] = lo;
-            }
+            sets.union(i, j);
         }
     });
-    (0..n).map(|i| find(&mut parent, i)).collect()
+    sets.labels()
+}
+
+/// The axis a camera looks along: y from the side, z (the vertical) from below.
+pub fn depth_axis(view: View) -> usize {
+    match view {
+        View::Side => 1,
+        View::Bottom => VERTICAL_AXIS,
+    }
+}
+
+/// Vectors as seen on a camera's image plane: the component along `depth_axis` set to 0, so
+/// distances between them are distances in the picture.
+pub fn project(v: &[[f64; 3]], depth_axis: usize) -> Vec<[f64; 3]> {
+    v.iter()
+        .map(|p| {
+            let mut q = *p;
+            q[depth_axis] = 0.0;
+            q
+        })
+        .collect()
+}
+
+/// `v` projected along `depth_axis`, or `v` itself for none.
+fn in_view(v: &[[f64; 3]], depth_axis: Option<usize>) -> Cow<'_, [[f64; 3]]> {
+    match depth_axis {
+        Some(d) => Cow::Owned(project(v, d)),
+        None => Cow::Borrowed(v),
+    }
 }
 
 /// What one observation found.
@@ -80,6 +115,8 @@ pub struct ClusterObservation {
     pub leaving_count: usize,
     /// Number of clusters (the main one included).
     pub cluster_count: usize,
+    /// Clusters outside the main one whose centre moves away from the main one's.
+    pub leaving_clusters: usize,
 }
 
 /// The splash result of a run.
@@ -89,6 +126,10 @@ pub struct EjectionSummary {
     pub ejected_count: usize,
     /// Clusters those particles form (single particles and fragments).
     pub ejected_fragments: usize,
+    /// Clusters outside the main one at the end whose centre moves away from the main one's:
+    /// the fragments ejected as a whole. For a [`EjectionTracker::projected`] tracker, the blobs
+    /// a camera looking along its view counts as ejected.
+    pub ejected_clusters: usize,
     /// At least one particle ejected.
     pub splashed: bool,
     /// Earliest ejection time among the ejected particles (s), None without a splash.
@@ -99,19 +140,40 @@ pub struct EjectionSummary {
 #[derive(Debug, Clone)]
 pub struct EjectionTracker {
     rule: EjectionRule,
-    dimensions: usize,
+    /// Power of the radius that weights a particle in a centre: the dimension (mass) for the
+    /// particles, 2 (a disc's area in the picture) for a projection.
+    weight_power: i32,
+    /// The camera's depth axis for the projected rule; None for the particles themselves.
+    depth_axis: Option<usize>,
     /// Time each particle last left the main cluster; None while in it.
     left_at: Vec<Option<f64>>,
     /// Whether each separated particle was moving away at the last observation.
     leaving: Vec<bool>,
     /// Cluster labels at the last observation.
     labels: Vec<usize>,
+    /// Clusters moving away from the main one at the last observation.
+    leaving_clusters: usize,
 }
 
 impl EjectionTracker {
     /// A tracker for `n` particles in `dimensions` (2 or 3; sets the mass weights r² or r³).
     pub fn new(n: usize, dimensions: usize, rule: EjectionRule) -> Self {
-        Self { rule, dimensions, left_at: vec![None; n], leaving: vec![false; n], labels: (0..n).collect() }
+        Self {
+            rule,
+            weight_power: if dimensions == 2 { 2 } else { 3 },
+            depth_axis: None,
+            left_at: vec![None; n],
+            leaving: vec![false; n],
+            labels: (0..n).collect(),
+            leaving_clusters: 0,
+        }
+    }
+
+    /// A tracker of the rule as a camera looking along `view` can apply it: on the particles'
+    /// projection onto its image plane (see the module's documentation). Positions and
+    /// velocities are given in 3D as to [`EjectionTracker::new`]'s; the tracker projects them.
+    pub fn projected(n: usize, rule: EjectionRule, view: View) -> Self {
+        Self { weight_power: 2, depth_axis: Some(depth_axis(view)), ..Self::new(n, 3, rule) }
     }
 
     /// Observe the drop at time `t_s`.
@@ -124,7 +186,9 @@ impl EjectionTracker {
     ) -> ClusterObservation {
         let n = positions.len();
         assert_eq!(n, self.left_at.len(), "particle count changed");
-        let labels = cluster_labels(positions, radii, self.rule.contact_gap_over_r);
+        let (positions, velocities) =
+            (in_view(positions, self.depth_axis), in_view(velocities, self.depth_axis));
+        let labels = cluster_labels(&positions, radii, self.rule.contact_gap_over_r);
         let mut sizes = vec![0usize; n];
         for &l in &labels {
             sizes[l] += 1;
@@ -133,22 +197,25 @@ impl EjectionTracker {
         // Largest; ties to the lowest label (labels are smallest indices, so this is the one
         // holding the lowest index).
         let main = (0..n).max_by(|&a, &b| sizes[a].cmp(&sizes[b]).then(b.cmp(&a))).unwrap_or(0);
-        let weight = |r: f64| if self.dimensions == 2 { r * r } else { r * r * r };
-        let (mut m, mut x, mut v) = (0.0, [0.0f64; 3], [0.0f64; 3]);
+        // Every cluster's weighted centre and velocity, by label.
+        let (mut m, mut x, mut v) = (vec![0.0; n], vec![[0.0f64; 3]; n], vec![[0.0f64; 3]; n]);
         for i in 0..n {
-            if labels[i] == main {
-                let w = weight(radii[i]);
-                m += w;
-                for k in 0..3 {
-                    x[k] += w * positions[i][k];
-                    v[k] += w * velocities[i][k];
-                }
+            let (l, w) = (labels[i], radii[i].powi(self.weight_power));
+            m[l] += w;
+            for k in 0..3 {
+                x[l][k] += w * positions[i][k];
+                v[l][k] += w * velocities[i][k];
             }
         }
-        for k in 0..3 {
-            x[k] /= m.max(f64::MIN_POSITIVE);
-            v[k] /= m.max(f64::MIN_POSITIVE);
+        for l in (0..n).filter(|&l| sizes[l] > 0) {
+            for k in 0..3 {
+                x[l][k] /= m[l].max(f64::MIN_POSITIVE);
+                v[l][k] /= m[l].max(f64::MIN_POSITIVE);
+            }
         }
+        let away = |p: &[f64; 3], u: &[f64; 3]| -> bool {
+            (0..3).map(|k| (p[k] - x[main][k]) * (u[k] - v[main][k])).sum::<f64>() > 0.0
+        };
         let (mut separated, mut leaving) = (0, 0);
         for i in 0..n {
             if labels[i] == main {
@@ -160,18 +227,19 @@ impl EjectionTracker {
             if self.left_at[i].is_none() {
                 self.left_at[i] = Some(t_s);
             }
-            let away: f64 = (0..3).map(|k| (positions[i][k] - x[k]) * (velocities[i][k] - v[k])).sum();
-            self.leaving[i] = away > 0.0;
+            self.leaving[i] = away(&positions[i], &velocities[i]);
             if self.leaving[i] {
                 leaving += 1;
             }
         }
+        self.leaving_clusters = (0..n).filter(|&l| l != main && sizes[l] > 0 && away(&x[l], &v[l])).count();
         self.labels = labels;
         ClusterObservation {
             main_cluster_count: sizes[main],
             separated_count: separated,
             leaving_count: leaving,
             cluster_count,
+            leaving_clusters: self.leaving_clusters,
         }
     }
 
@@ -193,6 +261,7 @@ impl EjectionTracker {
         EjectionSummary {
             ejected_count: ejected.len(),
             ejected_fragments: fragments.len(),
+            ejected_clusters: self.leaving_clusters,
             splashed: !ejected.is_empty(),
             first_ejection_time_s: first,
         }

@@ -170,6 +170,14 @@ pub struct Summary {
     pub impact_time_s: Option<f64>,
     /// Ejected particles (the rule of `sim::ejection`, shared with the video analysis).
     pub ejected_count: usize,
+    /// What a side-view camera (looking along y) can count: the blobs of the particles'
+    /// projection that the same rule calls ejected (`sim::ejection`, "the rule in projection").
+    /// 2D runs lie in the x–z plane, so theirs is the rule on the run itself, by blobs.
+    #[serde(default)]
+    pub ejected_blobs_side: usize,
+    /// The same for a camera looking up through the wall (along z); null for 2D runs.
+    #[serde(default)]
+    pub ejected_blobs_bottom: Option<usize>,
     /// At least one particle ejected.
     pub splashed: bool,
     /// When the first ejected particle last left the drop (s), null without a splash.
@@ -393,14 +401,21 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
     let frame_dt = options.render.as_ref().map_or(f64::INFINITY, |r| 1.0 / r.fps);
     let mut next_frame = 1u64;
     // The splash rule, observed at every timeseries row (as a camera sees a run frame by frame).
-    let mut tracker = EjectionTracker::new(n, scene.dimensions as usize, EjectionRule::default());
-    let observe_ejection = |sim: &Simulation, tracker: &mut EjectionTracker| {
+    // Beside it, what a camera can count: the same rule on the projections of a side view and,
+    // in 3D, a bottom view.
+    let rule = EjectionRule::default();
+    let mut tracker = EjectionTracker::new(n, scene.dimensions as usize, rule);
+    let mut side = EjectionTracker::projected(n, rule, View::Side);
+    let mut bottom = (scene.dimensions == 3).then(|| EjectionTracker::projected(n, rule, View::Bottom));
+    let observe_ejection = |sim: &Simulation, trackers: [Option<&mut EjectionTracker>; 3]| {
         let p = &sim.particles;
         let x: Vec<[f64; 3]> = p.position_m.iter().map(|v| [v.x, v.y, v.z]).collect();
         let v: Vec<[f64; 3]> = p.velocity_m_s.iter().map(|v| [v.x, v.y, v.z]).collect();
-        tracker.observe(sim.time_s, &x, &v, &p.radius_m);
+        for t in trackers.into_iter().flatten() {
+            t.observe(sim.time_s, &x, &v, &p.radius_m);
+        }
     };
-    observe_ejection(&sim, &mut tracker);
+    observe_ejection(&sim, [Some(&mut tracker), Some(&mut side), bottom.as_mut()]);
     for _ in 0..steps {
         sim.step();
         let p = &sim.particles;
@@ -434,7 +449,7 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
             let t = Instant::now();
             if due_row {
                 let (b, w) = record(&sim, &mut rows);
-                observe_ejection(&sim, &mut tracker);
+                observe_ejection(&sim, [Some(&mut tracker), Some(&mut side), bottom.as_mut()]);
                 max_err = max_err.max((b - e0).abs() / (e0.abs() + w.abs()).max(f64::MIN_POSITIVE));
             }
             if due_snap {
@@ -478,13 +493,16 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
         max_upward_com_velocity_m_s: max_up,
         impact_time_s: impact_time,
         ejected_count: ejected,
+        ejected_blobs_side: side.summary().ejected_clusters,
+        ejected_blobs_bottom: bottom.as_ref().map(|b| b.summary().ejected_clusters),
         splashed: ejection.splashed,
         first_ejection_time_s: ejection.first_ejection_time_s,
         bounced: ejected == 0 && restored >= observe::BOUNCE_RATIO,
         ejection_rule: format!(
             "outside the main cluster (links: gap < {} r), moving away from it, not back by the end \
-             (sim::ejection, observed at every timeseries row)",
-            EjectionRule::default().contact_gap_over_r
+             (sim::ejection, observed at every timeseries row); ejected_blobs_*: the same on the side and \
+             bottom projections, by blobs",
+            rule.contact_gap_over_r
         ),
         impact_speed_m_s: u0,
         t0_s: scene.t0_s,

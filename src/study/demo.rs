@@ -10,8 +10,8 @@
 //!    bounces' restitution given), so the analysis is checked against a known truth;
 //! 2. **analysis** of every video ([`crate::analysis::analyze`]) into an outcomes table;
 //! 3. **onsets** from the outcomes ([`crate::fit::onset`]);
-//! 4. **simulation** of a few small impacts with the particle simulator (a dry 3D splash, a wet
-//!    3D spread, the 2D drop over St at two wall drags β) and a small **sweep** of the wet drop
+//! 4. **simulation** of a few small impacts with the particle simulator (a wet 3D splash with
+//!    capillary bridges above its onset, a wet 3D spread, the 2D drop over St at two wall drags β) and a small **sweep** of the wet drop
 //!    over impact speed through the sweep mechanism ([`crate::study::demo_sim`]); the splash,
 //!    the spread and the 2D drop meant to bounce are **rendered** as high-speed videos and the
 //!    films analysed beside the simulation's figures ([`crate::study::demo_film`]); a short
@@ -484,16 +484,19 @@ fn insert_stages(page: &str, stages: &[Stage], after: &str) -> String {
 
 /// The simulation stage's sentence: what ran and what came out, the 2D bounce plainly.
 fn simulation_detail(sims: &[SimResult]) -> String {
-    let mut s = String::from(
-        "the particle simulator (<code>splashlab::sim</code>), seed 1, no snapshots; runs and scenes in \
-         <code>inputs/sim/</code>: ",
+    let mut s = format!(
+        "the particle simulator (<code>splashlab::sim</code>), seed 1 (the splash: seed {}, α = {} as \
+         calibrated), no snapshots; runs and scenes in <code>inputs/sim/</code>: ",
+        demo_sim::SPLASH_SEED,
+        demo_sim::SPLASH_ALPHA
     );
     let runs: Vec<String> = sims
         .iter()
         .map(|r| {
             let m = &r.summary;
             format!(
-                "<code>{}</code> ({}D, {} particles, {:.0} t₀, U = {} m/s{}): restored energy {:.3}, {} ejected, {}",
+                "<code>{}</code> ({}D, {} particles, {:.0} t₀, U = {} m/s{}): restored energy {:.3}, {} ejected \
+                 ({} blobs from the side), {}",
                 esc(&r.case.name),
                 m.dimensions,
                 m.particles,
@@ -502,6 +505,7 @@ fn simulation_detail(sims: &[SimResult]) -> String {
                 m.stokes.map(|st| format!(", St = {st:.3}")).unwrap_or_else(|| ", dry".into()),
                 m.restored_energy_ratio,
                 m.ejected_count,
+                m.ejected_blobs_side,
                 if m.bounced {
                     "bounced"
                 } else if m.splashed {

@@ -2,7 +2,7 @@
 //! (`sim::run::RenderOptions`, as `simulate --render side` does), written as 16-bit `.cine`
 //! high-speed videos, read back from the file and run through the video analysis, and set
 //! beside the simulation's own figures (centre-of-mass trajectory, restored energy, ejected
-//! count).
+//! particles and the blobs they make in the camera's projection).
 //!
 //! The `.cine` files are large (megabytes each) and not committed with `reports/demo/`; what the
 //! analysis made of them is (`inputs/render/RUN/summary.json`, `frames.csv`).
@@ -158,8 +158,9 @@ pub fn section(films: &[FilmResult]) -> String {
          20 µm/px, 40 for the 2D drop), written as a 16-bit <code>.cine</code> video (<code>inputs/render/RUN/render.cine</code>, not \
          committed: megabytes each), read back and analysed like a recording. The table sets the analysis beside \
          the simulation's own figures.</p><table><tr><th>run</th><th>film</th><th>U₀ simulated / analysed \
-         (m/s)</th><th>restored energy: simulated (v_up/U₀)² / analysed E_p/E_k</th><th>ejected: simulated / \
-         analysed</th><th>outcome: simulated / analysed</th></tr>",
+         (m/s)</th><th>restored energy: simulated (v_up/U₀)² / analysed E_p/E_k</th><th>ejected: simulated \
+         particles / simulated blobs in the side view / analysed blobs</th><th>outcome: simulated / \
+         analysed</th></tr>",
     );
     let f3 = |v: Option<f64>| v.map(|v| format!("{v:.4}")).unwrap_or_else(|| "—".into());
     for f in films {
@@ -184,7 +185,7 @@ pub fn section(films: &[FilmResult]) -> String {
                 let _ = write!(
                     s,
                     "<tr data-film=\"{}\"><td><code>{}</code></td><td>{film}</td><td>{} / {}</td><td>{:.4} / {}</td>\
-                     <td>{} / {}</td><td>{sim_outcome} / {outcome}</td></tr>",
+                     <td>{} / {} / {}</td><td>{sim_outcome} / {outcome}</td></tr>",
                     esc(&f.name),
                     esc(&f.name),
                     m.impact_speed_m_s,
@@ -192,6 +193,7 @@ pub fn section(films: &[FilmResult]) -> String {
                     m.restored_energy_ratio,
                     f3(a.ep_over_ek),
                     m.ejected_count,
+                    m.ejected_blobs_side,
                     a.ejected_count
                 );
             }
@@ -209,8 +211,13 @@ pub fn section(films: &[FilmResult]) -> String {
     }
     s.push_str(
         "</table><p>Where they differ, and why: the camera sees the particles' shadows in projection, so ejected \
-         particles in front of or behind the drop merge with it and the film counts fewer than the simulation's \
-         3D rule; the analysis's E_p/E_k is the rise of the projected centroid above its contact height, the \
+         particles in front of or behind the drop merge with it, and ejected particles that overlap in the \
+         picture are one blob: the film counts blobs, fewer than the simulation's particles. The simulation's \
+         blob count (<code>ejected_blobs_side</code> in its <code>summary.json</code>) is the same splash rule \
+         applied to the particles' projection along the camera's line of sight, by blobs; it is what the camera \
+         can count, and the analysis's count is held to it within one blob (<code>tests/capillary_loop.rs</code>: \
+         a blob that separates in the last frames is the simulation's and not yet the camera's). The analysis's \
+         E_p/E_k is the rise of the projected centroid above its contact height, the \
          simulation's figure the largest upward centre-of-mass speed after impact.</p>",
     );
     for f in films {

@@ -24,7 +24,7 @@ use std::time::Instant;
 
 /// The shipped scenes the demo starts from, written beside its runs so the output says what ran.
 pub const SCENES: [(&str, &str); 3] = [
-    ("dry-3d", include_str!("../../data/scenes/dry-3d.toml")),
+    ("onset-water-3d", include_str!("../../data/scenes/onset-water-3d.toml")),
     ("wet-3d", include_str!("../../data/scenes/wet-3d.toml")),
     ("bounce-2d", include_str!("../../data/scenes/bounce-2d.toml")),
 ];
@@ -58,17 +58,31 @@ pub const DROP_2D_DIAMETER_M: f64 = 4.7e-3;
 /// Stokes numbers and wall drags β of the 2D restored-energy runs.
 pub const STOKES_2D: [f64; 3] = [0.02, 0.25, 2.0];
 pub const BETAS_2D: [f64; 2] = [1.0, 0.1];
-/// Impact speed of the dry splash (m/s).
-pub const DRY_SPEED_M_S: f64 = 3.0;
+/// The splash: the calibration's drop (`onset-water-3d`, P2 in water with capillary bridges,
+/// 2.0 mm, about 222 particles) at the α the calibration fitted for We_p* = 14 on it
+/// (`reports/calibration`), hit at 2.5 m/s (We_p ≈ 68) and run 20 t₀ so the ejecta fly clear:
+/// a few tens of particles leave, a real splash and not the fragmentation of a dry drop.
+pub const SPLASH_ALPHA: f64 = 54.0;
+/// Impact speed of the splash (m/s).
+pub const SPLASH_SPEED_M_S: f64 = 2.5;
+/// Duration of the splash (t₀).
+pub const SPLASH_DURATION_T0: f64 = 20.0;
+/// Seed of the splash's packing.
+pub const SPLASH_SEED: u64 = 2;
 /// Impact speeds of the wet sweep (m/s).
 pub const SWEEP_SPEEDS_M_S: [f64; 4] = [0.5, 1.0, 2.0, 3.0];
 
-/// The demo's individual runs: a dry splash, a wet spread, and the 2D drop over St and β.
+/// The demo's individual runs: a wet splash, a wet spread, and the 2D drop over St and β.
 pub fn cases() -> Vec<SimCase> {
-    let mut dry = small(15.0, DROP_3D_DIAMETER_M);
-    dry.push(format!("drop.speed_m_s={DRY_SPEED_M_S}"));
+    let splash = vec![
+        format!("capillary.alpha={SPLASH_ALPHA:?}"),
+        format!("drop.speed_m_s={SPLASH_SPEED_M_S:?}"),
+        format!("run.duration_t0={SPLASH_DURATION_T0:?}"),
+        "run.snapshot_interval_t0=0".into(),
+        format!("run.seed={SPLASH_SEED}"),
+    ];
     let mut out = vec![
-        SimCase { name: "dry-3d-splash".into(), scene: "dry-3d", overrides: dry },
+        SimCase { name: "wet-3d-splash".into(), scene: "onset-water-3d", overrides: splash },
         SimCase { name: "wet-3d-spread".into(), scene: "wet-3d", overrides: small(15.0, DROP_3D_DIAMETER_M) },
     ];
     for &b in &BETAS_2D {
@@ -136,7 +150,7 @@ pub struct SimResult {
 /// (the paper's St = 0.25 does not here; `data/scenes/bounce-2d.toml` has the measurements).
 pub const BOUNCE_RUN: &str = "bounce-2d-st0.02-beta0.1";
 /// The runs the demo films (a splash, a spread and a bounce).
-pub const FILMED: [&str; 3] = ["dry-3d-splash", "wet-3d-spread", BOUNCE_RUN];
+pub const FILMED: [&str; 3] = ["wet-3d-splash", "wet-3d-spread", BOUNCE_RUN];
 
 /// Write the shipped scenes into `dir/scenes/` and run every case of [`cases`] into `dir/NAME/`;
 /// the runs of [`FILMED`] are also filmed and their films analysed into `film_dir/NAME/`

@@ -1,6 +1,6 @@
 //! Cost of the capillary stage on a packed 3D drop of 3,000 P2-sized particles: one surface
 //! detection, one capillary step between re-flags (bridge forces + new-bridge check), and one
-//! ejection observation. Divide by the particle count for the per-particle-step cost the
+//! ejection observation (of the particles, and of a side and a bottom view's projection). Divide by the particle count for the per-particle-step cost the
 //! simulator's own benchmark adds to (`benches/sim.rs` once the core lands).
 
 #[path = "../tests/capillary_util/mod.rs"]
@@ -11,6 +11,7 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use splashlab::sim::effects::capillary::{CapillaryEffect, CapillaryLaw, CapillarySettings};
 use splashlab::sim::ejection::{EjectionRule, EjectionTracker};
 use splashlab::sim::surface::{detect_surface, SurfaceDetection};
+use splashlab::video::synth::View;
 
 const R: f64 = 138e-6;
 
@@ -34,6 +35,14 @@ fn capillary(c: &mut Criterion) {
     let vel = vec![[0.0, 0.0, -1.0]; pos.len()];
     let mut tracker = EjectionTracker::new(pos.len(), 3, EjectionRule::default());
     group.bench_function("ejection_observe", |b| b.iter(|| tracker.observe(0.0, &pos, &vel, &radii)));
+    // The same rule on a camera's projection (run.rs observes a side and a bottom view beside
+    // the particles at every timeseries row).
+    for view in [View::Side, View::Bottom] {
+        let mut projected = EjectionTracker::projected(pos.len(), EjectionRule::default(), view);
+        group.bench_function(format!("ejection_observe_projected_{view:?}").to_lowercase(), |b| {
+            b.iter(|| projected.observe(0.0, &pos, &vel, &radii))
+        });
+    }
     group.finish();
 }
 

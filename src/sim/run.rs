@@ -171,7 +171,8 @@ pub struct Summary {
     /// Ejected particles (the rule of `sim::ejection`, shared with the video analysis).
     pub ejected_count: usize,
     /// What a side-view camera (looking along y) can count: the blobs of the particles'
-    /// projection that the same rule calls ejected (`sim::ejection`, "the rule in projection").
+    /// projection that the same rule calls ejected at the end of the run (`sim::ejection`, "the
+    /// rule in projection").
     /// 2D runs lie in the x–z plane, so theirs is the rule on the run itself, by blobs.
     #[serde(default)]
     pub ejected_blobs_side: usize,
@@ -401,21 +402,15 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
     let frame_dt = options.render.as_ref().map_or(f64::INFINITY, |r| 1.0 / r.fps);
     let mut next_frame = 1u64;
     // The splash rule, observed at every timeseries row (as a camera sees a run frame by frame).
-    // Beside it, what a camera can count: the same rule on the projections of a side view and,
-    // in 3D, a bottom view.
     let rule = EjectionRule::default();
     let mut tracker = EjectionTracker::new(n, scene.dimensions as usize, rule);
-    let mut side = EjectionTracker::projected(n, rule, View::Side);
-    let mut bottom = (scene.dimensions == 3).then(|| EjectionTracker::projected(n, rule, View::Bottom));
-    let observe_ejection = |sim: &Simulation, trackers: [Option<&mut EjectionTracker>; 3]| {
+    let observe_ejection = |sim: &Simulation, tracker: &mut EjectionTracker| {
         let p = &sim.particles;
         let x: Vec<[f64; 3]> = p.position_m.iter().map(|v| [v.x, v.y, v.z]).collect();
         let v: Vec<[f64; 3]> = p.velocity_m_s.iter().map(|v| [v.x, v.y, v.z]).collect();
-        for t in trackers.into_iter().flatten() {
-            t.observe(sim.time_s, &x, &v, &p.radius_m);
-        }
+        tracker.observe(sim.time_s, &x, &v, &p.radius_m);
     };
-    observe_ejection(&sim, [Some(&mut tracker), Some(&mut side), bottom.as_mut()]);
+    observe_ejection(&sim, &mut tracker);
     for _ in 0..steps {
         sim.step();
         let p = &sim.particles;
@@ -449,7 +444,7 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
             let t = Instant::now();
             if due_row {
                 let (b, w) = record(&sim, &mut rows);
-                observe_ejection(&sim, [Some(&mut tracker), Some(&mut side), bottom.as_mut()]);
+                observe_ejection(&sim, &mut tracker);
                 max_err = max_err.max((b - e0).abs() / (e0.abs() + w.abs()).max(f64::MIN_POSITIVE));
             }
             if due_snap {
@@ -467,6 +462,20 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
             vtp::write_collection(&dir.join("snapshots.pvd"), &snaps)?;
         }
     }
+    // Beside the splash rule's particle count, what a camera can count: the same rule on the
+    // projections of a side view and, in 3D, a bottom view. Its blob count depends on the last state alone (a blob is ejected
+    // when it is apart from the main blob and moving away at the end; the history only dates
+    // the ejections), so it is observed once, at the end, not at every row: a projected
+    // observation costs about twice the 3D one (`benches/capillary.rs`).
+    let t = Instant::now();
+    let projected_blobs = |view: View| {
+        let mut projected = EjectionTracker::projected(n, rule, view);
+        observe_ejection(&sim, &mut projected);
+        projected.summary().ejected_clusters
+    };
+    let blobs_side = projected_blobs(View::Side);
+    let blobs_bottom = (scene.dimensions == 3).then(|| projected_blobs(View::Bottom));
+    sim.timing.output_s += t.elapsed().as_secs_f64();
     let wall_time_s = started.elapsed().as_secs_f64();
     let last = rows.last().cloned().expect("at least the first row");
     let ejection = tracker.summary();
@@ -493,15 +502,15 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
         max_upward_com_velocity_m_s: max_up,
         impact_time_s: impact_time,
         ejected_count: ejected,
-        ejected_blobs_side: side.summary().ejected_clusters,
-        ejected_blobs_bottom: bottom.as_ref().map(|b| b.summary().ejected_clusters),
+        ejected_blobs_side: blobs_side,
+        ejected_blobs_bottom: blobs_bottom,
         splashed: ejection.splashed,
         first_ejection_time_s: ejection.first_ejection_time_s,
         bounced: ejected == 0 && restored >= observe::BOUNCE_RATIO,
         ejection_rule: format!(
             "outside the main cluster (links: gap < {} r), moving away from it, not back by the end \
              (sim::ejection, observed at every timeseries row); ejected_blobs_*: the same on the side and \
-             bottom projections, by blobs",
+             bottom projections at the end, by blobs",
             rule.contact_gap_over_r
         ),
         impact_speed_m_s: u0,

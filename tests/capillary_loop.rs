@@ -163,28 +163,28 @@ fn simulate_writes_pictures_and_a_film_from_the_command_line() {
     assert!(!bad.exists());
 }
 
-/// The 2D drop of the paper's bouncing figure at St = 0.02 and β = 0.1, where this model's drop
-/// bounces; g raised to 40 m/s² so the rebound's apex comes within 20 t₀ (the analysis is told
-/// the same g).
+/// The paper's 2D bounce, as data/scenes/bounce-2d.toml has it (St = 0.25, β = 0, a 2 mm disc,
+/// seed 1: restored energy 0.2); g raised to 100 m/s² so the rebound's apex comes within 40 t₀
+/// (the analysis is told the same g).
 const BOUNCE_2D: &str = r#"
 dimensions = 2
 effects = "auto"
-gravity_m_s2 = 40.0
+gravity_m_s2 = 100.0
 [particle]
 name = "P2"
 [liquid]
-stokes = 0.02
+stokes = 0.25
 surface_tension_n_m = 0.0
 density_kg_m3 = 1000.0
 [drop]
 shape = "disc"
-diameter_m = 4.7e-3
+diameter_m = 2.0e-3
 packing_fraction = 0.8
 speed_m_s = 1.0
 [wall]
-beta = 0.1
+beta = 0.0
 [run]
-duration_t0 = 20
+duration_t0 = 40
 snapshot_interval_t0 = 0
 seed = 1
 "#;
@@ -195,8 +195,15 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
     let path = dir.path().join("scene.toml");
     std::fs::write(&path, BOUNCE_2D).unwrap();
     let out = dir.path().join("run");
-    let render =
-        RenderOptions { view: View::Side, fps: 20_000.0, um_per_px: 10.0, ..RenderOptions::default() };
+    // A frame 4.5 mm tall: the 2 mm drop and its ~1 mm rise fit, and the drop still falls into
+    // view from U₀²/2g = 5 mm above the plate.
+    let render = RenderOptions {
+        view: View::Side,
+        fps: 20_000.0,
+        um_per_px: 10.0,
+        size_px: Some((640, 448)),
+        ..RenderOptions::default()
+    };
     let options =
         RunOptions { quiet: true, threads: Some(1), render: Some(render.clone()), ..Default::default() };
     let sim = run_scene_file(&path, &[], &out, &options).unwrap();
@@ -212,14 +219,14 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
     let settings = AnalysisSettings {
         view: View::Side,
         um_per_px: 10.0,
-        gravity_m_s2: 40.0,
+        gravity_m_s2: 100.0,
         ..AnalysisSettings::default()
     };
     let a = analyze(video.as_mut(), &settings).unwrap();
     let s = a.summary();
     let rise = s.upward_rise_m.expect("an upward rise");
     let u = s.impact_speed_m_s.expect("an impact speed");
-    let camera_ratio = 40.0 * rise / (0.5 * u * u);
+    let camera_ratio = 100.0 * rise / (0.5 * u * u);
     println!(
         "simulation: restored {:.3e}, COM rise {sim_rise:.3e} m, bounced {}; camera: rise {rise:.3e} m, \
          E_p/E_k {camera_ratio:.3e}, bounced {:?}, U {u}",
@@ -227,7 +234,10 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
     );
     assert!(sim.bounced && s.bounced == Some(true), "both must see the bounce");
     assert!((u - 1.0).abs() < 0.01, "U {u}");
-    assert!((rise - sim_rise).abs() < 0.2 * sim_rise, "rise {rise} vs {sim_rise}");
+    // Measured: rise 1.029 mm against 1.032 mm, E_p/E_k 0.2057 against (v/U)² 0.2053. The drop
+    // leaves the plate, so the rise above the lowest point and the restored energy are one thing
+    // to both; 5 % leaves room for the pixel grid (10 µm on a 1 mm rise) and the frame interval.
+    assert!((rise - sim_rise).abs() < 0.05 * sim_rise, "rise {rise} vs {sim_rise}");
     let r = camera_ratio / sim.restored_energy_ratio;
-    assert!((0.5..1.05).contains(&r), "E_p/E_k {camera_ratio} vs (v/U)^2 {}", sim.restored_energy_ratio);
+    assert!((0.95..1.05).contains(&r), "E_p/E_k {camera_ratio} vs (v/U)^2 {}", sim.restored_energy_ratio);
 }

@@ -90,8 +90,10 @@ fn committed_demo_report_is_what_the_demo_writes() {
     // The simulated runs reach the page: restored energy over St at two wall drags, and the
     // energy budgets of the chosen runs; the sweep's cases each have a summary.
     let restored = String::from_utf8(got["restored_energy.csv"].clone()).unwrap();
-    for beta in ["β = 1\"", "β = 0.1\""] {
-        assert!(restored.lines().filter(|l| l.contains(beta)).count() >= 3, "{beta}: {restored}");
+    for beta in splashlab::study::demo_sim::BETAS_2D {
+        let beta = format!("β = {beta}\"");
+        let rows = restored.lines().filter(|l| l.contains(&beta)).count();
+        assert_eq!(rows, splashlab::study::demo_sim::STOKES_2D.len(), "{beta}: {restored}");
     }
     for run in splashlab::study::demo::SHOWN_RUNS {
         let run = run.replace('.', "_");

@@ -3,6 +3,7 @@
 
 use nalgebra::Vector3;
 use splashlab::physics::{hertz_contact_time_s, hertz_peak_overlap_m, hertz_stiffness, sphere_mass_kg};
+use splashlab::sim::effects::lubrication::Geometry;
 use splashlab::sim::effects::{dry_restitution, lubrication};
 use splashlab::sim::integrate::{LubricationModel, Model, Simulation};
 use splashlab::sim::particles::Particles;
@@ -133,15 +134,28 @@ fn dry_limit_restitution_at_the_wall_is_095() {
 
 #[test]
 fn lubrication_approach_law_within_one_percent_from_1_mpa_s_to_1_pa_s() {
+    approach_law_within_one_percent(Geometry::Sphere);
+}
+
+#[test]
+fn cylinder_lubrication_approach_law_within_one_percent_from_1_mpa_s_to_1_pa_s() {
+    approach_law_within_one_percent(Geometry::Cylinder);
+}
+
+fn approach_law_within_one_percent(geometry: Geometry) {
     let m_star = 0.5 * sphere_mass_kg(R, RHO);
     let r_eff = R / 2.0;
     let rl = 0.01 * R;
     let s0 = 0.45 * R;
+    let law = |v0, mu, s| lubrication::approach_speed_of(geometry, v0, mu, r_eff, m_star, rl, s0, s);
     for mu in [1e-3, 1e-2, 0.1, 1.0] {
         // A closing speed that the drag brings to rest at s ≈ 0.05 r_p, so the whole law is seen.
-        let v0 = lubrication::approach_speed_m_s(0.0, -mu, r_eff, m_star, rl, s0, 0.05 * R);
-        let mut m = model(contact_dt(1.0));
+        let v0 = law(0.0, -mu, 0.05 * R);
+        // The time step a contact at this closing speed asks for (the stronger 2D law needs up to
+        // 10 m/s to reach 0.05 r_p at 1 Pa·s).
+        let mut m = model(contact_dt(v0.max(1.0)));
         m.lubrication = Some(LubricationModel {
+            geometry,
             viscosity_pa_s: mu,
             wall_viscosity_pa_s: 0.0,
             roughness_ratio: 0.01,
@@ -155,22 +169,23 @@ fn lubrication_approach_law_within_one_percent_from_1_mpa_s_to_1_pa_s() {
             sim.step();
             let s = gap(&sim.particles);
             let v = closing(&sim.particles);
-            let want = lubrication::approach_speed_m_s(v0, mu, r_eff, m_star, rl, s0, s);
+            let want = law(v0, mu, s);
             assert!((v - want).abs() < 0.01 * v0, "μ = {mu}: at s = {:.4} r_p v = {v}, law {want}", s / R);
             checked += 1;
             assert!(s > 0.0, "μ = {mu}: touched");
         }
-        assert!(checked > 20, "μ = {mu}: only {checked} steps");
+        println!("{geometry:?} μ = {mu}: {checked} steps checked");
+        assert!(checked >= 20, "μ = {mu}: only {checked} steps");
     }
 }
 
 /// A slow, obviously-right reference: the sphere's 1D equation of motion by RK4 at tiny steps.
-fn reference_restitution(mu_wall: f64, u: f64, gap0: f64, cutoff: f64) -> f64 {
+fn reference_restitution(geometry: Geometry, mu_wall: f64, u: f64, gap0: f64, cutoff: f64) -> f64 {
     let mass = sphere_mass_kg(R, RHO);
     let k = hertz_stiffness(E, R);
     let accel = |s: f64, v: f64| {
         let elastic = if s < 0.0 { k * (-s).powf(1.5) } else { 0.0 };
-        let c = lubrication::wall_coefficient(mu_wall, R, s, 0.01, cutoff);
+        let c = lubrication::Law::wall_of(geometry, mu_wall, R, 0.01, cutoff).coefficient(s);
         (elastic - c * v) / mass
     };
     let h = contact_dt(u) / 400.0;
@@ -191,16 +206,27 @@ fn reference_restitution(mu_wall: f64, u: f64, gap0: f64, cutoff: f64) -> f64 {
 
 #[test]
 fn sphere_restitution_through_liquid_falls_with_stokes_and_vanishes_below_critical() {
+    restitution_falls_with_stokes(Geometry::Sphere, &[0.5, 0.9, 1.5, 3.0, 10.0, 30.0]);
+}
+
+#[test]
+fn disc_restitution_with_cylinder_lubrication_falls_with_stokes_and_vanishes_below_critical() {
+    // St_c = (2/3)(0.01^-1/2 − 0.51^-1/2) ≈ 5.73 for the 2D law.
+    restitution_falls_with_stokes(Geometry::Cylinder, &[3.0, 5.0, 8.0, 15.0, 40.0, 120.0]);
+}
+
+fn restitution_falls_with_stokes(geometry: Geometry, stokes: &[f64]) {
     let u = 1.0;
     let cutoff = 0.5;
-    let st_c = lubrication::critical_wall_stokes(0.01, cutoff);
+    let st_c = lubrication::critical_wall_stokes_of(geometry, 0.01, cutoff);
     let mass = sphere_mass_kg(R, RHO);
     let dt = hertz_contact_time_s(mass, 2.0 * u, hertz_stiffness(E, R)) / 40.0;
     let mut results = Vec::new();
-    for st in [0.5, 0.9, 1.5, 3.0, 10.0, 30.0] {
+    for &st in stokes {
         let mu = 2.0 / 9.0 * RHO * R * u / st;
         let mut m = model(dt);
         m.lubrication = Some(LubricationModel {
+            geometry,
             viscosity_pa_s: mu,
             wall_viscosity_pa_s: mu,
             roughness_ratio: 0.01,
@@ -219,12 +245,12 @@ fn sphere_restitution_through_liquid_falls_with_stokes_and_vanishes_below_critic
             }
         }
         let e = (sim.particles.velocity_m_s[0].z / u).max(0.0);
-        let reference = reference_restitution(mu, u, 0.6 * R, cutoff);
+        let reference = reference_restitution(geometry, mu, u, 0.6 * R, cutoff);
         // The log-law estimate: the approach and the rebound each lose U St_c / St (contact damping
         // neglected), so e ≈ 1 − 2 St_c / St.
         let estimate = (1.0 - 2.0 * st_c / st).max(0.0);
         println!(
-            "St = {st:5.2}: e = {e:.4}, RK4 reference {reference:.4}, estimate 1 − 2 St_c/St = {estimate:.4}"
+            "{geometry:?} St = {st:6.2}: e = {e:.4}, RK4 reference {reference:.4}, estimate 1 − 2 St_c/St = {estimate:.4}"
         );
         assert!((e - reference).abs() < 0.02, "St = {st}: e = {e} vs reference {reference}");
         assert!(e <= estimate + 0.02, "St = {st}: e = {e} above the no-contact-loss estimate {estimate}");

@@ -72,6 +72,7 @@ fn model(e: f64, mu: f64, speed: f64, dry: bool, gravity: bool) -> Model {
         youngs_modulus_pa: e,
         dry_damping: dry.then(|| dry_restitution::damping_for(0.95)),
         lubrication: (mu > 0.0).then_some(LubricationModel {
+            geometry: splashlab::sim::effects::lubrication::Geometry::Sphere,
             viscosity_pa_s: mu,
             wall_viscosity_pa_s: 0.5 * mu,
             roughness_ratio: 0.01,

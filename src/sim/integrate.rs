@@ -50,6 +50,8 @@ const PARALLEL_MIN_PARTICLES: usize = 1024;
 /// Lubrication parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LubricationModel {
+    /// The gap law (sphere, or cylinder for 2D discs).
+    pub geometry: lubrication::Geometry,
     /// μ between particles (Pa·s).
     pub viscosity_pa_s: f64,
     /// β μ at the wall (Pa·s).
@@ -384,7 +386,15 @@ impl Simulation {
             wall_law: particles
                 .radius_m
                 .iter()
-                .map(|&r| lubrication::Law::wall(l.wall_viscosity_pa_s, r, l.roughness_ratio, l.cutoff_ratio))
+                .map(|&r| {
+                    lubrication::Law::wall_of(
+                        l.geometry,
+                        l.wall_viscosity_pa_s,
+                        r,
+                        l.roughness_ratio,
+                        l.cutoff_ratio,
+                    )
+                })
                 .collect(),
             wall_c: vec![0.0; n],
             midpoint: vec![V3::zeros(); n],
@@ -517,8 +527,13 @@ impl Simulation {
                     pairs.dashpot[k] = dry_restitution::dashpot_prefactor(gm, m_star, stiffness);
                 }
                 if let Some(l) = lm {
-                    pairs.lubrication[k] =
-                        lubrication::Law::pair(l.viscosity_pa_s, r_eff, l.roughness_ratio, l.cutoff_ratio);
+                    pairs.lubrication[k] = lubrication::Law::pair_of(
+                        l.geometry,
+                        l.viscosity_pa_s,
+                        r_eff,
+                        l.roughness_ratio,
+                        l.cutoff_ratio,
+                    );
                 }
             }
         }
@@ -938,6 +953,7 @@ mod tests {
             youngs_modulus_pa: 50e6,
             dry_damping: dry.then_some(0.1),
             lubrication: (!dry).then_some(LubricationModel {
+                geometry: lubrication::Geometry::Sphere,
                 viscosity_pa_s: 0.1,
                 wall_viscosity_pa_s: 0.05,
                 roughness_ratio: 0.01,

@@ -235,6 +235,7 @@ pub fn model_for(scene: &ResolvedScene, particles: &Particles) -> Model {
             .has(Effect::DryRestitution)
             .then(|| dry_restitution::damping_for(scene.dry_limit.restitution)),
         lubrication: scene.has(Effect::Lubrication).then_some(LubricationModel {
+            geometry: scene.lubrication_geometry,
             viscosity_pa_s: scene.liquid.viscosity_pa_s,
             wall_viscosity_pa_s: scene.wall.beta * scene.liquid.viscosity_pa_s,
             roughness_ratio: scene.particle.roughness_over_radius,

@@ -26,6 +26,7 @@ use crate::error::Result;
 use crate::materials::{Materials, Origin};
 use crate::physics::{self, ImpactNumbers};
 use crate::sim::effects::capillary::BridgeReform;
+use crate::sim::effects::lubrication::Geometry;
 use crate::sim::effects::{self, Effect};
 use crate::sim::preset::Preset;
 use serde::{Deserialize, Serialize};
@@ -38,6 +39,11 @@ pub struct SceneFile {
     /// 2 (discs whose centres move in the x–z plane) or 3.
     #[serde(default = "default_dimensions")]
     pub dimensions: u32,
+    /// 2D only: the lubrication gap law of the discs, `"cylinder"` (default: the 2D flow between
+    /// parallel cylinders, c ∝ (s + R_l)^(-3/2)) or `"sphere"` (the paper's 3D law); see
+    /// `sim::effects::lubrication`.
+    #[serde(default)]
+    pub lubrication_2d: Option<Geometry>,
     /// `"auto"` (derive from the physical inputs) or a list of effect names.
     #[serde(default)]
     pub effects: EffectsChoice,
@@ -549,6 +555,8 @@ pub struct ResolvedScene {
     pub source: PathBuf,
     /// 2 or 3.
     pub dimensions: u32,
+    /// The lubrication gap law: sphere in 3D; cylinder or sphere in 2D.
+    pub lubrication_geometry: Geometry,
     /// Particle properties.
     pub particle: ResolvedParticle,
     /// Liquid properties.
@@ -616,6 +624,13 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
     if s.dimensions != 2 && s.dimensions != 3 {
         return Err(c.fail("dimensions", format!("expected 2 or 3, got {}", s.dimensions)));
     }
+    let lubrication_geometry = match (s.dimensions, s.lubrication_2d) {
+        (2, g) => g.unwrap_or(Geometry::Cylinder),
+        (_, None) => Geometry::Sphere,
+        (_, Some(_)) => {
+            return Err(c.fail("lubrication_2d", "is a 2D setting; remove it or set dimensions = 2"));
+        }
+    };
     c.non_negative("gravity_m_s2", s.gravity_m_s2)?;
 
     // Particle.
@@ -843,6 +858,7 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
     let mut scene = ResolvedScene {
         source: path.to_path_buf(),
         dimensions: s.dimensions,
+        lubrication_geometry,
         particle,
         liquid,
         drop: s.drop.clone(),
@@ -970,6 +986,13 @@ impl ResolvedScene {
         let l = &self.liquid;
         let n = &self.numbers;
         let _ = writeln!(o, "scene {}  ({}D)", self.source.display(), self.dimensions);
+        if self.dimensions == 2 {
+            let law = match self.lubrication_geometry {
+                Geometry::Cylinder => "cylinder (2D flow, c ∝ (s + R_l)^-3/2)",
+                Geometry::Sphere => "sphere (the 3D law, c ∝ (s + R_l)^-1)",
+            };
+            let _ = writeln!(o, "  discs      lubrication_2d = {law}");
+        }
         let _ = writeln!(
             o,
             "  particle   {}: r_p = {:.1} ± {:.1} µm, ρ_p = {} kg/m³, E = {:.3e} Pa, R_l = {} r_p",

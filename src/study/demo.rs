@@ -533,8 +533,8 @@ fn simulation_detail(sims: &[SimResult]) -> String {
             .collect();
         let _ = write!(
             s,
-            " {bounces_2d} of the {total_2d} simulated 2D drops bounce: {}. The paper's trend (a bounce at low \
-             St, none at St = 2) holds, but at a Stokes number about ten times lower than its St = 0.25.",
+            " {bounces_2d} of the {total_2d} simulated 2D drops bounce: {} (2 mm discs, cylinder lubrication; \
+             the paper's 2D figure: St = 0.25 bounces, St = 2 dissipates everything).",
             bouncing.join(", ")
         );
     }

@@ -24,14 +24,13 @@ pub const FRAMES_AFTER_IMPACT: f64 = 40.0;
 /// The video file of each film.
 pub const FILM_FILE: &str = "render.cine";
 
-/// How a run is filmed: side view at the paper's 20 µm/px (40 µm/px for the 2D drop, twice as
-/// wide), with a frame rate that gives about [`FRAMES_AFTER_IMPACT`] frames over the run (rounded
+/// How a run is filmed: side view at the paper's 20 µm/px, with a frame rate that gives about [`FRAMES_AFTER_IMPACT`] frames over the run (rounded
 /// up to whole kHz). The frame is 3.5 drop diameters wide and 1.8 high (the plate at 80 % of
 /// the height), so the drop is seen whole over about 0.4 diameters of its fall: some 15 frames
 /// for the analysis's free-fall fit, and films of a few megabytes.
 pub fn render_options(scene: &ResolvedScene) -> RenderOptions {
     let fps = (FRAMES_AFTER_IMPACT / scene.duration_s / 1000.0).ceil() * 1000.0;
-    let um_per_px = if scene.dimensions == 2 { 40.0 } else { 20.0 };
+    let um_per_px = 20.0;
     let size_px = scene.drop.diameter_m.map(|d| {
         let d_px = (d + 2.0 * scene.particle.max_radius_m()) / (um_per_px * 1e-6);
         let round16 = |v: f64| ((v / 16.0).ceil() as u32 * 16).max(64);

@@ -52,12 +52,13 @@ fn small(duration_t0: f64, diameter_m: f64) -> Vec<String> {
 
 /// Drop diameter of the 3D runs (m): about 190 P2 particles at φ = 0.59.
 pub const DROP_3D_DIAMETER_M: f64 = 1.9e-3;
-/// Disc diameter of the 2D runs (m): the paper's 4.7 mm, about 230 P2 particles at φ = 0.8 (a
-/// 4 mm disc restored 4× less energy at St = 0.02).
-pub const DROP_2D_DIAMETER_M: f64 = 4.7e-3;
-/// Stokes numbers and wall drags β of the 2D restored-energy runs.
-pub const STOKES_2D: [f64; 3] = [0.02, 0.25, 2.0];
-pub const BETAS_2D: [f64; 2] = [1.0, 0.1];
+/// Disc diameter of the 2D runs (m): data/scenes/bounce-2d.toml's 2 mm, about 42 P2 particles at
+/// φ = 0.8 (larger discs bounce at lower St; the scene file has the measurements).
+pub const DROP_2D_DIAMETER_M: f64 = 2.0e-3;
+/// Stokes numbers and wall drags β of the 2D restored-energy runs: the paper's 2D figure shows
+/// St = 0.25 (a bounce), St = 2 (all motion dissipated) and higher St (fragmentation).
+pub const STOKES_2D: [f64; 3] = [0.25, 2.0, 20.0];
+pub const BETAS_2D: [f64; 2] = [0.0, 0.1];
 /// Impact speed of the dry splash (m/s).
 pub const DRY_SPEED_M_S: f64 = 3.0;
 /// Impact speeds of the wet sweep (m/s).
@@ -132,9 +133,8 @@ pub struct SimResult {
     pub summary: Summary,
 }
 
-/// The 2D run the demo shows as its bounce: St = 0.02 is where this model's 2D drop bounces
-/// (the paper's St = 0.25 does not here; `data/scenes/bounce-2d.toml` has the measurements).
-pub const BOUNCE_RUN: &str = "bounce-2d-st0.02-beta0.1";
+/// The 2D run the demo shows as its bounce: the paper's St = 0.25, with no wall drag.
+pub const BOUNCE_RUN: &str = "bounce-2d-st0.25-beta0";
 /// The runs the demo films (a splash, a spread and a bounce).
 pub const FILMED: [&str; 3] = ["dry-3d-splash", "wet-3d-spread", BOUNCE_RUN];
 

@@ -10,11 +10,33 @@
 //! - the wall: the same law with r_p = r_i and viscosity β μ (the paper's "effective viscosity at
 //!   the wall"). The physical sphere–wall Reynolds drag would be 4× the pair law at equal radius;
 //!   the paper's β absorbs such factors.
+//! - 2D runs (`lubrication_2d`): the paper's 2D figure has discs in a plane and does not say which
+//!   law it used. A disc in a 2D flow is a cylinder seen end-on, and the liquid squeezed out of
+//!   the gap between two parallel cylinders can leave only in the plane, so its drag grows as
+//!   s^(-3/2), not s^(-1): Reynolds' equation for the gap h + x²/(2 R_eff) gives, per unit length,
+//!   F/L = 3√2 π μ ΔU (R_eff/h)^(3/2) (for equal radii (3π/2) μ ΔU (r_p/h)^(3/2), the paper's
+//!   form with r_p²/h → (r_p/h)^(3/2)). The length L is the one that gives a cylinder the mass of
+//!   its sphere, L = (4/3) · 2 R_eff (= 4/3 r_p), so masses, St and t₀ keep their 3D meaning:
+//!   c = 8√2 π μ R_eff^(5/2) / (s + R_l)^(3/2), at contact (4/3)√(r_p/R_l) ≈ 13× the sphere law.
+//!   The wall is again the equal-radius pair law with r_p = r_i: 2π β μ r_i^(5/2)/(s + R_l)^(3/2).
+//!   `lubrication_2d = "sphere"` keeps the 3D law for discs.
 //!
 //! The drag is integrated implicitly (backward Euler on the velocities, see `integrate.rs`), so it
 //! never limits the time step.
 
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
+
+/// Which gap law lubrication follows: spheres (3D, and 2D on request) or cylinders (2D default).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Geometry {
+    /// c ∝ 1/(s + R_l): the paper's law for spheres.
+    #[default]
+    Sphere,
+    /// c ∝ 1/(s + R_l)^(3/2): parallel cylinders of the sphere's mass (2D flow).
+    Cylinder,
+}
 
 /// The law of one pair (or of a particle and the wall) with its geometry fixed, c(s): the radii do
 /// not change during a run, so the simulator keeps one per neighbour pair.
@@ -23,29 +45,55 @@ pub struct Law {
     numerator: f64,
     cutoff_gap_m: f64,
     roughness_m: f64,
+    cylinder: bool,
 }
 
 impl Law {
     /// No drag at any gap.
-    pub const NONE: Law = Law { numerator: 0.0, cutoff_gap_m: f64::NEG_INFINITY, roughness_m: 1.0 };
+    pub const NONE: Law =
+        Law { numerator: 0.0, cutoff_gap_m: f64::NEG_INFINITY, roughness_m: 1.0, cylinder: false };
 
-    /// Two particles of effective radius `r_eff_m`.
+    /// Two spheres of effective radius `r_eff_m`.
     pub fn pair(viscosity_pa_s: f64, r_eff_m: f64, roughness_ratio: f64, cutoff_ratio: f64) -> Law {
+        Self::pair_of(Geometry::Sphere, viscosity_pa_s, r_eff_m, roughness_ratio, cutoff_ratio)
+    }
+
+    /// Two particles of effective radius `r_eff_m` with the given gap law.
+    pub fn pair_of(
+        geometry: Geometry,
+        viscosity_pa_s: f64,
+        r_eff_m: f64,
+        roughness_ratio: f64,
+        cutoff_ratio: f64,
+    ) -> Law {
         let scale = 2.0 * r_eff_m;
+        let numerator = match geometry {
+            Geometry::Sphere => 6.0 * PI * viscosity_pa_s * r_eff_m * r_eff_m,
+            Geometry::Cylinder => 8.0 * 2f64.sqrt() * PI * viscosity_pa_s * r_eff_m.powf(2.5),
+        };
         Law {
-            numerator: 6.0 * PI * viscosity_pa_s * r_eff_m * r_eff_m,
+            numerator,
             cutoff_gap_m: cutoff_ratio * scale,
             roughness_m: roughness_ratio * scale,
+            cylinder: geometry == Geometry::Cylinder,
         }
     }
 
-    /// A particle of radius `radius_m` and the wall, with the wall's viscosity β μ.
+    /// A sphere of radius `radius_m` and the wall, with the wall's viscosity β μ.
     pub fn wall(wall_viscosity_pa_s: f64, radius_m: f64, roughness_ratio: f64, cutoff_ratio: f64) -> Law {
-        Law {
-            numerator: 1.5 * PI * wall_viscosity_pa_s * radius_m * radius_m,
-            cutoff_gap_m: cutoff_ratio * radius_m,
-            roughness_m: roughness_ratio * radius_m,
-        }
+        Self::wall_of(Geometry::Sphere, wall_viscosity_pa_s, radius_m, roughness_ratio, cutoff_ratio)
+    }
+
+    /// A particle of radius `radius_m` and the wall with the given gap law: the equal-radius pair
+    /// law with r_p = `radius_m` (R_eff = r_p/2) and the wall's viscosity β μ.
+    pub fn wall_of(
+        geometry: Geometry,
+        wall_viscosity_pa_s: f64,
+        radius_m: f64,
+        roughness_ratio: f64,
+        cutoff_ratio: f64,
+    ) -> Law {
+        Self::pair_of(geometry, wall_viscosity_pa_s, 0.5 * radius_m, roughness_ratio, cutoff_ratio)
     }
 
     /// The dashpot coefficient (N·s/m) at surface gap `gap_m`, or 0 beyond the cut-off.
@@ -54,7 +102,12 @@ impl Law {
         if gap_m >= self.cutoff_gap_m {
             return 0.0;
         }
-        self.numerator / (gap_m.max(0.0) + self.roughness_m)
+        let h = gap_m.max(0.0) + self.roughness_m;
+        if self.cylinder {
+            self.numerator / (h * h.sqrt())
+        } else {
+            self.numerator / h
+        }
     }
 }
 
@@ -94,14 +147,62 @@ pub fn approach_speed_m_s(
     s0_m: f64,
     s_m: f64,
 ) -> f64 {
-    v0_m_s
-        - 6.0 * PI * viscosity_pa_s * r_eff_m * r_eff_m / reduced_mass_kg
-            * ((s0_m + roughness_m) / (s_m + roughness_m)).ln()
+    approach_speed_of(
+        Geometry::Sphere,
+        v0_m_s,
+        viscosity_pa_s,
+        r_eff_m,
+        reduced_mass_kg,
+        roughness_m,
+        s0_m,
+        s_m,
+    )
+}
+
+/// The approach law for either gap law: m* dv/ds = c(s), so v(s) = v₀ − (1/m*) ∫ₛ^{s₀} c. For
+/// cylinders, c = N (s + R_l)^(-3/2) with N = 8√2 π μ R_eff^(5/2), and the integral is
+/// 2 N [(s + R_l)^(-1/2) − (s₀ + R_l)^(-1/2)].
+#[allow(clippy::too_many_arguments)]
+pub fn approach_speed_of(
+    geometry: Geometry,
+    v0_m_s: f64,
+    viscosity_pa_s: f64,
+    r_eff_m: f64,
+    reduced_mass_kg: f64,
+    roughness_m: f64,
+    s0_m: f64,
+    s_m: f64,
+) -> f64 {
+    let integral = match geometry {
+        Geometry::Sphere => {
+            6.0 * PI * viscosity_pa_s * r_eff_m * r_eff_m * ((s0_m + roughness_m) / (s_m + roughness_m)).ln()
+        }
+        Geometry::Cylinder => {
+            8.0 * 2f64.sqrt()
+                * PI
+                * viscosity_pa_s
+                * r_eff_m.powf(2.5)
+                * 2.0
+                * ((s_m + roughness_m).powf(-0.5) - (s0_m + roughness_m).powf(-0.5))
+        }
+    };
+    v0_m_s - integral / reduced_mass_kg
 }
 
 /// The critical wall Stokes number below which a sphere falling on the wall through liquid stops
 /// before contact, from the approach law with the wall form above: the speed lost between the
 /// cut-off h₀ and contact is U · ln((h₀ + R_l)/R_l) / (4 St_w), so St_c = ln((h₀ + R_l)/R_l) / 4.
 pub fn critical_wall_stokes(roughness_ratio: f64, cutoff_ratio: f64) -> f64 {
-    ((cutoff_ratio + roughness_ratio) / roughness_ratio).ln() / 4.0
+    critical_wall_stokes_of(Geometry::Sphere, roughness_ratio, cutoff_ratio)
+}
+
+/// The critical wall Stokes number for either gap law. For cylinders the speed lost is
+/// (2/3) U [ε^(-1/2) − (ε + h₀/r_p)^(-1/2)] / St_w with ε = R_l/r_p, so that is St_c.
+pub fn critical_wall_stokes_of(geometry: Geometry, roughness_ratio: f64, cutoff_ratio: f64) -> f64 {
+    match geometry {
+        Geometry::Sphere => ((cutoff_ratio + roughness_ratio) / roughness_ratio).ln() / 4.0,
+        Geometry::Cylinder => {
+            2.0 / 3.0 * (roughness_ratio.powf(-0.5) - (roughness_ratio + cutoff_ratio).powf(-0.5))
+        }
+    }
 }

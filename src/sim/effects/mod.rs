@@ -121,14 +121,16 @@ pub fn time_step(scene: &ResolvedScene) -> (f64, String, Vec<TimeStepLimit>) {
         ),
     }];
     if scene.has(Effect::Lubrication) {
-        let mu = scene.liquid.viscosity_pa_s;
-        let explicit = crate::physics::explicit_lubrication_dt_limit_s(
-            p.density_kg_m3,
-            r,
-            mu,
-            p.roughness_over_radius * r,
-            crate::physics::CLOSE_NEIGHBOURS,
-        );
+        // Forward Euler needs dt < m / (Z c) with c the pair's dashpot at contact (MODEL.md).
+        let at_contact = lubrication::Law::pair_of(
+            scene.lubrication_geometry,
+            scene.liquid.viscosity_pa_s,
+            0.5 * r,
+            p.roughness_over_radius,
+            n.lubrication_cutoff_over_radius,
+        )
+        .coefficient(0.0);
+        let explicit = m / (crate::physics::CLOSE_NEIGHBOURS * at_contact);
         limits.push(TimeStepLimit {
             effect: "lubrication".into(),
             dt_s: f64::INFINITY,

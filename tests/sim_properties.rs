@@ -127,7 +127,9 @@ proptest! {
             }
             let g_work = if gravity { mass * 9.81 * (z_start - sim.particles.centre_of_mass_m().z) } else { 0.0 };
             let now = energy(&sim);
-            // Velocity Verlet's energy error at 40 steps per contact stays within 2e-3.
+            // Velocity Verlet's energy error at 40 steps per contact stays within 2e-3: it is
+            // second order in dt (the test below), and with the dry dashpot the dissipated energy is
+            // summed at one velocity per step (seen: 4.5e-4 of the energy at E = 10 MPa, 8 m/s).
             prop_assert!(now <= e0 + g_work + 2e-3 * scale, "energy {now} > {e0} + {g_work}");
         }
     }
@@ -152,4 +154,37 @@ proptest! {
         let dp = (sim.particles.momentum_kg_m_s() - p0).norm();
         prop_assert!(dp <= 1e-9 * scale, "momentum changed by {dp} (scale {scale})");
     }
+}
+
+/// The energy excess the property test above allows is the integrator's, not a leak: with only
+/// Hertz contacts (nothing dissipates), velocity Verlet's energy wanders during a contact by
+/// O(dt²) and returns after it. Halving dt must cut the largest excess about fourfold; a leak or a
+/// wrong force would not scale so.
+#[test]
+fn energy_excess_is_second_order_in_the_time_step() {
+    let speed = 10.0;
+    let e = 1e9;
+    let largest_excess = |steps_per_contact: f64| {
+        let mut m = model(e, 0.0, speed, false, false);
+        let dt = m.dt_s * 40.0 / steps_per_contact;
+        m.dt_s = dt;
+        let mut sim = Simulation::new(m, cluster(12, 7, speed, 100.0 * R), Vec::new());
+        let e0 = energy(&sim);
+        let mut worst = 0.0_f64;
+        // The same simulated time at both steps.
+        let steps = (400.0 * steps_per_contact / 40.0) as usize;
+        for _ in 0..steps {
+            sim.step();
+            worst = worst.max(energy(&sim) - e0);
+        }
+        worst / e0
+    };
+    let coarse = largest_excess(40.0);
+    let fine = largest_excess(80.0);
+    println!(
+        "largest energy excess / initial energy: {coarse:.3e} at 40 steps per contact, {fine:.3e} at 80"
+    );
+    assert!(coarse > 0.0 && coarse < 2e-3, "{coarse}");
+    let order = (coarse / fine).log2();
+    assert!((1.6..2.4).contains(&order), "order {order:.2} (excess {coarse:.3e} → {fine:.3e})");
 }

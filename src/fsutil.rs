@@ -50,6 +50,8 @@ pub struct StagedDir {
     dest: PathBuf,
     staging: PathBuf,
     committed: bool,
+    /// Replace the destination whole on commit instead of merging into it.
+    replace: bool,
 }
 
 impl StagedDir {
@@ -69,7 +71,30 @@ impl StagedDir {
             fs::remove_dir_all(&staging).map_err(|e| Error::write(&staging, e))?;
         }
         fs::create_dir_all(&staging).map_err(|e| Error::write(&staging, e))?;
-        Ok(StagedDir { dest: dest.to_path_buf(), staging, committed: false })
+        Ok(StagedDir { dest: dest.to_path_buf(), staging, committed: false, replace: false })
+    }
+
+    /// Like [`new`](StagedDir::new), but [`commit`](StagedDir::commit) replaces the destination
+    /// whole, so no file of an earlier run survives beside the new ones. To lose nothing of the
+    /// user's, the destination must be absent, empty, or hold `marker` (a file this kind of output
+    /// always writes); anything else is refused now, before any work is done.
+    pub fn new_replacing(dest: &Path, marker: &str) -> Result<Self> {
+        if dest.exists() {
+            let empty = fs::read_dir(dest).map_err(|e| Error::read(dest, e))?.next().is_none();
+            if !empty && !dest.join(marker).is_file() {
+                return Err(Error::usage(
+                    "--out",
+                    format!(
+                        "{} exists and is not an earlier output of this command (no {marker} in it): \
+                         refusing to replace it; give a new or empty folder",
+                        dest.display()
+                    ),
+                ));
+            }
+        }
+        let mut staged = Self::new(dest)?;
+        staged.replace = true;
+        Ok(staged)
     }
 
     /// Where to write the files now.
@@ -82,8 +107,12 @@ impl StagedDir {
         &self.dest
     }
 
-    /// Move every staged entry into the destination, replacing entries of the same name.
+    /// Move every staged entry into the destination, replacing entries of the same name (or, made
+    /// by [`new_replacing`](StagedDir::new_replacing), replace the destination whole).
     pub fn commit(mut self) -> Result<PathBuf> {
+        if self.replace {
+            return self.commit_replacing();
+        }
         fs::create_dir_all(&self.dest).map_err(|e| Error::write(&self.dest, e))?;
         let entries = fs::read_dir(&self.staging).map_err(|e| Error::write(&self.staging, e))?;
         for entry in entries {
@@ -95,6 +124,31 @@ impl StagedDir {
             fs::rename(entry.path(), &target).map_err(|e| Error::write(&target, e))?;
         }
         let _ = fs::remove_dir_all(&self.staging);
+        self.committed = true;
+        Ok(self.dest.clone())
+    }
+}
+
+impl StagedDir {
+    /// The old destination is moved aside first and removed only once the new one is in place.
+    fn commit_replacing(mut self) -> Result<PathBuf> {
+        let aside = self.staging.with_file_name(format!(
+            "{}.old",
+            self.staging.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+        ));
+        let had_old = self.dest.exists();
+        if had_old {
+            fs::rename(&self.dest, &aside).map_err(|e| Error::write(&self.dest, e))?;
+        }
+        if let Err(e) = fs::rename(&self.staging, &self.dest) {
+            if had_old {
+                let _ = fs::rename(&aside, &self.dest);
+            }
+            return Err(Error::write(&self.dest, e));
+        }
+        if had_old {
+            let _ = fs::remove_dir_all(&aside);
+        }
         self.committed = true;
         Ok(self.dest.clone())
     }
@@ -122,6 +176,28 @@ mod tests {
         }
         assert!(!dest.exists());
         assert_eq!(fs::read_dir(tmp.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn replacing_commit_leaves_no_stale_file_and_refuses_a_foreign_folder() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dest = tmp.path().join("out");
+        fs::create_dir(&dest).unwrap();
+        fs::write(dest.join("stages.json"), "{}").unwrap();
+        fs::write(dest.join("stale.svg"), "old").unwrap();
+        let staged = StagedDir::new_replacing(&dest, "stages.json").unwrap();
+        write_atomic(&staged.path().join("stages.json"), b"new").unwrap();
+        staged.commit().unwrap();
+        assert_eq!(fs::read_to_string(dest.join("stages.json")).unwrap(), "new");
+        assert!(!dest.join("stale.svg").exists());
+        assert_eq!(fs::read_dir(tmp.path()).unwrap().count(), 1, "staging and old copy removed");
+
+        let foreign = tmp.path().join("thesis");
+        fs::create_dir(&foreign).unwrap();
+        fs::write(foreign.join("chapter1.tex"), "mine").unwrap();
+        let err = StagedDir::new_replacing(&foreign, "stages.json").unwrap_err();
+        assert!(err.to_string().contains("refusing"), "{err}");
+        assert_eq!(fs::read_to_string(foreign.join("chapter1.tex")).unwrap(), "mine");
     }
 
     #[test]

@@ -5,7 +5,8 @@ use splashlab::fsutil::StagedDir;
 use splashlab::study::demo::{run_demo, StageStatus};
 
 pub fn run(a: DemoArgs, quiet: bool) -> anyhow::Result<()> {
-    let staged = StagedDir::new(&a.out)?;
+    // The demo owns its folder: a re-run replaces it whole (no stale pictures of renamed runs).
+    let staged = StagedDir::new_replacing(&a.out, "stages.json")?;
     let outcome = run_demo(staged.path(), &mut |msg| {
         if !quiet {
             eprintln!("demo: {msg}");

@@ -10,11 +10,10 @@
 //!   than the simulation's 3D rule (side view at 0.7 m/s 0 vs 24; bottom view at 2 m/s 27 vs 136). Asserted:
 //!   both see a splash in the bottom view, and the camera never counts more than the simulation.
 //!   Making the counts agree needs a projected variant of the rule (open, see the issue report).
-//! * a real bounce (the 2D drop at St = 0.02, which bounces in this model): both call it a
-//!   bounce; the camera's upward rise of the centre of mass above its lowest point is 24.7 µm
-//!   against the simulation's 26.5 µm (7 %), asserted within 20 %. Its E_p/E_k from that rise is
-//!   2.0e-3 against the simulation's (v_up/U₀)² of 2.4e-3: the drop never leaves the plate, so its
-//!   rise is less than v²/2g (asserted: the camera's value lies between 0.5 and 1.05 of it).
+//! * a real bounce (the paper's 2D drop at St = 0.25, as data/scenes/bounce-2d.toml): both call
+//!   it a bounce; the camera's rise of the centre of mass above its lowest point is 1.029 mm
+//!   against the simulation's 1.032 mm, and its E_p/E_k 0.2057 against the simulation's
+//!   (v_up/U₀)² of 0.2053 (both asserted within 5 %).
 
 use splashlab::analysis::{analyze, AnalysisSettings, View};
 use splashlab::config::Override;

@@ -211,8 +211,10 @@ fn sphere_restitution_through_liquid_falls_with_stokes_and_vanishes_below_critic
 
 #[test]
 fn disc_restitution_with_cylinder_lubrication_falls_with_stokes_and_vanishes_below_critical() {
-    // St_c = (2/3)(0.01^-1/2 − 0.51^-1/2) ≈ 5.73 for the 2D law.
-    restitution_falls_with_stokes(Geometry::Cylinder, &[3.0, 5.0, 8.0, 15.0, 40.0, 120.0]);
+    // St_c = (2/3)(0.01^-1/2 − 0.51^-1/2) ≈ 5.73 for the 2D law's approach alone; the saturated
+    // drag during contact, 13× the sphere law's, takes the rest: no rebound below St ≈ 20 (e = 0.047
+    // at 25, 0.33 at 40, as the RK4 reference).
+    restitution_falls_with_stokes(Geometry::Cylinder, &[3.0, 8.0, 15.0, 25.0, 40.0, 120.0]);
 }
 
 fn restitution_falls_with_stokes(geometry: Geometry, stokes: &[f64]) {

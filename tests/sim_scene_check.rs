@@ -86,6 +86,9 @@ fn set_overrides_a_field_and_is_checked_too() {
 /// Each rule: (what to replace in BASE, its replacement, the field the message must name).
 const RULES: &[(&str, &str, &str)] = &[
     ("dimensions = 3", "dimensions = 4", "dimensions"),
+    // The 2D lubrication law is a 2D setting, and one of two words.
+    ("dimensions = 3", "dimensions = 3\nlubrication_2d = \"sphere\"", "lubrication_2d"),
+    ("dimensions = 3", "dimensions = 2\nlubrication_2d = \"cylindrical\"", "unknown variant `cylindrical`"),
     ("effects = \"auto\"", "effects = \"some\"", "effects"),
     ("effects = \"auto\"", "effects = [\"hertz\", \"magnetism\"]", "effects[1]"),
     ("effects = \"auto\"", "effects = [\"lubrication\"]", "effects"),

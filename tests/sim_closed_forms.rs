@@ -147,7 +147,7 @@ fn approach_law_within_one_percent(geometry: Geometry) {
     let r_eff = R / 2.0;
     let rl = 0.01 * R;
     let s0 = 0.45 * R;
-    let law = |v0, mu, s| lubrication::approach_speed_of(geometry, v0, mu, r_eff, m_star, rl, s0, s);
+    let law = |v0, mu, s| lubrication::approach_speed_m_s(geometry, v0, mu, r_eff, m_star, rl, s0, s);
     for mu in [1e-3, 1e-2, 0.1, 1.0] {
         // A closing speed that the drag brings to rest at s ≈ 0.05 r_p, so the whole law is seen.
         let v0 = law(0.0, -mu, 0.05 * R);
@@ -220,7 +220,7 @@ fn disc_restitution_with_cylinder_lubrication_falls_with_stokes_and_vanishes_bel
 fn restitution_falls_with_stokes(geometry: Geometry, stokes: &[f64]) {
     let u = 1.0;
     let cutoff = 0.5;
-    let st_c = lubrication::critical_wall_stokes_of(geometry, 0.01, cutoff);
+    let st_c = lubrication::critical_wall_stokes(geometry, 0.01, cutoff);
     let mass = sphere_mass_kg(R, RHO);
     let dt = hertz_contact_time_s(mass, 2.0 * u, hertz_stiffness(E, R)) / 40.0;
     let mut results = Vec::new();

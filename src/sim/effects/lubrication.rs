@@ -136,34 +136,12 @@ pub fn wall_coefficient(
     Law::wall(wall_viscosity_pa_s, radius_m, roughness_ratio, cutoff_ratio).coefficient(gap_m)
 }
 
-/// The closed form of two spheres closing under lubrication alone (MODEL.md): the closing speed at
-/// gap s, starting at v₀ from gap s₀: v(s) = v₀ − (6π μ R_eff² / m*) ln((s₀ + R_l)/(s + R_l)).
-pub fn approach_speed_m_s(
-    v0_m_s: f64,
-    viscosity_pa_s: f64,
-    r_eff_m: f64,
-    reduced_mass_kg: f64,
-    roughness_m: f64,
-    s0_m: f64,
-    s_m: f64,
-) -> f64 {
-    approach_speed_of(
-        Geometry::Sphere,
-        v0_m_s,
-        viscosity_pa_s,
-        r_eff_m,
-        reduced_mass_kg,
-        roughness_m,
-        s0_m,
-        s_m,
-    )
-}
-
-/// The approach law for either gap law: m* dv/ds = c(s), so v(s) = v₀ − (1/m*) ∫ₛ^{s₀} c. For
-/// cylinders, c = N (s + R_l)^(-3/2) with N = 8√2 π μ R_eff^(5/2), and the integral is
-/// 2 N [(s + R_l)^(-1/2) − (s₀ + R_l)^(-1/2)].
+/// The closed form of two particles closing under lubrication alone, for either gap law:
+/// m* dv/ds = c(s), so v(s) = v₀ − (1/m*) ∫ₛ^{s₀} c. For spheres (MODEL.md)
+/// v(s) = v₀ − (6π μ R_eff² / m*) ln((s₀ + R_l)/(s + R_l)); for cylinders c = N (s + R_l)^(-3/2)
+/// with N = 8√2 π μ R_eff^(5/2), and the integral is 2 N [(s + R_l)^(-1/2) − (s₀ + R_l)^(-1/2)].
 #[allow(clippy::too_many_arguments)]
-pub fn approach_speed_of(
+pub fn approach_speed_m_s(
     geometry: Geometry,
     v0_m_s: f64,
     viscosity_pa_s: f64,
@@ -189,16 +167,12 @@ pub fn approach_speed_of(
     v0_m_s - integral / reduced_mass_kg
 }
 
-/// The critical wall Stokes number below which a sphere falling on the wall through liquid stops
-/// before contact, from the approach law with the wall form above: the speed lost between the
-/// cut-off h₀ and contact is U · ln((h₀ + R_l)/R_l) / (4 St_w), so St_c = ln((h₀ + R_l)/R_l) / 4.
-pub fn critical_wall_stokes(roughness_ratio: f64, cutoff_ratio: f64) -> f64 {
-    critical_wall_stokes_of(Geometry::Sphere, roughness_ratio, cutoff_ratio)
-}
-
-/// The critical wall Stokes number for either gap law. For cylinders the speed lost is
+/// The critical wall Stokes number below which a particle falling on the wall through liquid
+/// stops before contact, from the approach law with the wall form above. For spheres the speed
+/// lost between the cut-off h₀ and contact is U · ln((h₀ + R_l)/R_l) / (4 St_w), so
+/// St_c = ln((h₀ + R_l)/R_l) / 4; for cylinders it is
 /// (2/3) U [ε^(-1/2) − (ε + h₀/r_p)^(-1/2)] / St_w with ε = R_l/r_p, so that is St_c.
-pub fn critical_wall_stokes_of(geometry: Geometry, roughness_ratio: f64, cutoff_ratio: f64) -> f64 {
+pub fn critical_wall_stokes(geometry: Geometry, roughness_ratio: f64, cutoff_ratio: f64) -> f64 {
     match geometry {
         Geometry::Sphere => ((cutoff_ratio + roughness_ratio) / roughness_ratio).ln() / 4.0,
         Geometry::Cylinder => {

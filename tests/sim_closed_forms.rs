@@ -185,7 +185,7 @@ fn reference_restitution(geometry: Geometry, mu_wall: f64, u: f64, gap0: f64, cu
     let k = hertz_stiffness(E, R);
     let accel = |s: f64, v: f64| {
         let elastic = if s < 0.0 { k * (-s).powf(1.5) } else { 0.0 };
-        let c = lubrication::Law::wall_of(geometry, mu_wall, R, 0.01, cutoff).coefficient(s);
+        let c = lubrication::Law::wall(geometry, mu_wall, R, 0.01, cutoff).coefficient(s);
         (elastic - c * v) / mass
     };
     let h = contact_dt(u) / 400.0;

@@ -387,7 +387,7 @@ impl Simulation {
                 .radius_m
                 .iter()
                 .map(|&r| {
-                    lubrication::Law::wall_of(
+                    lubrication::Law::wall(
                         l.geometry,
                         l.wall_viscosity_pa_s,
                         r,
@@ -527,7 +527,7 @@ impl Simulation {
                     pairs.dashpot[k] = dry_restitution::dashpot_prefactor(gm, m_star, stiffness);
                 }
                 if let Some(l) = lm {
-                    pairs.lubrication[k] = lubrication::Law::pair_of(
+                    pairs.lubrication[k] = lubrication::Law::pair(
                         l.geometry,
                         l.viscosity_pa_s,
                         r_eff,

@@ -53,13 +53,8 @@ impl Law {
     pub const NONE: Law =
         Law { numerator: 0.0, cutoff_gap_m: f64::NEG_INFINITY, roughness_m: 1.0, cylinder: false };
 
-    /// Two spheres of effective radius `r_eff_m`.
-    pub fn pair(viscosity_pa_s: f64, r_eff_m: f64, roughness_ratio: f64, cutoff_ratio: f64) -> Law {
-        Self::pair_of(Geometry::Sphere, viscosity_pa_s, r_eff_m, roughness_ratio, cutoff_ratio)
-    }
-
     /// Two particles of effective radius `r_eff_m` with the given gap law.
-    pub fn pair_of(
+    pub fn pair(
         geometry: Geometry,
         viscosity_pa_s: f64,
         r_eff_m: f64,
@@ -79,21 +74,16 @@ impl Law {
         }
     }
 
-    /// A sphere of radius `radius_m` and the wall, with the wall's viscosity β μ.
-    pub fn wall(wall_viscosity_pa_s: f64, radius_m: f64, roughness_ratio: f64, cutoff_ratio: f64) -> Law {
-        Self::wall_of(Geometry::Sphere, wall_viscosity_pa_s, radius_m, roughness_ratio, cutoff_ratio)
-    }
-
     /// A particle of radius `radius_m` and the wall with the given gap law: the equal-radius pair
     /// law with r_p = `radius_m` (R_eff = r_p/2) and the wall's viscosity β μ.
-    pub fn wall_of(
+    pub fn wall(
         geometry: Geometry,
         wall_viscosity_pa_s: f64,
         radius_m: f64,
         roughness_ratio: f64,
         cutoff_ratio: f64,
     ) -> Law {
-        Self::pair_of(geometry, wall_viscosity_pa_s, 0.5 * radius_m, roughness_ratio, cutoff_ratio)
+        Self::pair(geometry, wall_viscosity_pa_s, 0.5 * radius_m, roughness_ratio, cutoff_ratio)
     }
 
     /// The dashpot coefficient (N·s/m) at surface gap `gap_m`, or 0 beyond the cut-off.
@@ -109,31 +99,6 @@ impl Law {
             self.numerator / h
         }
     }
-}
-
-/// Pair dashpot coefficient (N·s/m), or 0 beyond the cut-off.
-#[inline]
-pub fn pair_coefficient(
-    viscosity_pa_s: f64,
-    r_eff_m: f64,
-    gap_m: f64,
-    roughness_ratio: f64,
-    cutoff_ratio: f64,
-) -> f64 {
-    Law::pair(viscosity_pa_s, r_eff_m, roughness_ratio, cutoff_ratio).coefficient(gap_m)
-}
-
-/// Wall dashpot coefficient (N·s/m) for a particle of radius `radius_m` at gap `gap_m`, with the
-/// wall's viscosity β μ already applied, or 0 beyond the cut-off.
-#[inline]
-pub fn wall_coefficient(
-    wall_viscosity_pa_s: f64,
-    radius_m: f64,
-    gap_m: f64,
-    roughness_ratio: f64,
-    cutoff_ratio: f64,
-) -> f64 {
-    Law::wall(wall_viscosity_pa_s, radius_m, roughness_ratio, cutoff_ratio).coefficient(gap_m)
 }
 
 /// The closed form of two particles closing under lubrication alone, for either gap law:

@@ -122,7 +122,7 @@ pub fn time_step(scene: &ResolvedScene) -> (f64, String, Vec<TimeStepLimit>) {
     }];
     if scene.has(Effect::Lubrication) {
         // Forward Euler needs dt < m / (Z c) with c the pair's dashpot at contact (MODEL.md).
-        let at_contact = lubrication::Law::pair_of(
+        let at_contact = lubrication::Law::pair(
             scene.lubrication_geometry,
             scene.liquid.viscosity_pa_s,
             0.5 * r,

@@ -14,11 +14,10 @@
 //!   side view, seed 2: 21 particles, 2 blobs, camera 2; bottom view, seed 3: 29 particles,
 //!   11 blobs, camera 11. Asserted: the camera's count within one blob of the projected count,
 //!   which is at least one and at most the particle count.
-//! * a real bounce (the 2D drop at St = 0.02, which bounces in this model): both call it a
-//!   bounce; the camera's upward rise of the centre of mass above its lowest point is 24.7 µm
-//!   against the simulation's 26.5 µm (7 %), asserted within 20 %. Its E_p/E_k from that rise is
-//!   2.0e-3 against the simulation's (v_up/U₀)² of 2.4e-3: the drop never leaves the plate, so its
-//!   rise is less than v²/2g (asserted: the camera's value lies between 0.5 and 1.05 of it).
+//! * a real bounce (the paper's 2D drop at St = 0.25, as data/scenes/bounce-2d.toml): both call
+//!   it a bounce; the camera's rise of the centre of mass above its lowest point is 1.029 mm
+//!   against the simulation's 1.032 mm, and its E_p/E_k 0.2057 against the simulation's
+//!   (v_up/U₀)² of 0.2053 (both asserted within 5 %).
 
 use splashlab::analysis::{analyze, AnalysisSettings, View};
 use splashlab::config::Override;
@@ -167,28 +166,28 @@ fn simulate_writes_pictures_and_a_film_from_the_command_line() {
     assert!(!bad.exists());
 }
 
-/// The 2D drop of the paper's bouncing figure at St = 0.02 and β = 0.1, where this model's drop
-/// bounces; g raised to 40 m/s² so the rebound's apex comes within 20 t₀ (the analysis is told
-/// the same g).
+/// The paper's 2D bounce, as data/scenes/bounce-2d.toml has it (St = 0.25, β = 0, a 2 mm disc,
+/// seed 1: restored energy 0.2); g raised to 100 m/s² so the rebound's apex comes within 40 t₀
+/// (the analysis is told the same g).
 const BOUNCE_2D: &str = r#"
 dimensions = 2
 effects = "auto"
-gravity_m_s2 = 40.0
+gravity_m_s2 = 100.0
 [particle]
 name = "P2"
 [liquid]
-stokes = 0.02
+stokes = 0.25
 surface_tension_n_m = 0.0
 density_kg_m3 = 1000.0
 [drop]
 shape = "disc"
-diameter_m = 4.7e-3
+diameter_m = 2.0e-3
 packing_fraction = 0.8
 speed_m_s = 1.0
 [wall]
-beta = 0.1
+beta = 0.0
 [run]
-duration_t0 = 20
+duration_t0 = 40
 snapshot_interval_t0 = 0
 seed = 1
 "#;
@@ -199,8 +198,15 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
     let path = dir.path().join("scene.toml");
     std::fs::write(&path, BOUNCE_2D).unwrap();
     let out = dir.path().join("run");
-    let render =
-        RenderOptions { view: View::Side, fps: 20_000.0, um_per_px: 10.0, ..RenderOptions::default() };
+    // A frame 4.5 mm tall: the 2 mm drop and its ~1 mm rise fit, and the drop still falls into
+    // view from U₀²/2g = 5 mm above the plate.
+    let render = RenderOptions {
+        view: View::Side,
+        fps: 20_000.0,
+        um_per_px: 10.0,
+        size_px: Some((640, 448)),
+        ..RenderOptions::default()
+    };
     let options =
         RunOptions { quiet: true, threads: Some(1), render: Some(render.clone()), ..Default::default() };
     let sim = run_scene_file(&path, &[], &out, &options).unwrap();
@@ -216,14 +222,14 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
     let settings = AnalysisSettings {
         view: View::Side,
         um_per_px: 10.0,
-        gravity_m_s2: 40.0,
+        gravity_m_s2: 100.0,
         ..AnalysisSettings::default()
     };
     let a = analyze(video.as_mut(), &settings).unwrap();
     let s = a.summary();
     let rise = s.upward_rise_m.expect("an upward rise");
     let u = s.impact_speed_m_s.expect("an impact speed");
-    let camera_ratio = 40.0 * rise / (0.5 * u * u);
+    let camera_ratio = 100.0 * rise / (0.5 * u * u);
     println!(
         "simulation: restored {:.3e}, COM rise {sim_rise:.3e} m, bounced {}; camera: rise {rise:.3e} m, \
          E_p/E_k {camera_ratio:.3e}, bounced {:?}, U {u}",
@@ -231,9 +237,12 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
     );
     assert!(sim.bounced && s.bounced == Some(true), "both must see the bounce");
     assert!((u - 1.0).abs() < 0.01, "U {u}");
-    assert!((rise - sim_rise).abs() < 0.2 * sim_rise, "rise {rise} vs {sim_rise}");
+    // Measured: rise 1.029 mm against 1.032 mm, E_p/E_k 0.2057 against (v/U)² 0.2053. The drop
+    // leaves the plate, so the rise above the lowest point and the restored energy are one thing
+    // to both; 5 % leaves room for the pixel grid (10 µm on a 1 mm rise) and the frame interval.
+    assert!((rise - sim_rise).abs() < 0.05 * sim_rise, "rise {rise} vs {sim_rise}");
     let r = camera_ratio / sim.restored_energy_ratio;
-    assert!((0.5..1.05).contains(&r), "E_p/E_k {camera_ratio} vs (v/U)^2 {}", sim.restored_energy_ratio);
+    assert!((0.95..1.05).contains(&r), "E_p/E_k {camera_ratio} vs (v/U)^2 {}", sim.restored_energy_ratio);
 }
 
 /// A small wet drop above its splash onset: P2 in water with capillary bridges at the calibrated

@@ -13,7 +13,12 @@
 //!   `ejected_blobs_bottom`): a splash above its onset (α = 54, U = 2.5 m/s, 20 t₀) gives
 //!   side view, seed 2: 21 particles, 2 blobs, camera 2; bottom view, seed 3: 29 particles,
 //!   11 blobs, camera 11. Asserted: the camera's count within one blob of the projected count,
-//!   which is at least one and at most the particle count.
+//!   which is at least one and at most the particle count. Over seeds 1–6 (particles / blobs /
+//!   camera) the side view gives 69/2/2, 21/2/2, 29/7/8, 12/1/1, 57/3/3, 44/5/4 and the bottom
+//!   view 69/4/4, 21/9/8, 29/11/11, 12/4/5, 57/7/5, 44/5/5: within one blob in 11 of 12; bottom
+//!   seed 5 is off by two, a blob seen only in the last frame and one that moved less than 2 px.
+//!   A fragmenting drop (the splash below, α = 2.9) agrees less: 132 particles, bottom 30 blobs
+//!   against the camera's 23, side 7 against 4.
 //! * a real bounce (the paper's 2D drop at St = 0.25, as data/scenes/bounce-2d.toml): both call
 //!   it a bounce; the camera's rise of the centre of mass above its lowest point is 1.029 mm
 //!   against the simulation's 1.032 mm, and its E_p/E_k 0.2057 against the simulation's

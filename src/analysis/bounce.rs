@@ -27,6 +27,9 @@ pub struct Bounce {
     pub bounced: bool,
     /// The drop left the plate completely in some frame after impact.
     pub detached: bool,
+    /// The centre of mass was highest in the last frame: the film ended while the drop still
+    /// rose, so `max_rise_m` and `ep_over_ek` are lower bounds.
+    pub rising_at_end: bool,
 }
 
 /// Measure the bounce from the frames after impact: times `t_s`, rise above the contact height
@@ -47,6 +50,11 @@ pub fn measure(
         lowest = lowest.min(r);
         upward = upward.max(r - lowest);
     }
+    let last_is_highest = rise_m
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .is_some_and(|(k, _)| k + 1 == rise_m.len());
     let (max_rise_m, max_rise_time_s) = match refined_maximum(t_s, rise_m) {
         Some((t, h)) if h > 0.0 => (h, Some(t)),
         _ => (0.0, None),
@@ -58,6 +66,7 @@ pub fn measure(
         ep_over_ek: crate::physics::restored_energy_ratio(max_rise_m, impact_speed_m_s, gravity_m_s2),
         bounced: upward >= min_rise_m,
         detached,
+        rising_at_end: upward >= min_rise_m && last_is_highest,
     }
 }
 
@@ -115,7 +124,10 @@ mod tests {
         assert!(!b.bounced && !b.detached && b.max_rise_m == 0.0 && b.ep_over_ek == 0.0);
         let rise: Vec<f64> = t.iter().map(|&t| 1e-4 * t - 5e-6 * t * t).collect();
         let b = measure(&t, &rise, &[false; 20], 1.0, 9.81, 20e-6);
-        assert!(b.bounced && b.detached);
+        assert!(b.bounced && b.detached && !b.rising_at_end);
+        // Cut before the apex (t = 10): still rising at the end, so the rise is a lower bound.
+        let cut = measure(&t[..8], &rise[..8], &[false; 8], 1.0, 9.81, 20e-6);
+        assert!(cut.bounced && cut.rising_at_end && cut.max_rise_m < b.max_rise_m);
         assert!((b.max_rise_m - 5e-4).abs() < 1e-12);
         assert!((b.ep_over_ek - 9.81 * 5e-4 / 0.5).abs() < 1e-12);
     }

@@ -199,6 +199,8 @@ pub struct Summary {
     pub ep_over_ek: Option<f64>,
     pub bounced: Option<bool>,
     pub detached: Option<bool>,
+    /// The film ended while the drop still rose: max_rise_m and ep_over_ek are lower bounds.
+    pub rising_at_end: Option<bool>,
     pub splashed: bool,
     pub ejected_count: usize,
     pub drop_radius_m: Option<f64>,
@@ -252,6 +254,7 @@ impl Analysis {
             ep_over_ek: self.bounce.as_ref().map(|b| b.ep_over_ek),
             bounced: self.bounce.as_ref().map(|b| b.bounced),
             detached: self.bounce.as_ref().map(|b| b.detached),
+            rising_at_end: self.bounce.as_ref().map(|b| b.rising_at_end),
             splashed: ejected_count > 0,
             ejected_count,
             drop_radius_m: self.drop_radius_m,

@@ -167,15 +167,21 @@ fn recordings(materials: &Materials) -> Result<Vec<Recording>> {
         }
     }
     for &(u, e) in &BOUNCES {
+        // Film each bounce to past its apex, in a frame tall enough for the rise (the analysis's
+        // E_p/E_k is a lower bound in a film that ends while the drop still rises).
+        let g = crate::physics::STANDARD_GRAVITY_M_S2;
+        let r = 20.0;
+        let apex_s = e * u / g;
+        let rise_px = (e * u).powi(2) / (2.0 * g) / 20e-6;
+        let height_px = (((rise_px + 4.0 * r) / 0.8 / 16.0).ceil() as u32 * 16).max(240);
         for k in 0..2u64 {
             seed += 1;
-            let cam = SynthCamera { seed, fps: 3000.0, ..SynthCamera::new(View::Side, 120, 240) };
-            let r = 20.0;
+            let cam = SynthCamera { seed, fps: 3000.0, ..SynthCamera::new(View::Side, 120, height_px) };
             let drop = BallisticDrop {
                 drop_radius_px: r,
                 impact_speed_m_s: u,
                 frames_before_impact: frames_before_impact(&cam, r, u),
-                frames_after_impact: 60,
+                frames_after_impact: (1.3 * apex_s * cam.fps).ceil() as usize,
                 impact_phase: 0.15 + 0.15 * k as f64,
                 outcome: ImpactOutcome::Bounce { restitution: e },
                 ..BallisticDrop::default()

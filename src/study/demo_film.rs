@@ -190,7 +190,11 @@ pub fn section(films: &[FilmResult]) -> String {
                     m.impact_speed_m_s,
                     f3(a.impact_speed_m_s),
                     m.restored_energy_ratio,
-                    f3(a.ep_over_ek),
+                    if a.rising_at_end == Some(true) {
+                        format!("≥ {} (still rising when the film ends)", f3(a.ep_over_ek))
+                    } else {
+                        f3(a.ep_over_ek)
+                    },
                     m.ejected_count,
                     m.ejected_blobs_side,
                     a.ejected_count
@@ -216,8 +220,11 @@ pub fn section(films: &[FilmResult]) -> String {
          applied to the particles' projection along the camera's line of sight, by blobs; it is what the camera \
          can count, and the analysis's count is held to it within one blob (<code>tests/capillary_loop.rs</code>: \
          a blob that separates in the last frames is the simulation's and not yet the camera's). The analysis's \
-         E_p/E_k is the rise of the projected centroid above its contact height, the \
-         simulation's figure the largest upward centre-of-mass speed after impact.</p>",
+         E_p/E_k is g h_max/(U²/2) from the rise of the projected centroid above its contact height, the \
+         simulation's figure (v_up/U₀)² from the largest upward centre-of-mass speed after impact: the two \
+         agree once the drop has reached its apex (<code>tests/capillary_loop.rs</code>: 0.2057 against \
+         0.2053 for this 2D bounce filmed to its apex under raised gravity); a film that ends while the drop \
+         still rises gives only a lower bound, marked ≥.</p>",
     );
     for f in films {
         let p = height_plot(f);

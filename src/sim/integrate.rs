@@ -135,16 +135,17 @@ fn sym_outer(n: &V3, s: f64) -> Sym {
 }
 
 /// The inverse of a symmetric positive definite matrix (cofactors over the determinant), or
-/// `fallback` if it is singular.
+/// `fallback()` if it is singular (a closure: the fallback's divisions were a third of the
+/// preconditioner's cost when computed for every particle).
 #[inline]
-fn sym_inverse(m: &Sym, fallback: Sym) -> Sym {
+fn sym_inverse(m: &Sym, fallback: impl FnOnce() -> Sym) -> Sym {
     let [xx, yy, zz, xy, xz, yz] = *m;
     let a = yy * zz - yz * yz;
     let b = xz * yz - xy * zz;
     let c = xy * yz - xz * yy;
     let det = xx * a + xy * b + xz * c;
     if !(det.is_finite() && det > 0.0) {
-        return fallback;
+        return fallback();
     }
     let inv = 1.0 / det;
     let d = xx * zz - xz * xz;
@@ -162,29 +163,88 @@ fn sym_mul(m: &Sym, r: &V3) -> V3 {
     )
 }
 
+/// The constants of one pair that the force pass reads, packed in one record so that the pass
+/// streams a single array (it was four: the partner, r_i + r_j, K and the dashpot prefactor).
+#[derive(Debug, Clone, Copy, Default)]
+struct ContactConst {
+    /// The partner j > i (a copy of `half_index[k]`).
+    j: u32,
+    /// The pair's number k in the half list.
+    k: u32,
+    /// r_i + r_j.
+    sum_radius_m: f64,
+    /// Hertz stiffness K.
+    stiffness: f64,
+    /// The dashpot prefactor γ √(m* K) (0 when the dry limit is off).
+    dashpot: f64,
+}
+
 /// Per-pair constants for the current neighbour list (indexed like `half_index`).
 #[derive(Default)]
 struct PairCache {
     /// The list build these belong to (0: none yet).
     build: u64,
-    /// r_i + r_j.
-    sum_radius_m: Vec<f64>,
-    /// Hertz stiffness K.
-    stiffness: Vec<f64>,
-    /// The dashpot prefactor γ √(m* K) (empty when the dry limit is off).
-    dashpot: Vec<f64>,
-    /// The lubrication law (empty when lubrication is off).
-    lubrication: Vec<lubrication::Law>,
-    /// Pair values for the parallel passes (forces, A p).
+    /// The contact constants of the pairs that can touch before the next rebuild, in list
+    /// order, rows at `contact_start[i]..contact_start[i + 1]`: those whose gap at the build was
+    /// below the skin (every particle moves less than skin/2 before the list is rebuilt, so a
+    /// gap closes by less than the skin). With lubrication on, the list reaches further and
+    /// most of its pairs cannot touch; the force pass skips them.
+    contact: Vec<ContactConst>,
+    contact_start: Vec<u32>,
+    /// The lubrication law of each pair and its r_i + r_j (empty when lubrication is off).
+    lubrication: Vec<(lubrication::Law, f64)>,
+    /// Pair values for the parallel force pass (zero for the pairs that cannot touch).
+    force_buffer: Vec<V3>,
+    /// Pair values for the parallel solver passes (A p).
     buffer: Vec<V3>,
     /// Dissipated power of each particle's own half row (parallel force pass).
     row_power_w: Vec<f64>,
 }
 
+/// Per-particle constants of the wall contact (the radii and masses are fixed).
+struct WallConst {
+    /// Hertz stiffness K of particle i on the wall.
+    stiffness: Vec<f64>,
+    /// The wall dashpot's prefactor γ √(m_i K) (empty when the dry limit is off).
+    dashpot: Vec<f64>,
+}
+
+/// A lubricated pair this step (c > 0), for the serial passes.
+#[derive(Debug, Clone, Copy)]
+struct LubPair {
+    /// The partner j > i.
+    j: u32,
+    /// The dashpot coefficient c.
+    c: f64,
+    /// The unit vector from j to i at mid-step.
+    n: V3,
+}
+
+/// A particle's vectors of the conjugate-gradient solve, side by side (each pass over particles
+/// reads and writes several of them).
+#[derive(Debug, Clone, Copy, Default)]
+struct CgRow {
+    /// The right-hand side M v.
+    b: V3,
+    /// The iterate.
+    x: V3,
+    /// The residual b − A x.
+    r: V3,
+    /// The preconditioned residual.
+    z: V3,
+    /// The solve's correction v′ − v, kept as the next step's starting guess.
+    correction: V3,
+}
+
 struct LubState {
-    /// Per pair: dashpot coefficient c (0 beyond the cut-off) and the unit vector i − j.
+    /// Per pair: dashpot coefficient c (0 beyond the cut-off) and the unit vector i − j (the
+    /// parallel passes, which index pairs by their number).
     c: Vec<f64>,
     n: Vec<V3>,
+    /// The lubricated pairs of each half row in order (the serial passes), rows at
+    /// `active_start[i]..active_start[i + 1]`.
+    active: Vec<LubPair>,
+    active_start: Vec<u32>,
     /// Per particle: the wall's law and its coefficient this step.
     wall_law: Vec<lubrication::Law>,
     wall_c: Vec<f64>,
@@ -192,12 +252,8 @@ struct LubState {
     midpoint: Vec<V3>,
     /// The block-Jacobi preconditioner (accumulated, then inverted in place).
     precond: Vec<Sym>,
-    correction: Vec<V3>,
-    // CG vectors.
-    b: Vec<V3>,
-    x: Vec<V3>,
-    r: Vec<V3>,
-    z: Vec<V3>,
+    /// CG vectors: those of each particle together, then the search direction and A p.
+    rows: Vec<CgRow>,
     p: Vec<V3>,
     q: Vec<V3>,
 }
@@ -215,6 +271,7 @@ pub struct Simulation {
     force: Vec<V3>,
     dissipation_w: Vec<f64>,
     pairs: PairCache,
+    wall: WallConst,
     lub: Option<LubState>,
     /// Force the parallel (Some(true)) or serial (Some(false)) passes, for tests.
     parallel_override: Option<bool>,
@@ -259,26 +316,7 @@ fn each<T: Send>(par: bool, out: &mut [T], f: impl Fn(usize, &mut T) + Sync + Se
     }
 }
 
-/// Σ f(i, &mut out[i]) over every i (f may update out[i]), in chunks of `SUM_CHUNK` added in
-/// order: the same bits in parallel or not.
-#[inline]
-fn sum_each<T: Send>(par: bool, out: &mut [T], f: impl Fn(usize, &mut T) -> f64 + Sync + Send) -> f64 {
-    let chunk = |(c, part): (usize, &mut [T])| -> f64 {
-        let mut s = 0.0;
-        for (m, o) in part.iter_mut().enumerate() {
-            s += f(c * SUM_CHUNK + m, o);
-        }
-        s
-    };
-    if par {
-        let parts: Vec<f64> = out.par_chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect();
-        parts.iter().fold(0.0, |a, b| a + b)
-    } else {
-        out.chunks_mut(SUM_CHUNK).enumerate().map(chunk).fold(0.0, |a, b| a + b)
-    }
-}
-
-/// Σ f(i) over 0..n, chunked as [`sum_each`].
+/// Σ f(i) over 0..n in chunks of `SUM_CHUNK` added in order: the same bits in parallel or not.
 #[inline]
 fn sum(par: bool, n: usize, f: impl Fn(usize) -> f64 + Sync + Send) -> f64 {
     let chunk = |c: usize| -> f64 {
@@ -295,6 +333,56 @@ fn sum(par: bool, n: usize, f: impl Fn(usize) -> f64 + Sync + Send) -> f64 {
     } else {
         (0..chunks).map(chunk).fold(0.0, |a, b| a + b)
     }
+}
+
+/// Two sums of f(i, &mut out[i]) over every i, chunked as [`sum`] (each the bits that `sum`
+/// would give it alone).
+#[inline]
+fn sum2_each<T: Send>(
+    par: bool,
+    out: &mut [T],
+    f: impl Fn(usize, &mut T) -> (f64, f64) + Sync + Send,
+) -> (f64, f64) {
+    let chunk = |(c, part): (usize, &mut [T])| -> (f64, f64) {
+        let (mut s, mut t) = (0.0, 0.0);
+        for (m, o) in part.iter_mut().enumerate() {
+            let (a, b) = f(c * SUM_CHUNK + m, o);
+            s += a;
+            t += b;
+        }
+        (s, t)
+    };
+    let parts: Vec<(f64, f64)> = if par {
+        out.par_chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect()
+    } else {
+        out.chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect()
+    };
+    parts.iter().fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d))
+}
+
+/// [`sum2_each`] over two slices of the same length, f(i, &mut a[i], &mut b[i]).
+#[inline]
+fn sum2_each2<T: Send, U: Send>(
+    par: bool,
+    a: &mut [T],
+    b: &mut [U],
+    f: impl Fn(usize, &mut T, &mut U) -> (f64, f64) + Sync + Send,
+) -> (f64, f64) {
+    let chunk = |(c, (pa, pb)): (usize, (&mut [T], &mut [U]))| -> (f64, f64) {
+        let (mut s, mut t) = (0.0, 0.0);
+        for (m, (x, y)) in pa.iter_mut().zip(pb.iter_mut()).enumerate() {
+            let (u, w) = f(c * SUM_CHUNK + m, x, y);
+            s += u;
+            t += w;
+        }
+        (s, t)
+    };
+    let parts: Vec<(f64, f64)> = if par {
+        a.par_chunks_mut(SUM_CHUNK).zip(b.par_chunks_mut(SUM_CHUNK)).enumerate().map(chunk).collect()
+    } else {
+        a.chunks_mut(SUM_CHUNK).zip(b.chunks_mut(SUM_CHUNK)).enumerate().map(chunk).collect()
+    };
+    parts.iter().fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d))
 }
 
 /// The rows 0..n in groups of `MIN_LEN`, each with its part of a per-pair buffer (a group's
@@ -319,43 +407,79 @@ fn dot(par: bool, a: &[V3], b: &[V3]) -> f64 {
 }
 
 /// The normal force of a particle pair (on i, along d = x_i − x_j) and the power its dashpot
-/// dissipates; zero beyond contact.
+/// dissipates (with the dry-limit dashpot if `DAMPED`), or `None` beyond contact. The velocities
+/// are read only when damped.
 #[inline(always)]
-fn contact(d: V3, dv: V3, sum_radius: f64, stiffness: f64, dashpot: Option<f64>) -> (V3, f64) {
+fn contact<const DAMPED: bool>(xi: &V3, vi: &V3, xj: &V3, vj: &V3, c: &ContactConst) -> Option<(V3, f64)> {
+    let d = xi - xj;
     let dist2 = d.norm_squared();
+    let sum_radius = c.sum_radius_m;
     if dist2 >= sum_radius * sum_radius {
-        return (V3::zeros(), 0.0);
+        return None;
     }
     let dist = dist2.sqrt();
     let overlap = sum_radius - dist;
     let inv = 1.0 / dist;
-    let fe = hertz::force(stiffness, overlap);
-    match dashpot {
-        Some(eta) => {
-            let u = dv.dot(&d) * inv;
-            let fnorm = (fe - dry_restitution::dashpot_at(eta, overlap) * u).max(0.0);
-            (d * (fnorm * inv), (fe - fnorm) * u)
-        }
-        None => (d * (fe * inv), 0.0),
+    let fe = hertz::force(c.stiffness, overlap);
+    if DAMPED {
+        let u = (vi - vj).dot(&d) * inv;
+        let fnorm = (fe - dry_restitution::dashpot_at(c.dashpot, overlap) * u).max(0.0);
+        Some((d * (fnorm * inv), (fe - fnorm) * u))
+    } else {
+        Some((d * (fe * inv), 0.0))
     }
 }
 
-/// The wall's normal force on a particle (z) and the power its dashpot dissipates.
+/// The wall's normal force on a particle (z) and the power its dashpot dissipates, from the
+/// particle's wall stiffness and (if damped) its wall dashpot prefactor γ √(m K).
 #[inline(always)]
-fn wall_contact(e: f64, gamma: Option<f64>, radius: f64, mass: f64, z: f64, vz: f64) -> (f64, f64) {
+fn wall_contact(k: f64, eta: Option<f64>, radius: f64, z: f64, vz: f64) -> (f64, f64) {
     let gap = z - radius;
     if gap >= 0.0 {
         return (0.0, 0.0);
     }
     let overlap = -gap;
-    let k = hertz::stiffness(e, radius);
     let fe = hertz::force(k, overlap);
-    match gamma {
-        Some(gm) => {
-            let fnorm = (fe - dry_restitution::dashpot(gm, mass, k, overlap) * vz).max(0.0);
+    match eta {
+        Some(eta) => {
+            let fnorm = (fe - dry_restitution::dashpot_at(eta, overlap) * vz).max(0.0);
             (fnorm, (fe - fnorm) * vz)
         }
         None => (fe, 0.0),
+    }
+}
+
+/// The serial pair pass: each pair of the contact rows (`row_start`, see `PairCache::contact`) once, its force added to i and subtracted
+/// from j as it goes, then `finish(i, f_i, power_i)` (the wall and gravity) once i's row is done
+/// (every later row only touches j > i). Zero-force pairs are skipped: adding them changed
+/// nothing (no sum here can be −0), so the bits are those of the full sum.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn serial_pair_pass<const DAMPED: bool>(
+    x: &[V3],
+    v: &[V3],
+    row_start: &[u32],
+    consts: &[ContactConst],
+    force: &mut [V3],
+    dissipation_w: &mut [f64],
+    finish: impl Fn(usize, &mut V3, &mut f64),
+) {
+    force.iter_mut().for_each(|f| *f = V3::zeros());
+    for i in 0..x.len() {
+        let (xi, vi) = (x[i], v[i]);
+        let mut fi = force[i];
+        let mut pw = 0.0;
+        for c in &consts[row_start[i] as usize..row_start[i + 1] as usize] {
+            let j = c.j as usize;
+            if let Some((f, p)) = contact::<DAMPED>(&xi, &vi, &x[j], &v[j], c) {
+                fi += f;
+                force[j] -= f;
+                pw += p;
+            }
+        }
+        finish(i, &mut fi, &mut pw);
+        force[i] = fi;
+        dissipation_w[i] = pw;
     }
 }
 
@@ -381,6 +505,8 @@ impl Simulation {
         let lub = model.lubrication.as_ref().map(|l| LubState {
             c: Vec::new(),
             n: Vec::new(),
+            active: Vec::new(),
+            active_start: Vec::new(),
             wall_law: particles
                 .radius_m
                 .iter()
@@ -389,14 +515,20 @@ impl Simulation {
             wall_c: vec![0.0; n],
             midpoint: vec![V3::zeros(); n],
             precond: vec![[0.0; 6]; n],
-            correction: vec![V3::zeros(); n],
-            b: vec![V3::zeros(); n],
-            x: vec![V3::zeros(); n],
-            r: vec![V3::zeros(); n],
-            z: vec![V3::zeros(); n],
+            rows: vec![CgRow::default(); n],
             p: vec![V3::zeros(); n],
             q: vec![V3::zeros(); n],
         });
+        let e = model.youngs_modulus_pa;
+        let stiffness: Vec<f64> = particles.radius_m.iter().map(|&r| hertz::stiffness(e, r)).collect();
+        let dashpot = match model.dry_damping {
+            Some(gm) => stiffness
+                .iter()
+                .zip(&particles.mass_kg)
+                .map(|(&k, &m)| dry_restitution::dashpot_prefactor(gm, m, k))
+                .collect(),
+            None => Vec::new(),
+        };
         let mut sim = Simulation {
             model,
             particles,
@@ -405,6 +537,7 @@ impl Simulation {
             force: vec![V3::zeros(); n],
             dissipation_w: vec![0.0; n],
             pairs: PairCache::default(),
+            wall: WallConst { stiffness, dashpot },
             lub,
             parallel_override: None,
             time_s: 0.0,
@@ -495,33 +628,49 @@ impl Simulation {
     /// The per-pair constants of the list just built.
     fn cache_pairs(&mut self) {
         let Simulation { model, particles, neighbours: nl, pairs, lub, .. } = self;
-        let (rad, mass) = (&particles.radius_m, &particles.mass_kg);
+        let (x, rad, mass) = (&particles.position_m, &particles.radius_m, &particles.mass_kg);
         let e = model.youngs_modulus_pa;
         let np = nl.pairs();
-        let owner_of = |i: usize| nl.half_start[i] as usize..nl.half_start[i + 1] as usize;
-        pairs.sum_radius_m.resize(np, 0.0);
-        pairs.stiffness.resize(np, 0.0);
-        pairs.dashpot.resize(if model.dry_damping.is_some() { np } else { 0 }, 0.0);
+        // A margin over the skin for round-off in the distances.
+        let reach = 1.01 * nl.skin_m;
+        pairs.contact.clear();
+        pairs.contact_start.clear();
+        pairs.contact_start.push(0);
         let lm = model.lubrication.as_ref();
-        pairs.lubrication.resize(if lm.is_some() { np } else { 0 }, lubrication::Law::NONE);
+        pairs.lubrication.clear();
         for i in 0..particles.len() {
-            for k in owner_of(i) {
+            for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
                 let j = nl.half_index[k] as usize;
                 let lim = rad[i] + rad[j];
                 let r_eff = rad[i] * rad[j] / lim;
                 let stiffness = hertz::stiffness(e, r_eff);
-                pairs.sum_radius_m[k] = lim;
-                pairs.stiffness[k] = stiffness;
-                if let Some(gm) = model.dry_damping {
-                    let m_star = mass[i] * mass[j] / (mass[i] + mass[j]);
-                    pairs.dashpot[k] = dry_restitution::dashpot_prefactor(gm, m_star, stiffness);
+                if (x[i] - x[j]).norm() < lim + reach {
+                    let dashpot = match model.dry_damping {
+                        Some(gm) => {
+                            let m_star = mass[i] * mass[j] / (mass[i] + mass[j]);
+                            dry_restitution::dashpot_prefactor(gm, m_star, stiffness)
+                        }
+                        None => 0.0,
+                    };
+                    pairs.contact.push(ContactConst {
+                        j: j as u32,
+                        k: k as u32,
+                        sum_radius_m: lim,
+                        stiffness,
+                        dashpot,
+                    });
                 }
                 if let Some(l) = lm {
-                    pairs.lubrication[k] =
-                        lubrication::Law::pair(l.viscosity_pa_s, r_eff, l.roughness_ratio, l.cutoff_ratio);
+                    pairs.lubrication.push((
+                        lubrication::Law::pair(l.viscosity_pa_s, r_eff, l.roughness_ratio, l.cutoff_ratio),
+                        lim,
+                    ));
                 }
             }
+            pairs.contact_start.push(pairs.contact.len() as u32);
         }
+        pairs.force_buffer.clear();
+        pairs.force_buffer.resize(np, V3::zeros());
         pairs.buffer.resize(np, V3::zeros());
         pairs.row_power_w.resize(particles.len(), 0.0);
         if let Some(st) = lub.as_mut() {
@@ -534,54 +683,49 @@ impl Simulation {
     /// Explicit forces at the current positions and velocities.
     fn compute_forces(&mut self) {
         let par = self.parallel();
-        let Simulation { model, particles, neighbours, force, dissipation_w, hooks, steps, pairs, .. } = self;
+        let Simulation {
+            model, particles, neighbours, force, dissipation_w, hooks, steps, pairs, wall, ..
+        } = self;
         let (x, v, rad, mass) =
             (&particles.position_m, &particles.velocity_m_s, &particles.radius_m, &particles.mass_kg);
-        let e = model.youngs_modulus_pa;
-        let gamma = model.dry_damping;
+        let damped = model.dry_damping.is_some();
         let g = model.gravity_m_s2;
         let nl = &*neighbours;
-        let PairCache { sum_radius_m, stiffness, dashpot, buffer, row_power_w, .. } = pairs;
-        let damped = gamma.is_some();
-        let pair = |k: usize, i: usize, j: usize| {
-            let eta = if damped { Some(dashpot[k]) } else { None };
-            contact(x[i] - x[j], v[i] - v[j], sum_radius_m[k], stiffness[k], eta)
-        };
+        let PairCache { contact: consts, contact_start, force_buffer: buffer, row_power_w, .. } = pairs;
         // The wall and gravity, after the pairs.
         let finish = |i: usize, f: &mut V3, pw: &mut f64| {
-            let (fz, p) = wall_contact(e, gamma, rad[i], mass[i], x[i].z, v[i].z);
+            let eta = if damped { Some(wall.dashpot[i]) } else { None };
+            let (fz, p) = wall_contact(wall.stiffness[i], eta, rad[i], x[i].z, v[i].z);
             f.z += fz;
             *pw += p;
             if let Some(g) = g {
                 f.z += gravity::force_z(mass[i], g);
             }
         };
-        let n = particles.len();
         if !par {
-            force.iter_mut().for_each(|f| *f = V3::zeros());
-            for i in 0..n {
-                let mut fi = force[i];
-                let mut pw = 0.0;
-                for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                    let j = nl.half_index[k] as usize;
-                    let (f, p) = pair(k, i, j);
-                    fi += f;
-                    force[j] -= f;
-                    pw += p;
-                }
-                finish(i, &mut fi, &mut pw);
-                force[i] = fi;
-                dissipation_w[i] = pw;
+            if damped {
+                serial_pair_pass::<true>(x, v, contact_start, consts, force, dissipation_w, finish);
+            } else {
+                serial_pair_pass::<false>(x, v, contact_start, consts, force, dissipation_w, finish);
             }
         } else {
+            let pair = |c: &ContactConst, i: usize| {
+                let (j, zero) = (c.j as usize, (V3::zeros(), 0.0));
+                if damped {
+                    contact::<true>(&x[i], &v[i], &x[j], &v[j], c).unwrap_or(zero)
+                } else {
+                    contact::<false>(&x[i], &v[i], &x[j], &v[j], c).unwrap_or(zero)
+                }
+            };
+            // Only the pairs that can touch are written; the others stay zero from the build.
             row_groups(nl, buffer).into_par_iter().zip(row_power_w.par_chunks_mut(MIN_LEN)).for_each(
                 |((rows, part), power)| {
                     let base = nl.half_start[rows.start] as usize;
                     for (i, pw) in rows.zip(power) {
                         let mut s = 0.0;
-                        for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                            let (f, p) = pair(k, i, nl.half_index[k] as usize);
-                            part[k - base] = f;
+                        for c in &consts[contact_start[i] as usize..contact_start[i + 1] as usize] {
+                            let (f, p) = pair(c, i);
+                            part[c.k as usize - base] = f;
                             s += p;
                         }
                         *pw = s;
@@ -618,6 +762,10 @@ impl Simulation {
     }
 
     /// Backward-Euler lubrication: solve (M + dt C) v′ = M v by preconditioned conjugate gradients.
+    ///
+    /// The passes over particles are fused (each computes every per-particle value it can from
+    /// what it reads) but every value and every sum is the one the unfused sequence computed, in
+    /// the same order.
     fn solve_lubrication(&mut self, par: bool) {
         let Simulation { model, particles, neighbours, lub, solver, dissipated_lubrication_j, pairs, .. } =
             self;
@@ -627,7 +775,7 @@ impl Simulation {
         let nl = &*neighbours;
         let n = particles.len();
         let (x, rad, mass) = (&particles.position_m, &particles.radius_m, &particles.mass_kg);
-        let PairCache { sum_radius_m, lubrication: laws, buffer, .. } = pairs;
+        let PairCache { lubrication: laws, buffer, .. } = pairs;
         // Pair coefficients and directions at the positions predicted for mid-step, x + (dt/2) v:
         // the drag then follows the gap by the midpoint rule, which keeps the approach law
         // second-order in the step. With them, the block-Jacobi preconditioner M + dt Σ c n nᵀ
@@ -637,11 +785,14 @@ impl Simulation {
             let v = &particles.velocity_m_s;
             each(par, &mut st.midpoint, |i, xm| *xm = x[i] + v[i] * h);
         }
-        let LubState { c: cs, n: ns, wall_law, wall_c, midpoint: xm, precond, .. } = st;
+        let LubState {
+            c: cs, n: ns, active: act, active_start, wall_law, wall_c, midpoint: xm, precond, ..
+        } = st;
         let coefficient = |k: usize, i: usize, j: usize| -> (f64, V3) {
             let d = xm[i] - xm[j];
             let dist = d.norm();
-            let c = laws[k].coefficient(dist - sum_radius_m[k]);
+            let (law, sum_radius_m) = &laws[k];
+            let c = law.coefficient(dist - sum_radius_m);
             let n = if c > 0.0 {
                 if dist > 0.0 {
                     d / dist
@@ -658,31 +809,39 @@ impl Simulation {
             *wc = wall_law[i].coefficient(xm[i].z - rad[i]);
             b[2] += dt * *wc;
             let m = mass[i];
-            *b = sym_inverse(b, [1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]);
+            *b = sym_inverse(b, || [1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]);
         };
         let mut active = false;
         if !par {
+            // The serial passes read only the lubricated pairs, packed in list order.
             for (i, b) in precond.iter_mut().enumerate() {
                 *b = diag(i);
             }
+            act.clear();
+            active_start.clear();
+            active_start.push(0);
             for i in 0..n {
                 let mut bi = precond[i];
                 for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
                     let j = nl.half_index[k] as usize;
                     let (c, nk) = coefficient(k, i, j);
-                    cs[k] = c;
-                    ns[k] = nk;
                     if c > 0.0 {
-                        active = true;
+                        act.push(LubPair { j: j as u32, c, n: nk });
                         let o = sym_outer(&nk, dt * c);
                         sym_add(&mut bi, &o);
                         sym_add(&mut precond[j], &o);
                     }
                 }
-                finish_precond(i, &mut bi, &mut wall_c[i]);
+                active_start.push(act.len() as u32);
                 precond[i] = bi;
-                active |= wall_c[i] > 0.0;
             }
+            // The wall and the inversion in a pass of their own: its particles are independent,
+            // so their divisions overlap (inside the row loop each waited on the last).
+            for (i, (b, wc)) in precond.iter_mut().zip(wall_c.iter_mut()).enumerate() {
+                finish_precond(i, b, wc);
+                active |= *wc > 0.0;
+            }
+            active |= !act.is_empty();
         } else {
             row_groups(nl, cs).into_par_iter().zip(row_groups(nl, ns)).for_each(
                 |((rows, c_part), (_, n_part))| {
@@ -713,13 +872,13 @@ impl Simulation {
             active = cs.par_iter().any(|&c| c > 0.0) || wall_c.par_iter().any(|&c| c > 0.0);
         }
         if !active {
-            st.correction.iter_mut().for_each(|c| *c = V3::zeros());
+            st.rows.iter_mut().for_each(|r| r.correction = V3::zeros());
             return;
         }
-        let LubState { c: cs, n: ns, wall_c, precond: pc, correction, b, x: xk, r, z, p, q, .. } = st;
-        let (cs, ns, wc, pc) = (&*cs, &*ns, &*wall_c, &*pc);
-        // q = A p = M p + dt C p.
-        let apply = |p: &[V3], out: &mut [V3], buffer: &mut Vec<V3>| {
+        let LubState { c: cs, n: ns, active: act, active_start, wall_c, precond: pc, rows, p, q, .. } = st;
+        let (cs, ns, wc, pc, act, active_start) = (&*cs, &*ns, &*wall_c, &*pc, &*act, &*active_start);
+        // q = A p = M p + dt C p; with `want_pq`, also Σ p·q (chunked as `sum`).
+        let apply = |p: &[V3], out: &mut [V3], buffer: &mut Vec<V3>, want_pq: bool| -> f64 {
             let finish = |i: usize, acc: &mut V3| {
                 let pi = p[i];
                 acc.z += wc[i] * pi.z;
@@ -727,21 +886,29 @@ impl Simulation {
             };
             if !par {
                 out.iter_mut().for_each(|o| *o = V3::zeros());
+                // Row i's value is final once its row is done (later rows touch only j > i), so
+                // p·q is summed as it goes, in `sum`'s chunks.
+                let (mut total, mut chunk) = (0.0, 0.0);
                 for i in 0..n {
                     let pi = p[i];
                     let mut acc = out[i];
-                    for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                        let c = cs[k];
-                        if c > 0.0 {
-                            let j = nl.half_index[k] as usize;
-                            let t = drag_term(c, &ns[k], pi - p[j]);
-                            acc += t;
-                            out[j] -= t;
-                        }
+                    for a in &act[active_start[i] as usize..active_start[i + 1] as usize] {
+                        let j = a.j as usize;
+                        let t = drag_term(a.c, &a.n, pi - p[j]);
+                        acc += t;
+                        out[j] -= t;
                     }
                     finish(i, &mut acc);
                     out[i] = acc;
+                    if want_pq {
+                        chunk += pi.dot(&acc);
+                        if (i + 1) % SUM_CHUNK == 0 || i + 1 == n {
+                            total += chunk;
+                            chunk = 0.0;
+                        }
+                    }
                 }
+                total
             } else {
                 row_groups(nl, buffer).into_par_iter().for_each(|(rows, part)| {
                     let base = nl.half_start[rows.start] as usize;
@@ -773,50 +940,56 @@ impl Simulation {
                     finish(i, &mut acc);
                     *o = acc;
                 });
+                if want_pq {
+                    dot(par, p, out)
+                } else {
+                    0.0
+                }
             }
         };
         let v = &mut particles.velocity_m_s;
-        let ke_before = sum(par, n, |i| 0.5 * mass[i] * v[i].norm_squared());
-        let b_norm = sum(par, n, |i| mass[i] * mass[i] * v[i].norm_squared()).sqrt();
-        // b = M v; start from v + the last correction; r = b − A x.
-        {
+        // b = M v; start from v + the last correction (searched along from p = x); the kinetic
+        // energy and ‖b‖ on the way.
+        let (ke_before, b_norm2) = {
             let v = &*v;
-            each(par, b, |i, bi| *bi = v[i] * mass[i]);
-            each(par, xk, |i, xi| *xi = v[i] + correction[i]);
-        }
-        apply(xk, q, buffer);
-        let rr = sum_each(par, r, |i, ri| {
-            *ri = b[i] - q[i];
-            ri.norm_squared()
-        });
+            sum2_each2(par, rows, p, |i, row, pi| {
+                let vi = v[i];
+                row.b = vi * mass[i];
+                row.x = vi + row.correction;
+                *pi = row.x;
+                (0.5 * mass[i] * vi.norm_squared(), mass[i] * mass[i] * vi.norm_squared())
+            })
+        };
+        let b_norm = b_norm2.sqrt();
+        apply(p, q, buffer, false);
+        // r = b − A x, z = P r (used only if not yet converged), p = z.
+        let (rr, mut rz) = {
+            let q = &*q;
+            sum2_each2(par, rows, p, |i, row, pi| {
+                row.r = row.b - q[i];
+                row.z = sym_mul(&pc[i], &row.r);
+                *pi = row.z;
+                (row.r.norm_squared(), row.r.dot(&row.z))
+            })
+        };
         let tol = lm.tolerance * b_norm;
         let mut iterations = 0u64;
         let mut converged = rr.sqrt() <= tol;
         if !converged {
-            let mut rz = {
-                let r = &*r;
-                sum_each(par, z, |i, zi| {
-                    *zi = sym_mul(&pc[i], &r[i]);
-                    r[i].dot(zi)
-                })
-            };
-            p.copy_from_slice(z);
             while iterations < lm.max_iterations as u64 {
-                apply(p, q, buffer);
-                let pq = dot(par, p, q);
+                let pq = apply(p, q, buffer, true);
                 if pq <= 0.0 {
                     break;
                 }
                 let alpha = rz / pq;
-                {
-                    let p = &*p;
-                    each(par, xk, |i, xi| *xi += p[i] * alpha);
-                }
-                let rr = {
-                    let q = &*q;
-                    sum_each(par, r, |i, ri| {
-                        *ri -= q[i] * alpha;
-                        ri.norm_squared()
+                // x += α p, r −= α q, z = P r (used only if not converged).
+                let (rr, rz_new) = {
+                    let (p, q) = (&*p, &*q);
+                    sum2_each(par, rows, |i, row| {
+                        row.x += p[i] * alpha;
+                        row.r -= q[i] * alpha;
+                        row.z = sym_mul(&pc[i], &row.r);
+                        (row.r.norm_squared(), row.r.dot(&row.z))
                     })
                 };
                 iterations += 1;
@@ -824,31 +997,18 @@ impl Simulation {
                     converged = true;
                     break;
                 }
-                let rz_new = {
-                    let r = &*r;
-                    sum_each(par, z, |i, zi| {
-                        *zi = sym_mul(&pc[i], &r[i]);
-                        r[i].dot(zi)
-                    })
-                };
                 let beta = rz_new / rz;
                 rz = rz_new;
-                let z = &*z;
-                each(par, p, |i, pi| *pi = z[i] + *pi * beta);
+                let rows = &*rows;
+                each(par, p, |i, pi| *pi = rows[i].z + *pi * beta);
             }
         }
-        {
-            let xk = &*xk;
-            {
-                let v = &*v;
-                each(par, correction, |i, c| *c = xk[i] - v[i]);
-            }
-            let ke_after = sum_each(par, v, |i, vi| {
-                *vi = xk[i];
-                0.5 * mass[i] * vi.norm_squared()
-            });
-            *dissipated_lubrication_j += ke_before - ke_after;
-        }
+        let (ke_after, _) = sum2_each2(par, rows, v, |i, row, vi| {
+            row.correction = row.x - *vi;
+            *vi = row.x;
+            (0.5 * mass[i] * vi.norm_squared(), 0.0)
+        });
+        *dissipated_lubrication_j += ke_before - ke_after;
         solver.solves += 1;
         solver.iterations += iterations;
         solver.max_iterations = solver.max_iterations.max(iterations);
@@ -980,11 +1140,11 @@ mod tests {
     #[test]
     fn symmetric_inverse_is_the_inverse() {
         let m: Sym = [4.0, 5.0, 6.0, 1.0, 0.5, -0.7];
-        let inv = sym_inverse(&m, [0.0; 6]);
+        let inv = sym_inverse(&m, || [0.0; 6]);
         for e in [V3::x(), V3::y(), V3::z(), V3::new(0.3, -1.0, 2.0)] {
             let back = sym_mul(&m, &sym_mul(&inv, &e));
             assert!((back - e).norm() < 1e-12, "{back:?} vs {e:?}");
         }
-        assert_eq!(sym_inverse(&[0.0; 6], [1.0; 6]), [1.0; 6]);
+        assert_eq!(sym_inverse(&[0.0; 6], || [1.0; 6]), [1.0; 6]);
     }
 }

@@ -111,53 +111,81 @@ impl NeighbourList {
         let r_max = radius_m.iter().cloned().fold(0.0, f64::max);
         let reach = self.range_m + self.skin_m;
         let grid = Grid::new(position_m, 2.0 * r_max + reach, two_d);
-        let half_row = |i: usize| {
+        // The candidates' centres and radii in cell order, so that the distance checks read
+        // memory in sequence (the grid's runs index this copy directly).
+        let packed: Vec<[f64; 4]> = grid
+            .sorted_index
+            .iter()
+            .map(|&j| {
+                let (x, r) = (position_m[j as usize], radius_m[j as usize]);
+                [x.x, x.y, x.z, r]
+            })
+            .collect();
+        // Partners j > i in the order the grid visits them (cells, then index within a cell).
+        // Branch-free: every candidate is written at the row's end, which advances only when
+        // it is a partner (about half the candidates are, in no pattern a predictor can learn).
+        let half_row = |i: usize, row: &mut Vec<u32>| {
             let xi = position_m[i];
             let ri = radius_m[i];
-            let mut row = Vec::with_capacity(16);
-            grid.for_each_near(xi, |j| {
-                if j > i {
-                    let lim = ri + radius_m[j] + reach;
-                    if (xi - position_m[j]).norm_squared() < lim * lim {
-                        row.push(j as u32);
-                    }
+            grid.for_each_run(xi, |run| {
+                let mut len = row.len();
+                row.resize(len + run.len(), 0);
+                for s in run {
+                    let j = grid.sorted_index[s];
+                    let [px, py, pz, rj] = packed[s];
+                    let lim = ri + rj + reach;
+                    let near = (xi - Vector3::new(px, py, pz)).norm_squared() < lim * lim;
+                    row[len] = j;
+                    len += ((j as usize > i) & near) as usize;
                 }
+                row.truncate(len);
             });
-            row
         };
-        let rows: Vec<Vec<u32>> = if self.parallel && n >= 2 * ROWS_PER_TASK {
-            (0..n).into_par_iter().with_min_len(ROWS_PER_TASK).map(half_row).collect()
-        } else {
-            (0..n).map(half_row).collect()
-        };
-        // Half rows, and how many partners below each particle has (its full row's first part).
-        let mut below = vec![0u32; n];
         self.half_start.reserve(n + 1);
         self.half_start.push(0);
-        for row in &rows {
-            self.half_index.extend_from_slice(row);
-            self.half_start.push(self.half_index.len() as u32);
-            for &j in row {
-                below[j as usize] += 1;
+        if self.parallel && n >= 2 * ROWS_PER_TASK {
+            let rows: Vec<Vec<u32>> = (0..n)
+                .into_par_iter()
+                .with_min_len(ROWS_PER_TASK)
+                .map(|i| {
+                    let mut row = Vec::with_capacity(16);
+                    half_row(i, &mut row);
+                    row
+                })
+                .collect();
+            for row in &rows {
+                self.half_index.extend_from_slice(row);
+                self.half_start.push(self.half_index.len() as u32);
             }
+        } else {
+            for i in 0..n {
+                half_row(i, &mut self.half_index);
+                self.half_start.push(self.half_index.len() as u32);
+            }
+        }
+        // How many partners below each particle has (its full row's first part).
+        let mut below = vec![0u32; n];
+        for &j in &self.half_index {
+            below[j as usize] += 1;
         }
         // Full rows: partners below (filled in ascending order of the partner), then the half row.
         let pairs = self.half_index.len();
         self.start.reserve(n + 1);
         self.start.push(0);
         let mut total = 0u32;
-        for i in 0..n {
-            total += below[i] + rows[i].len() as u32;
+        for (i, &b) in below.iter().enumerate() {
+            total += b + self.half_start[i + 1] - self.half_start[i];
             self.start.push(total);
         }
         self.index.resize(2 * pairs, 0);
         self.owner.resize(2 * pairs, 0);
         self.pair.resize(2 * pairs, 0);
         let mut fill: Vec<u32> = self.start[..n].to_vec();
-        for i in 0..n {
-            let own = (self.start[i] + below[i]) as usize;
+        for (i, &b) in below.iter().enumerate() {
+            let own = (self.start[i] + b) as usize;
             let h0 = self.half_start[i] as usize;
-            for (m, &j) in rows[i].iter().enumerate() {
+            let h1 = self.half_start[i + 1] as usize;
+            for (m, &j) in self.half_index[h0..h1].iter().enumerate() {
                 let k = (h0 + m) as u32;
                 let f = &mut fill[j as usize];
                 self.index[*f as usize] = i as u32;
@@ -178,16 +206,24 @@ pub struct Grid {
     origin: Vector3<f64>,
     cell_m: f64,
     dims: [u64; 3],
-    /// (cell key, particle) sorted by key, then particle.
-    sorted: Vec<(u64, u32)>,
-    /// Where each cell's run starts in `sorted` (length cells + 1) when the grid has few enough
-    /// cells to hold one entry per cell; empty otherwise (then runs are found by binary search).
+    /// The particles sorted by cell key, then by index.
+    sorted_index: Vec<u32>,
+    /// The cell key of each entry of `sorted_index` (kept only when `cell_start` is empty).
+    sorted_key: Vec<u64>,
+    /// Where each cell's run starts in `sorted_index` (length cells + 1) when the grid has few
+    /// enough cells to hold one entry per cell; empty otherwise (then runs are found by binary
+    /// search in `sorted_key`).
     cell_start: Vec<u32>,
 }
 
 impl Grid {
     /// Sort the particles into cells.
     pub fn new(position_m: &[Vector3<f64>], cell_m: f64, two_d: bool) -> Self {
+        Grid::with_table(position_m, cell_m, two_d, true)
+    }
+
+    /// [`Grid::new`], with the table of cell starts only if `table` (tests check both ways).
+    fn with_table(position_m: &[Vector3<f64>], cell_m: f64, two_d: bool, table: bool) -> Self {
         let mut lo = Vector3::repeat(f64::INFINITY);
         let mut hi = Vector3::repeat(f64::NEG_INFINITY);
         for x in position_m {
@@ -204,22 +240,41 @@ impl Grid {
         let cell = cell.max(extent / 2_000_000.0);
         let d = |k: usize| ((hi[k] - lo[k]) / cell).floor() as u64 + 1;
         let dims = [d(0), if two_d { 1 } else { d(1) }, d(2)];
-        let mut grid = Grid { origin: lo, cell_m: cell, dims, sorted: Vec::new(), cell_start: Vec::new() };
-        let mut sorted: Vec<(u64, u32)> =
-            position_m.iter().enumerate().map(|(i, x)| (grid.key(grid.cell_of(x)), i as u32)).collect();
-        sorted.sort_unstable();
+        let mut grid = Grid {
+            origin: lo,
+            cell_m: cell,
+            dims,
+            sorted_index: Vec::new(),
+            sorted_key: Vec::new(),
+            cell_start: Vec::new(),
+        };
+        let keys: Vec<u64> = position_m.iter().map(|x| grid.key(grid.cell_of(x))).collect();
         let cells = dims.iter().try_fold(1u64, |a, &d| a.checked_mul(d));
-        if let Some(cells) = cells.filter(|&c| c <= 8 * position_m.len() as u64 + 1024) {
+        if let Some(cells) = cells.filter(|&c| table && c <= 8 * position_m.len() as u64 + 1024) {
+            // A counting sort: scattering in index order keeps each cell's run ascending, the
+            // order a sort by (key, index) gives.
             let mut start = vec![0u32; cells as usize + 1];
-            for e in &sorted {
-                start[e.0 as usize + 1] += 1;
+            for &k in &keys {
+                start[k as usize + 1] += 1;
             }
             for c in 0..cells as usize {
                 start[c + 1] += start[c];
             }
+            let mut fill = start[..cells as usize].to_vec();
+            let mut sorted = vec![0u32; keys.len()];
+            for (i, &k) in keys.iter().enumerate() {
+                let f = &mut fill[k as usize];
+                sorted[*f as usize] = i as u32;
+                *f += 1;
+            }
+            grid.sorted_index = sorted;
             grid.cell_start = start;
+        } else {
+            let mut sorted: Vec<(u64, u32)> = keys.iter().enumerate().map(|(i, &k)| (k, i as u32)).collect();
+            sorted.sort_unstable();
+            grid.sorted_key = sorted.iter().map(|e| e.0).collect();
+            grid.sorted_index = sorted.iter().map(|e| e.1).collect();
         }
-        grid.sorted = sorted;
         grid
     }
 
@@ -235,9 +290,10 @@ impl Grid {
         [c(0), c(1), c(2)]
     }
 
-    /// Call `f(j)` for every particle j in the cells around x (the cell of x and its neighbours).
+    /// Call `f(range)` for the runs of the cells around x (the cell of x and its neighbours), each
+    /// a range of positions in the cell-sorted order (`sorted_index`).
     #[inline]
-    pub fn for_each_near(&self, x: Vector3<f64>, mut f: impl FnMut(usize)) {
+    fn for_each_run(&self, x: Vector3<f64>, mut f: impl FnMut(std::ops::Range<usize>)) {
         let c = self.cell_of(&x);
         let range = |k: usize| c[k].saturating_sub(1)..=(c[k] + 1).min(self.dims[k] - 1);
         let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(self.dims[0] - 1));
@@ -247,26 +303,29 @@ impl Grid {
                 let first = self.key([x0, cy, cz]);
                 let last = self.key([x1, cy, cz]);
                 if !self.cell_start.is_empty() {
-                    let (a, b) = (self.cell_start[first as usize], self.cell_start[last as usize + 1]);
-                    for &(_, j) in &self.sorted[a as usize..b as usize] {
-                        f(j as usize);
-                    }
-                    continue;
-                }
-                let start = self.sorted.partition_point(|e| e.0 < first);
-                for &(k, j) in &self.sorted[start..] {
-                    if k > last {
-                        break;
-                    }
-                    f(j as usize);
+                    f(self.cell_start[first as usize] as usize..self.cell_start[last as usize + 1] as usize);
+                } else {
+                    let a = self.sorted_key.partition_point(|&k| k < first);
+                    let b = a + self.sorted_key[a..].partition_point(|&k| k <= last);
+                    f(a..b);
                 }
             }
         }
     }
 
+    /// Call `f(j)` for every particle j in the cells around x (the cell of x and its neighbours).
+    #[inline]
+    pub fn for_each_near(&self, x: Vector3<f64>, mut f: impl FnMut(usize)) {
+        self.for_each_run(x, |run| {
+            for &j in &self.sorted_index[run] {
+                f(j as usize);
+            }
+        });
+    }
+
     /// Particle order by cell (a space-filling order that keeps neighbours close in memory).
     pub fn order(&self) -> Vec<u32> {
-        self.sorted.iter().map(|e| e.1).collect()
+        self.sorted_index.clone()
     }
 }
 
@@ -311,6 +370,27 @@ mod tests {
                 assert!(p >= list.half_start[lo] as usize && p < list.half_start[lo + 1] as usize);
                 assert_eq!(list.half_index[p], hi);
             }
+        }
+    }
+
+    /// The counting sort with its table of cell starts and the key sort with binary search
+    /// visit the same particles in the same order.
+    #[test]
+    fn grid_with_and_without_cell_table_agree() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let pos: Vec<Vector3<f64>> = (0..500)
+            .map(|_| Vector3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * 6.0)
+            .collect();
+        let a = Grid::with_table(&pos, 0.7, false, true);
+        let b = Grid::with_table(&pos, 0.7, false, false);
+        assert!(!a.cell_start.is_empty() && b.cell_start.is_empty());
+        assert_eq!(a.order(), b.order());
+        for x in pos.iter().take(100) {
+            let (mut va, mut vb) = (Vec::new(), Vec::new());
+            a.for_each_near(*x, |j| va.push(j));
+            b.for_each_near(*x, |j| vb.push(j));
+            assert!(!va.is_empty());
+            assert_eq!(va, vb);
         }
     }
 }

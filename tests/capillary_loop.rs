@@ -9,12 +9,20 @@
 //! * ejections: the camera sees the particles' shadows merge in projection, so it counts fewer
 //!   than the simulation's 3D rule (side view at 0.7 m/s 0 vs 24; bottom view at 2 m/s 27 vs 136). Asserted:
 //!   both see a splash in the bottom view, and the camera never counts more than the simulation.
-//!   Making the counts agree needs a projected variant of the rule (open, see the issue report).
-//! * a real bounce (the 2D drop at St = 0.02, which bounces in this model): both call it a
-//!   bounce; the camera's upward rise of the centre of mass above its lowest point is 24.7 µm
-//!   against the simulation's 26.5 µm (7 %), asserted within 20 %. Its E_p/E_k from that rise is
-//!   2.0e-3 against the simulation's (v_up/U₀)² of 2.4e-3: the drop never leaves the plate, so its
-//!   rise is less than v²/2g (asserted: the camera's value lies between 0.5 and 1.05 of it).
+//!   What the camera can count is the rule applied to the projection (`ejected_blobs_side`,
+//!   `ejected_blobs_bottom`): a splash above its onset (α = 54, U = 2.5 m/s, 20 t₀) gives
+//!   side view, seed 2: 21 particles, 2 blobs, camera 2; bottom view, seed 3: 29 particles,
+//!   11 blobs, camera 11. Asserted: the camera's count within one blob of the projected count,
+//!   which is at least one and at most the particle count. Over seeds 1–6 (particles / blobs /
+//!   camera) the side view gives 69/2/2, 21/2/2, 29/7/8, 12/1/1, 57/3/3, 44/5/4 and the bottom
+//!   view 69/4/4, 21/9/8, 29/11/11, 12/4/5, 57/7/5, 44/5/5: within one blob in 11 of 12; bottom
+//!   seed 5 is off by two, a blob seen only in the last frame and one that moved less than 2 px.
+//!   A fragmenting drop (the splash below, α = 2.9) agrees less: 132 particles, bottom 30 blobs
+//!   against the camera's 23, side 7 against 4.
+//! * a real bounce (the paper's 2D drop at St = 0.25, as data/scenes/bounce-2d.toml): both call
+//!   it a bounce; the camera's rise of the centre of mass above its lowest point is 1.029 mm
+//!   against the simulation's 1.032 mm, and its E_p/E_k 0.2057 against the simulation's
+//!   (v_up/U₀)² of 0.2053 (both asserted within 5 %).
 
 use splashlab::analysis::{analyze, AnalysisSettings, View};
 use splashlab::config::Override;
@@ -163,28 +171,28 @@ fn simulate_writes_pictures_and_a_film_from_the_command_line() {
     assert!(!bad.exists());
 }
 
-/// The 2D drop of the paper's bouncing figure at St = 0.02 and β = 0.1, where this model's drop
-/// bounces; g raised to 40 m/s² so the rebound's apex comes within 20 t₀ (the analysis is told
-/// the same g).
+/// The paper's 2D bounce, as data/scenes/bounce-2d.toml has it (St = 0.25, β = 0, a 2 mm disc,
+/// seed 1: restored energy 0.2); g raised to 100 m/s² so the rebound's apex comes within 40 t₀
+/// (the analysis is told the same g).
 const BOUNCE_2D: &str = r#"
 dimensions = 2
 effects = "auto"
-gravity_m_s2 = 40.0
+gravity_m_s2 = 100.0
 [particle]
 name = "P2"
 [liquid]
-stokes = 0.02
+stokes = 0.25
 surface_tension_n_m = 0.0
 density_kg_m3 = 1000.0
 [drop]
 shape = "disc"
-diameter_m = 4.7e-3
+diameter_m = 2.0e-3
 packing_fraction = 0.8
 speed_m_s = 1.0
 [wall]
-beta = 0.1
+beta = 0.0
 [run]
-duration_t0 = 20
+duration_t0 = 40
 snapshot_interval_t0 = 0
 seed = 1
 "#;
@@ -195,8 +203,15 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
     let path = dir.path().join("scene.toml");
     std::fs::write(&path, BOUNCE_2D).unwrap();
     let out = dir.path().join("run");
-    let render =
-        RenderOptions { view: View::Side, fps: 20_000.0, um_per_px: 10.0, ..RenderOptions::default() };
+    // A frame 4.5 mm tall: the 2 mm drop and its ~1 mm rise fit, and the drop still falls into
+    // view from U₀²/2g = 5 mm above the plate.
+    let render = RenderOptions {
+        view: View::Side,
+        fps: 20_000.0,
+        um_per_px: 10.0,
+        size_px: Some((640, 448)),
+        ..RenderOptions::default()
+    };
     let options =
         RunOptions { quiet: true, threads: Some(1), render: Some(render.clone()), ..Default::default() };
     let sim = run_scene_file(&path, &[], &out, &options).unwrap();
@@ -212,14 +227,14 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
     let settings = AnalysisSettings {
         view: View::Side,
         um_per_px: 10.0,
-        gravity_m_s2: 40.0,
+        gravity_m_s2: 100.0,
         ..AnalysisSettings::default()
     };
     let a = analyze(video.as_mut(), &settings).unwrap();
     let s = a.summary();
     let rise = s.upward_rise_m.expect("an upward rise");
     let u = s.impact_speed_m_s.expect("an impact speed");
-    let camera_ratio = 40.0 * rise / (0.5 * u * u);
+    let camera_ratio = 100.0 * rise / (0.5 * u * u);
     println!(
         "simulation: restored {:.3e}, COM rise {sim_rise:.3e} m, bounced {}; camera: rise {rise:.3e} m, \
          E_p/E_k {camera_ratio:.3e}, bounced {:?}, U {u}",
@@ -227,7 +242,73 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
     );
     assert!(sim.bounced && s.bounced == Some(true), "both must see the bounce");
     assert!((u - 1.0).abs() < 0.01, "U {u}");
-    assert!((rise - sim_rise).abs() < 0.2 * sim_rise, "rise {rise} vs {sim_rise}");
+    // Measured: rise 1.029 mm against 1.032 mm, E_p/E_k 0.2057 against (v/U)² 0.2053. The drop
+    // leaves the plate, so the rise above the lowest point and the restored energy are one thing
+    // to both; 5 % leaves room for the pixel grid (10 µm on a 1 mm rise) and the frame interval.
+    assert!((rise - sim_rise).abs() < 0.05 * sim_rise, "rise {rise} vs {sim_rise}");
     let r = camera_ratio / sim.restored_energy_ratio;
-    assert!((0.5..1.05).contains(&r), "E_p/E_k {camera_ratio} vs (v/U)^2 {}", sim.restored_energy_ratio);
+    assert!((0.95..1.05).contains(&r), "E_p/E_k {camera_ratio} vs (v/U)^2 {}", sim.restored_energy_ratio);
+}
+
+/// A small wet drop above its splash onset: P2 in water with capillary bridges at the calibrated
+/// α = 54 (`reports/calibration`: We_p* ≈ 14 on this drop), hit at 2.5 m/s (We_p ≈ 68), 20 t₀ so
+/// the ejecta fly clear. A few tens of its ~222 particles leave, as a few blobs in either view.
+const WET_SPLASH: &str = r#"
+dimensions = 3
+effects = ["hertz", "lubrication", "gravity", "capillary"]
+[particle]
+name = "P2"
+[liquid]
+name = "water"
+[drop]
+shape = "sphere"
+diameter_m = 2.0e-3
+packing_fraction = 0.59
+speed_m_s = 2.5
+[wall]
+beta = 0.5
+[capillary]
+alpha = 54.0
+s_c_over_r = 0.3
+[run]
+duration_t0 = 20
+snapshot_interval_t0 = 0
+seed = 1
+"#;
+
+/// The camera's ejected count is the simulation's projected blob count, within one blob: the
+/// camera also needs a blob to be seen in two frames and to move 2 px further from the drop
+/// (`analysis::ejecta`), so a blob that separates in the last frames or drifts off slowly is
+/// the simulation's and not yet the camera's; and it joins shadows whose pixels touch after blur
+/// and threshold (a gap of about a pixel, 0.15 r_p at 20 µm/px) where the rule joins discs
+/// closer than 0.3 r_p in the picture, so two blobs just apart may be one for the rule.
+fn assert_camera_counts_the_projected_blobs(view: View, seed: u64) {
+    let render = RenderOptions { view, fps: 20_000.0, um_per_px: 20.0, ..RenderOptions::default() };
+    let (sim, a) = film_and_analyse(WET_SPLASH, &[&format!("run.seed={seed}")], render, 9.80665);
+    let s = a.summary();
+    let projected = match view {
+        View::Side => sim.ejected_blobs_side,
+        View::Bottom => sim.ejected_blobs_bottom.expect("a 3D run has a bottom count"),
+    };
+    println!(
+        "{view:?}, seed {seed}: simulation {} particles ejected, {projected} blobs in projection; camera {} ejected",
+        sim.ejected_count, s.ejected_count
+    );
+    assert!(projected >= 1, "a splash the camera can see, or the test tests little");
+    assert!(projected <= sim.ejected_count, "blobs {projected} vs particles {}", sim.ejected_count);
+    assert!(
+        s.ejected_count.abs_diff(projected) <= 1,
+        "camera {} vs the simulation's projected {projected}",
+        s.ejected_count
+    );
+}
+
+#[test]
+fn a_simulated_splash_filmed_from_the_side_counts_the_simulations_projected_blobs() {
+    assert_camera_counts_the_projected_blobs(View::Side, 2);
+}
+
+#[test]
+fn a_simulated_splash_filmed_from_below_counts_the_simulations_projected_blobs() {
+    assert_camera_counts_the_projected_blobs(View::Bottom, 3);
 }

@@ -50,6 +50,8 @@ const PARALLEL_MIN_PARTICLES: usize = 1024;
 /// Lubrication parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LubricationModel {
+    /// The gap law (sphere, or cylinder for 2D discs).
+    pub geometry: lubrication::Geometry,
     /// μ between particles (Pa·s).
     pub viscosity_pa_s: f64,
     /// β μ at the wall (Pa·s).
@@ -510,7 +512,15 @@ impl Simulation {
             wall_law: particles
                 .radius_m
                 .iter()
-                .map(|&r| lubrication::Law::wall(l.wall_viscosity_pa_s, r, l.roughness_ratio, l.cutoff_ratio))
+                .map(|&r| {
+                    lubrication::Law::wall(
+                        l.geometry,
+                        l.wall_viscosity_pa_s,
+                        r,
+                        l.roughness_ratio,
+                        l.cutoff_ratio,
+                    )
+                })
                 .collect(),
             wall_c: vec![0.0; n],
             midpoint: vec![V3::zeros(); n],
@@ -662,7 +672,13 @@ impl Simulation {
                 }
                 if let Some(l) = lm {
                     pairs.lubrication.push((
-                        lubrication::Law::pair(l.viscosity_pa_s, r_eff, l.roughness_ratio, l.cutoff_ratio),
+                        lubrication::Law::pair(
+                            l.geometry,
+                            l.viscosity_pa_s,
+                            r_eff,
+                            l.roughness_ratio,
+                            l.cutoff_ratio,
+                        ),
                         lim,
                     ));
                 }
@@ -1098,6 +1114,7 @@ mod tests {
             youngs_modulus_pa: 50e6,
             dry_damping: dry.then_some(0.1),
             lubrication: (!dry).then_some(LubricationModel {
+                geometry: lubrication::Geometry::Sphere,
                 viscosity_pa_s: 0.1,
                 wall_viscosity_pa_s: 0.05,
                 roughness_ratio: 0.01,

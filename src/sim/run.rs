@@ -170,6 +170,15 @@ pub struct Summary {
     pub impact_time_s: Option<f64>,
     /// Ejected particles (the rule of `sim::ejection`, shared with the video analysis).
     pub ejected_count: usize,
+    /// What a side-view camera (looking along y) can count: the blobs of the particles'
+    /// projection that the same rule calls ejected at the end of the run (`sim::ejection`, "the
+    /// rule in projection").
+    /// 2D runs lie in the x–z plane, so theirs is the rule on the run itself, by blobs.
+    #[serde(default)]
+    pub ejected_blobs_side: usize,
+    /// The same for a camera looking up through the wall (along z); null for 2D runs.
+    #[serde(default)]
+    pub ejected_blobs_bottom: Option<usize>,
     /// At least one particle ejected.
     pub splashed: bool,
     /// When the first ejected particle last left the drop (s), null without a splash.
@@ -235,6 +244,7 @@ pub fn model_for(scene: &ResolvedScene, particles: &Particles) -> Model {
             .has(Effect::DryRestitution)
             .then(|| dry_restitution::damping_for(scene.dry_limit.restitution)),
         lubrication: scene.has(Effect::Lubrication).then_some(LubricationModel {
+            geometry: scene.lubrication_geometry,
             viscosity_pa_s: scene.liquid.viscosity_pa_s,
             wall_viscosity_pa_s: scene.wall.beta * scene.liquid.viscosity_pa_s,
             roughness_ratio: scene.particle.roughness_over_radius,
@@ -393,7 +403,8 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
     let frame_dt = options.render.as_ref().map_or(f64::INFINITY, |r| 1.0 / r.fps);
     let mut next_frame = 1u64;
     // The splash rule, observed at every timeseries row (as a camera sees a run frame by frame).
-    let mut tracker = EjectionTracker::new(n, scene.dimensions as usize, EjectionRule::default());
+    let rule = EjectionRule::default();
+    let mut tracker = EjectionTracker::new(n, scene.dimensions as usize, rule);
     let observe_ejection = |sim: &Simulation, tracker: &mut EjectionTracker| {
         let p = &sim.particles;
         let x: Vec<[f64; 3]> = p.position_m.iter().map(|v| [v.x, v.y, v.z]).collect();
@@ -452,6 +463,20 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
             vtp::write_collection(&dir.join("snapshots.pvd"), &snaps)?;
         }
     }
+    // Beside the splash rule's particle count, what a camera can count: the same rule on the
+    // projections of a side view and, in 3D, a bottom view. Its blob count depends on the last state alone (a blob is ejected
+    // when it is apart from the main blob and moving away at the end; the history only dates
+    // the ejections), so it is observed once, at the end, not at every row: a projected
+    // observation costs about twice the 3D one (`benches/capillary.rs`).
+    let t = Instant::now();
+    let projected_blobs = |view: View| {
+        let mut projected = EjectionTracker::projected(n, rule, view);
+        observe_ejection(&sim, &mut projected);
+        projected.summary().ejected_clusters
+    };
+    let blobs_side = projected_blobs(View::Side);
+    let blobs_bottom = (scene.dimensions == 3).then(|| projected_blobs(View::Bottom));
+    sim.timing.output_s += t.elapsed().as_secs_f64();
     let wall_time_s = started.elapsed().as_secs_f64();
     let last = rows.last().cloned().expect("at least the first row");
     let ejection = tracker.summary();
@@ -478,13 +503,16 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
         max_upward_com_velocity_m_s: max_up,
         impact_time_s: impact_time,
         ejected_count: ejected,
+        ejected_blobs_side: blobs_side,
+        ejected_blobs_bottom: blobs_bottom,
         splashed: ejection.splashed,
         first_ejection_time_s: ejection.first_ejection_time_s,
         bounced: ejected == 0 && restored >= observe::BOUNCE_RATIO,
         ejection_rule: format!(
             "outside the main cluster (links: gap < {} r), moving away from it, not back by the end \
-             (sim::ejection, observed at every timeseries row)",
-            EjectionRule::default().contact_gap_over_r
+             (sim::ejection, observed at every timeseries row); ejected_blobs_*: the same on the side and \
+             bottom projections at the end, by blobs",
+            rule.contact_gap_over_r
         ),
         impact_speed_m_s: u0,
         t0_s: scene.t0_s,

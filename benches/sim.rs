@@ -9,14 +9,20 @@
 //!
 //! `cargo bench --bench sim -- --quick` for a short run (`-- --quick capillary` for the last).
 //!
-//! Last measured (2026-12-13, 2-core Xeon VM, **not idle**: other sessions' release builds kept
-//! the load average at 5–7, so every figure is low and noisy, and the 2-thread ones mean little),
-//! one `--quick` run each, before → after the half list / cached pair constants / serial path:
-//! dry-3d (2,873 particles) 1 thread 2.90e6 → 5.11e6, 2 threads 3.40e6 → 4.71e6; wet-3d 1 thread
-//! 0.91e6 → 1.38e6, 2 threads 1.12e6 → 0.95e6 (wet/dry per step, 1 thread: 3.2× → 3.7×, within
-//! the noise; an earlier run of the same code gave 1.90e6, 2.5×); dry drop of 300 / 3,000 /
-//! 30,000 particles on 1 thread 22.9e6 / 4.74e6 / 3.29e6 → 16.9e6 / 6.41e6 / 4.01e6. Measure
-//! again on an idle machine before quoting any of these.
+//! Last measured (2026-12-13, 2-core Xeon VM shared with other sessions, load average 0.9–3;
+//! figures move by ±30 % between identical runs, so compare only runs back to back). Packed
+//! per-pair contact data, contact-only rows, the branch-free neighbour build and the fused
+//! solver passes (same bits), before → after, one `--quick` run each, base and new alternated:
+//! - full run at 07:48–07:51, load 2.9 → 1.2: dry-3d (2,873 particles) 1 thread 7.34e6 →
+//!   13.5e6 (1.83×), 2 threads 9.53e6 → 10.2e6; wet-3d 1 thread 1.83e6 → 3.01e6 (1.65×),
+//!   2 threads 1.99e6 → 1.92e6; dry drop of 300 / 3,000 / 30,000 on 1 thread 30.4e6 / 7.51e6 /
+//!   7.46e6 → 21.9e6 / 8.78e6 / 7.38e6 (a rerun gave 22.6e6 / 12.7e6 / 7.24e6 new against
+//!   25.1e6 / 6.62e6 / 5.13e6 base: the small and large sizes are within the noise);
+//! - `-- --quick scene/` twice more, load about 1: dry-3d 1 thread 6.94e6 → 10.0e6 and
+//!   8.50e6 → 13.5e6 (1.45×, 1.58×); wet-3d 1 thread 1.77e6 → 2.00e6 and 2.61e6 → 3.37e6
+//!   (1.12×, 1.29×).
+//! Wet per step costs 4–5× dry on 1 thread (the target is < 2×): the implicit solve (its pair
+//! set-up and about 2.7 applications of A per step) is three quarters of a wet step.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use splashlab::config::Override;

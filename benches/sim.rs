@@ -21,6 +21,7 @@
 //! - `-- --quick scene/` twice more, load about 1: dry-3d 1 thread 6.94e6 → 10.0e6 and
 //!   8.50e6 → 13.5e6 (1.45×, 1.58×); wet-3d 1 thread 1.77e6 → 2.00e6 and 2.61e6 → 3.37e6
 //!   (1.12×, 1.29×).
+//!
 //! Wet per step costs 4–5× dry on 1 thread (the target is < 2×): the implicit solve (its pair
 //! set-up and about 2.7 applications of A per step) is three quarters of a wet step.
 

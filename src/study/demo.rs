@@ -172,7 +172,8 @@ fn recordings(materials: &Materials) -> Result<Vec<Recording>> {
         let g = crate::physics::STANDARD_GRAVITY_M_S2;
         let r = 20.0;
         let apex_s = e * u / g;
-        let rise_px = (e * u).powi(2) / (2.0 * g) / 20e-6;
+        let m_per_px = SynthCamera::new(View::Side, 120, 240).um_per_px * 1e-6;
+        let rise_px = (e * u).powi(2) / (2.0 * g) / m_per_px;
         let height_px = (((rise_px + 4.0 * r) / 0.8 / 16.0).ceil() as u32 * 16).max(240);
         for k in 0..2u64 {
             seed += 1;

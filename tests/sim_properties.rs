@@ -156,35 +156,53 @@ proptest! {
     }
 }
 
+/// The largest excess of kinetic + elastic + dissipated energy over its start, relative to it, for
+/// a cluster of 12 particles at 10 m/s (E = 1 GPa, viscosity `mu`, no dashpot, no gravity) over
+/// the same simulated time at `steps_per_contact`.
+fn largest_energy_excess(mu: f64, steps_per_contact: f64) -> f64 {
+    let speed = 10.0;
+    let mut m = model(1e9, mu, speed, false, false);
+    m.dt_s *= 40.0 / steps_per_contact;
+    let mut sim = Simulation::new(m, cluster(12, 7, speed, 100.0 * R), Vec::new());
+    let e0 = energy(&sim);
+    let mut worst = 0.0_f64;
+    let steps = (400.0 * steps_per_contact / 40.0) as usize;
+    for _ in 0..steps {
+        sim.step();
+        worst = worst.max(energy(&sim) - e0);
+    }
+    worst / e0
+}
+
 /// The energy excess the property test above allows is the integrator's, not a leak: with only
 /// Hertz contacts (nothing dissipates), velocity Verlet's energy wanders during a contact by
 /// O(dt²) and returns after it. Halving dt must cut the largest excess about fourfold; a leak or a
 /// wrong force would not scale so.
 #[test]
 fn energy_excess_is_second_order_in_the_time_step() {
-    let speed = 10.0;
-    let e = 1e9;
-    let largest_excess = |steps_per_contact: f64| {
-        let mut m = model(e, 0.0, speed, false, false);
-        let dt = m.dt_s * 40.0 / steps_per_contact;
-        m.dt_s = dt;
-        let mut sim = Simulation::new(m, cluster(12, 7, speed, 100.0 * R), Vec::new());
-        let e0 = energy(&sim);
-        let mut worst = 0.0_f64;
-        // The same simulated time at both steps.
-        let steps = (400.0 * steps_per_contact / 40.0) as usize;
-        for _ in 0..steps {
-            sim.step();
-            worst = worst.max(energy(&sim) - e0);
-        }
-        worst / e0
-    };
-    let coarse = largest_excess(40.0);
-    let fine = largest_excess(80.0);
+    let coarse = largest_energy_excess(0.0, 40.0);
+    let fine = largest_energy_excess(0.0, 80.0);
     println!(
         "largest energy excess / initial energy: {coarse:.3e} at 40 steps per contact, {fine:.3e} at 80"
     );
     assert!(coarse > 0.0 && coarse < 2e-3, "{coarse}");
     let order = (coarse / fine).log2();
     assert!((1.6..2.4).contains(&order), "order {order:.2} (excess {coarse:.3e} → {fine:.3e})");
+}
+
+/// With lubrication the same holds, dissipated energy counted: the implicit drag must not add a
+/// first-order gain (it did when it acted between the kick and the drift: the drift then moved
+/// with a velocity the kicks' work did not see).
+#[test]
+fn energy_excess_with_lubrication_is_second_order_in_the_time_step() {
+    for mu in [0.01, 0.1] {
+        let coarse = largest_energy_excess(mu, 40.0);
+        let fine = largest_energy_excess(mu, 80.0);
+        println!(
+            "μ = {mu} Pa·s: largest energy excess {coarse:.3e} at 40 steps per contact, {fine:.3e} at 80"
+        );
+        assert!(coarse > 0.0 && coarse < 2e-3, "μ = {mu}: {coarse}");
+        let order = (coarse / fine).log2();
+        assert!((1.6..2.6).contains(&order), "μ = {mu}: order {order:.2} (excess {coarse:.3e} → {fine:.3e})");
+    }
 }

@@ -1,10 +1,10 @@
 //! Time integration: velocity Verlet for the explicit forces (Hertz, the dry-limit dashpot,
-//! gravity, hooks such as capillary bridges) with the lubrication drag solved implicitly in the
-//! middle of each step.
+//! gravity, hooks such as capillary bridges) with the lubrication drag solved implicitly at the
+//! start of each step.
 //!
 //! One step of length dt:
-//! 1. half kick   v ← v + (dt/2) F(x, v)/m
-//! 2. lubrication v ← the solution of (M + dt C(x)) v′ = M v (backward Euler on the drag alone),
+//! 1. lubrication v ← the solution of (M + dt C(x + (dt/2) v)) v′ = M v (backward Euler on the
+//!    drag alone, its coefficients at the positions predicted for mid-step),
 //!    with C the dashpot matrix of every lubricated pair and the wall; solved by conjugate
 //!    gradients with a 3×3 block-Jacobi preconditioner, warm-started from the last step's
 //!    correction, to a relative residual `numerics.solver_tolerance`. M + dt C is symmetric
@@ -13,6 +13,7 @@
 //!    unconditionally stable from μ = 0 to 10 Pa·s and beyond. Its time constant m*/c may be a
 //!    hundred times shorter than dt; backward Euler then damps the relative velocity as the
 //!    physical drag would (to 1/(1 + dt c/m*) instead of e^{−dt c/m*} per step).
+//! 2. half kick   v ← v + (dt/2) F(x, v)/m
 //! 3. drift       x ← x + dt v
 //! 4. neighbours  rebuild the Verlet list if a particle moved more than skin/2
 //! 5. forces      F(x, v) with the new positions and the half-step velocities (the dashpot)
@@ -193,8 +194,8 @@ struct PairCache {
     /// most of its pairs cannot touch; the force pass skips them.
     contact: Vec<ContactConst>,
     contact_start: Vec<u32>,
-    /// The lubrication law of each pair and its r_i + r_j (empty when lubrication is off).
-    lubrication: Vec<(lubrication::Law, f64)>,
+    /// The lubrication constants of each pair (empty when lubrication is off).
+    lubrication: Vec<LubConst>,
     /// Pair values for the parallel force pass (zero for the pairs that cannot touch).
     force_buffer: Vec<V3>,
     /// Pair values for the parallel solver passes (A p).
@@ -211,15 +212,27 @@ struct WallConst {
     dashpot: Vec<f64>,
 }
 
-/// A lubricated pair this step (c > 0), for the serial passes.
+/// The lubrication constants of one pair of the list.
+#[derive(Debug, Clone, Copy)]
+struct LubConst {
+    law: lubrication::Law,
+    /// r_i + r_j.
+    sum_radius_m: f64,
+    /// (r_i + r_j + the cut-off gap)²: beyond this squared distance the pair has no drag, found
+    /// without a square root (most pairs of the list are).
+    reach2_m2: f64,
+}
+
+/// A lubricated pair this step (c > 0), for the serial passes. Its dashpot c n nᵀ is stored as
+/// w d dᵀ (w = c/|d|²), which needs no unit vector.
 #[derive(Debug, Clone, Copy)]
 struct LubPair {
     /// The partner j > i.
     j: u32,
-    /// The dashpot coefficient c.
-    c: f64,
-    /// The unit vector from j to i at mid-step.
-    n: V3,
+    /// w = c/|d|².
+    w: f64,
+    /// x_i − x_j at mid-step.
+    d: V3,
 }
 
 /// A particle's vectors of the conjugate-gradient solve, side by side (each pass over particles
@@ -239,14 +252,17 @@ struct CgRow {
 }
 
 struct LubState {
-    /// Per pair: dashpot coefficient c (0 beyond the cut-off) and the unit vector i − j (the
-    /// parallel passes, which index pairs by their number).
-    c: Vec<f64>,
-    n: Vec<V3>,
+    /// Per pair: the weight w (0 beyond the cut-off), x_i − x_j at mid-step, and its drag term
+    /// on the start of the solve (the parallel passes, which index pairs by their number).
+    w: Vec<f64>,
+    d: Vec<V3>,
+    start_term: Vec<V3>,
     /// The lubricated pairs of each half row in order (the serial passes), rows at
     /// `active_start[i]..active_start[i + 1]`.
     active: Vec<LubPair>,
     active_start: Vec<u32>,
+    /// One row's pairs within reach: (pair number, x_i − x_j, its squared length).
+    near: Vec<(u32, V3, f64)>,
     /// Per particle: the wall's law and its coefficient this step.
     wall_law: Vec<lubrication::Law>,
     wall_c: Vec<f64>,
@@ -370,19 +386,43 @@ fn sum2_each2<T: Send, U: Send>(
     b: &mut [U],
     f: impl Fn(usize, &mut T, &mut U) -> (f64, f64) + Sync + Send,
 ) -> (f64, f64) {
-    let chunk = |(c, (pa, pb)): (usize, (&mut [T], &mut [U]))| -> (f64, f64) {
+    // A slice of `()` takes no memory.
+    sum2_each3(par, a, b, &mut vec![(); a.len()], |i, x, y, _| f(i, x, y))
+}
+
+/// [`sum2_each`] over three slices of the same length, f(i, &mut a[i], &mut b[i], &mut c[i]).
+#[inline]
+fn sum2_each3<T: Send, U: Send, W: Send>(
+    par: bool,
+    a: &mut [T],
+    b: &mut [U],
+    c: &mut [W],
+    f: impl Fn(usize, &mut T, &mut U, &mut W) -> (f64, f64) + Sync + Send,
+) -> (f64, f64) {
+    type Parts<'a, T, U, W> = ((&'a mut [T], &'a mut [U]), &'a mut [W]);
+    let chunk = |(k, ((pa, pb), pc)): (usize, Parts<T, U, W>)| -> (f64, f64) {
         let (mut s, mut t) = (0.0, 0.0);
-        for (m, (x, y)) in pa.iter_mut().zip(pb.iter_mut()).enumerate() {
-            let (u, w) = f(c * SUM_CHUNK + m, x, y);
+        for (m, ((x, y), z)) in pa.iter_mut().zip(pb.iter_mut()).zip(pc.iter_mut()).enumerate() {
+            let (u, w) = f(k * SUM_CHUNK + m, x, y, z);
             s += u;
             t += w;
         }
         (s, t)
     };
     let parts: Vec<(f64, f64)> = if par {
-        a.par_chunks_mut(SUM_CHUNK).zip(b.par_chunks_mut(SUM_CHUNK)).enumerate().map(chunk).collect()
+        a.par_chunks_mut(SUM_CHUNK)
+            .zip(b.par_chunks_mut(SUM_CHUNK))
+            .zip(c.par_chunks_mut(SUM_CHUNK))
+            .enumerate()
+            .map(chunk)
+            .collect()
     } else {
-        a.chunks_mut(SUM_CHUNK).zip(b.chunks_mut(SUM_CHUNK)).enumerate().map(chunk).collect()
+        a.chunks_mut(SUM_CHUNK)
+            .zip(b.chunks_mut(SUM_CHUNK))
+            .zip(c.chunks_mut(SUM_CHUNK))
+            .enumerate()
+            .map(chunk)
+            .collect()
     };
     parts.iter().fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d))
 }
@@ -505,10 +545,12 @@ impl Simulation {
         }
         let neighbours = NeighbourList::new(range, model.skin_m);
         let lub = model.lubrication.as_ref().map(|l| LubState {
-            c: Vec::new(),
-            n: Vec::new(),
+            w: Vec::new(),
+            d: Vec::new(),
+            start_term: Vec::new(),
             active: Vec::new(),
             active_start: Vec::new(),
+            near: Vec::new(),
             wall_law: particles
                 .radius_m
                 .iter()
@@ -590,18 +632,20 @@ impl Simulation {
         let dt = self.model.dt_s;
         let par = self.parallel();
         let t = Instant::now();
-        self.kick(0.5 * dt, par);
-        let t1 = Instant::now();
-        self.timing.integration_s += (t1 - t).as_secs_f64();
+        // The drag before the Verlet step, not between its kick and drift: the drift then moves
+        // with the velocity the kicks saw, so their work matches the contacts' energy change to
+        // Verlet's order. (Between them, the drift moved with the dragged velocity and the
+        // scheme gained energy at first order in dt: 2.8e-3 of the wet scene's energy in 6 t₀
+        // at the default step, halving with dt; now 5.9e-6, quartering with dt.)
         if self.lub.is_some() {
             self.solve_lubrication(par);
         }
-        let t2 = Instant::now();
-        self.timing.lubrication_s += (t2 - t1).as_secs_f64();
-        let v = &self.particles.velocity_m_s;
-        each(par, &mut self.particles.position_m, |i, x| *x += v[i] * dt);
+        let t1 = Instant::now();
+        self.timing.lubrication_s += (t1 - t).as_secs_f64();
+        self.kick(0.5 * dt, par);
+        self.drift(dt, par);
         let t3 = Instant::now();
-        self.timing.integration_s += (t3 - t2).as_secs_f64();
+        self.timing.integration_s += (t3 - t1).as_secs_f64();
         self.update_neighbours();
         let t4 = Instant::now();
         self.timing.neighbours_s += (t4 - t3).as_secs_f64();
@@ -614,6 +658,11 @@ impl Simulation {
         self.timing.integration_s += t5.elapsed().as_secs_f64();
         self.time_s += dt;
         self.steps += 1;
+    }
+
+    fn drift(&mut self, h: f64, par: bool) {
+        let v = &self.particles.velocity_m_s;
+        each(par, &mut self.particles.position_m, |i, x| *x += v[i] * h);
     }
 
     fn kick(&mut self, h: f64, par: bool) {
@@ -671,16 +720,15 @@ impl Simulation {
                     });
                 }
                 if let Some(l) = lm {
-                    pairs.lubrication.push((
-                        lubrication::Law::pair(
-                            l.geometry,
-                            l.viscosity_pa_s,
-                            r_eff,
-                            l.roughness_ratio,
-                            l.cutoff_ratio,
-                        ),
-                        lim,
-                    ));
+                    let law = lubrication::Law::pair(
+                        l.geometry,
+                        l.viscosity_pa_s,
+                        r_eff,
+                        l.roughness_ratio,
+                        l.cutoff_ratio,
+                    );
+                    let reach = lim + law.cutoff_gap_m();
+                    pairs.lubrication.push(LubConst { law, sum_radius_m: lim, reach2_m2: reach * reach });
                 }
             }
             pairs.contact_start.push(pairs.contact.len() as u32);
@@ -690,8 +738,9 @@ impl Simulation {
         pairs.buffer.resize(np, V3::zeros());
         pairs.row_power_w.resize(particles.len(), 0.0);
         if let Some(st) = lub.as_mut() {
-            st.c.resize(np, 0.0);
-            st.n.resize(np, V3::zeros());
+            st.w.resize(np, 0.0);
+            st.d.resize(np, V3::zeros());
+            st.start_term.resize(np, V3::zeros());
         }
         pairs.build = nl.builds;
     }
@@ -779,9 +828,9 @@ impl Simulation {
 
     /// Backward-Euler lubrication: solve (M + dt C) v′ = M v by preconditioned conjugate gradients.
     ///
-    /// The passes over particles are fused (each computes every per-particle value it can from
-    /// what it reads) but every value and every sum is the one the unfused sequence computed, in
-    /// the same order.
+    /// The pair pass that finds the lubricated pairs also accumulates the preconditioner and the
+    /// first product A x₀ (it reads every pair once instead of twice), and the passes over
+    /// particles are fused (each computes every per-particle value it can from what it reads).
     fn solve_lubrication(&mut self, par: bool) {
         let Simulation { model, particles, neighbours, lub, solver, dissipated_lubrication_j, pairs, .. } =
             self;
@@ -792,114 +841,186 @@ impl Simulation {
         let n = particles.len();
         let (x, rad, mass) = (&particles.position_m, &particles.radius_m, &particles.mass_kg);
         let PairCache { lubrication: laws, buffer, .. } = pairs;
-        // Pair coefficients and directions at the positions predicted for mid-step, x + (dt/2) v:
+        let LubState {
+            w: ws,
+            d: ds,
+            start_term,
+            active: act,
+            active_start,
+            near,
+            wall_law,
+            wall_c,
+            midpoint: xm,
+            precond,
+            rows,
+            p,
+            q,
+        } = st;
+        // b = M v; start from x₀ = v + the last correction (p = x₀, the vector A is first
+        // applied to); the kinetic energy and ‖b‖ on the way.
+        let (ke_before, b_norm2) = {
+            let v = &particles.velocity_m_s;
+            sum2_each2(par, rows, p, |i, row, pi| {
+                let vi = v[i];
+                row.b = vi * mass[i];
+                row.x = vi + row.correction;
+                *pi = row.x;
+                (0.5 * mass[i] * vi.norm_squared(), mass[i] * mass[i] * vi.norm_squared())
+            })
+        };
+        // Pair weights and separations at the positions predicted for mid-step, x + (dt/2) v:
         // the drag then follows the gap by the midpoint rule, which keeps the approach law
-        // second-order in the step. With them, the block-Jacobi preconditioner M + dt Σ c n nᵀ
-        // (+ the wall), summed in the list's order.
+        // second-order in the step.
         let h = 0.5 * dt;
         {
             let v = &particles.velocity_m_s;
-            each(par, &mut st.midpoint, |i, xm| *xm = x[i] + v[i] * h);
+            each(par, xm, |i, m| *m = x[i] + v[i] * h);
         }
-        let LubState {
-            c: cs, n: ns, active: act, active_start, wall_law, wall_c, midpoint: xm, precond, ..
-        } = st;
-        let coefficient = |k: usize, i: usize, j: usize| -> (f64, V3) {
-            let d = xm[i] - xm[j];
-            let dist = d.norm();
-            let (law, sum_radius_m) = &laws[k];
-            let c = law.coefficient(dist - sum_radius_m);
-            let n = if c > 0.0 {
-                if dist > 0.0 {
-                    d / dist
-                } else {
-                    V3::z()
-                }
+        let xm = &*xm;
+        each(par, wall_c, |i, wc| *wc = wall_law[i].coefficient(xm[i].z - rad[i]));
+        // The weight and separation of pair k, centres `d` apart with |d|² = dist2 inside its
+        // reach; lubricated if w > 0.
+        let weight = |k: usize, d: V3, dist2: f64| -> (f64, V3) {
+            let l = &laws[k];
+            let gap = dist2.sqrt() - l.sum_radius_m;
+            // Coincident centres have no line of centres; any unit vector will do.
+            if dist2 > 0.0 {
+                (l.law.weight_over_distance2(gap, dist2), d)
             } else {
-                V3::zeros()
-            };
-            (c, n)
+                (l.law.coefficient(gap), V3::z())
+            }
+        };
+        let lubricated = |k: usize, i: usize, j: usize| -> Option<(f64, V3)> {
+            let d = xm[i] - xm[j];
+            let dist2 = d.norm_squared();
+            if dist2 >= laws[k].reach2_m2 {
+                return None;
+            }
+            let (w, d) = weight(k, d, dist2);
+            (w > 0.0).then_some((w, d))
         };
         let diag = |i: usize| -> Sym { [mass[i], mass[i], mass[i], 0.0, 0.0, 0.0] };
-        let finish_precond = |i: usize, b: &mut Sym, wc: &mut f64| {
-            *wc = wall_law[i].coefficient(xm[i].z - rad[i]);
-            b[2] += dt * *wc;
-            let m = mass[i];
-            *b = sym_inverse(b, || [1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]);
-        };
-        let mut active = false;
-        if !par {
-            // The serial passes read only the lubricated pairs, packed in list order.
+        let p0 = &*p;
+        // Serially: the lubricated pairs packed in list order (the later passes read only
+        // them), each pair's preconditioner block and drag on x₀ added to i and subtracted from
+        // j as it goes. In parallel: the pair values, gathered per particle below.
+        let active = if !par {
             for (i, b) in precond.iter_mut().enumerate() {
                 *b = diag(i);
             }
+            q.iter_mut().for_each(|o| *o = V3::zeros());
             act.clear();
             active_start.clear();
             active_start.push(0);
             for i in 0..n {
-                let mut bi = precond[i];
-                for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
+                let (mut bi, mut qi, pi, xi) = (precond[i], q[i], p0[i], xm[i]);
+                // First the row's pairs within reach, without a branch (which pairs are is
+                // unpredictable, and a mispredicted branch would serialise the square roots and
+                // divisions that follow); then those, whose latencies now overlap.
+                let row = nl.half_start[i] as usize..nl.half_start[i + 1] as usize;
+                near.resize(row.len(), (0, V3::zeros(), 0.0));
+                let mut found = 0;
+                for k in row {
+                    let d = xi - xm[nl.half_index[k] as usize];
+                    let dist2 = d.norm_squared();
+                    near[found] = (k as u32, d, dist2);
+                    found += (dist2 < laws[k].reach2_m2) as usize;
+                }
+                for &(k, d, dist2) in &near[..found] {
+                    let k = k as usize;
                     let j = nl.half_index[k] as usize;
-                    let (c, nk) = coefficient(k, i, j);
-                    if c > 0.0 {
-                        act.push(LubPair { j: j as u32, c, n: nk });
-                        let o = sym_outer(&nk, dt * c);
+                    let (w, d) = weight(k, d, dist2);
+                    if w > 0.0 {
+                        act.push(LubPair { j: j as u32, w, d });
+                        let o = sym_outer(&d, dt * w);
                         sym_add(&mut bi, &o);
                         sym_add(&mut precond[j], &o);
+                        let t = drag_term(w, &d, pi - p0[j]);
+                        qi += t;
+                        q[j] -= t;
                     }
                 }
                 active_start.push(act.len() as u32);
                 precond[i] = bi;
+                q[i] = qi;
             }
-            // The wall and the inversion in a pass of their own: its particles are independent,
-            // so their divisions overlap (inside the row loop each waited on the last).
-            for (i, (b, wc)) in precond.iter_mut().zip(wall_c.iter_mut()).enumerate() {
-                finish_precond(i, b, wc);
-                active |= *wc > 0.0;
-            }
-            active |= !act.is_empty();
+            !act.is_empty() || wall_c.iter().any(|&c| c > 0.0)
         } else {
-            row_groups(nl, cs).into_par_iter().zip(row_groups(nl, ns)).for_each(
-                |((rows, c_part), (_, n_part))| {
+            row_groups(nl, ws)
+                .into_par_iter()
+                .zip(row_groups(nl, ds))
+                .zip(row_groups(nl, start_term))
+                .for_each(|(((rows, w_part), (_, d_part)), (_, t_part))| {
                     let base = nl.half_start[rows.start] as usize;
                     for i in rows {
                         for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                            let (c, nk) = coefficient(k, i, nl.half_index[k] as usize);
-                            c_part[k - base] = c;
-                            n_part[k - base] = nk;
+                            let j = nl.half_index[k] as usize;
+                            let m = k - base;
+                            match lubricated(k, i, j) {
+                                Some((w, d)) => {
+                                    w_part[m] = w;
+                                    d_part[m] = d;
+                                    t_part[m] = drag_term(w, &d, p0[i] - p0[j]);
+                                }
+                                None => w_part[m] = 0.0,
+                            }
                         }
                     }
-                },
-            );
-            let (cs, ns) = (&*cs, &*ns);
-            precond.par_iter_mut().zip(wall_c.par_iter_mut()).with_min_len(MIN_LEN).enumerate().for_each(
-                |(i, (b, wc))| {
-                    let mut bi = diag(i);
-                    for k in nl.start[i] as usize..nl.start[i + 1] as usize {
-                        let p = nl.pair[k] as usize;
-                        if cs[p] > 0.0 {
-                            sym_add(&mut bi, &sym_outer(&ns[p], dt * cs[p]));
-                        }
-                    }
-                    finish_precond(i, &mut bi, wc);
-                    *b = bi;
-                },
-            );
-            active = cs.par_iter().any(|&c| c > 0.0) || wall_c.par_iter().any(|&c| c > 0.0);
-        }
+                });
+            ws.par_iter().any(|&c| c > 0.0) || wall_c.par_iter().any(|&c| c > 0.0)
+        };
         if !active {
-            st.rows.iter_mut().for_each(|r| r.correction = V3::zeros());
+            rows.iter_mut().for_each(|r| r.correction = V3::zeros());
             return;
         }
-        let LubState { c: cs, n: ns, active: act, active_start, wall_c, precond: pc, rows, p, q, .. } = st;
-        let (cs, ns, wc, pc, act, active_start) = (&*cs, &*ns, &*wall_c, &*pc, &*act, &*active_start);
-        // q = A p = M p + dt C p; with `want_pq`, also Σ p·q (chunked as `sum`).
-        let apply = |p: &[V3], out: &mut [V3], buffer: &mut Vec<V3>, want_pq: bool| -> f64 {
-            let finish = |i: usize, acc: &mut V3| {
-                let pi = p[i];
-                acc.z += wc[i] * pi.z;
-                *acc = pi * mass[i] + *acc * dt;
-            };
+        let (ws, ds, start_term, wc, act, active_start) =
+            (&*ws, &*ds, &*start_term, &*wall_c, &*act, &*active_start);
+        let q_pairs = &*q;
+        // Each particle's preconditioner block and drag on x₀, summed over its pairs: serially
+        // already accumulated; in parallel gathered over its full row, whose order is the
+        // serial accumulation's (partners below, then its own half row), so the bits agree.
+        let pair_sums = |i: usize, accumulated: &Sym| -> (Sym, V3) {
+            if !par {
+                return (*accumulated, q_pairs[i]);
+            }
+            let (mut bi, mut acc) = (diag(i), V3::zeros());
+            let own = nl.start[i + 1] as usize - nl.half_row(i).len();
+            for k in nl.start[i] as usize..own {
+                let pk = nl.pair[k] as usize;
+                if ws[pk] > 0.0 {
+                    sym_add(&mut bi, &sym_outer(&ds[pk], dt * ws[pk]));
+                    acc -= start_term[pk];
+                }
+            }
+            for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
+                if ws[k] > 0.0 {
+                    sym_add(&mut bi, &sym_outer(&ds[k], dt * ws[k]));
+                    acc += start_term[k];
+                }
+            }
+            (bi, acc)
+        };
+        // A p = M p + dt (C p + the wall's β μ term), from the pair part of C p.
+        let finish = |i: usize, pi: &V3, pair_part: V3| -> V3 {
+            let mut acc = pair_part;
+            acc.z += wc[i] * pi.z;
+            pi * mass[i] + acc * dt
+        };
+        // The preconditioner (M + dt Σ w d dᵀ + the wall, inverted), r = b − A x₀, z = P r,
+        // p = z.
+        let (rr, mut rz) = sum2_each3(par, rows, p, precond, |i, row, pi, pc| {
+            let (mut bi, pair_part) = pair_sums(i, pc);
+            bi[2] += dt * wc[i];
+            let m = mass[i];
+            *pc = sym_inverse(&bi, || [1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]);
+            row.r = row.b - finish(i, &row.x, pair_part);
+            row.z = sym_mul(pc, &row.r);
+            *pi = row.z;
+            (row.r.norm_squared(), row.r.dot(&row.z))
+        });
+        let pc = &*precond;
+        // q = A p with Σ p·q (chunked as `sum`).
+        let apply = |p: &[V3], out: &mut [V3], buffer: &mut Vec<V3>| -> f64 {
             if !par {
                 out.iter_mut().for_each(|o| *o = V3::zeros());
                 // Row i's value is final once its row is done (later rows touch only j > i), so
@@ -910,18 +1031,16 @@ impl Simulation {
                     let mut acc = out[i];
                     for a in &act[active_start[i] as usize..active_start[i + 1] as usize] {
                         let j = a.j as usize;
-                        let t = drag_term(a.c, &a.n, pi - p[j]);
+                        let t = drag_term(a.w, &a.d, pi - p[j]);
                         acc += t;
                         out[j] -= t;
                     }
-                    finish(i, &mut acc);
-                    out[i] = acc;
-                    if want_pq {
-                        chunk += pi.dot(&acc);
-                        if (i + 1) % SUM_CHUNK == 0 || i + 1 == n {
-                            total += chunk;
-                            chunk = 0.0;
-                        }
+                    let qi = finish(i, &pi, acc);
+                    out[i] = qi;
+                    chunk += pi.dot(&qi);
+                    if (i + 1) % SUM_CHUNK == 0 || i + 1 == n {
+                        total += chunk;
+                        chunk = 0.0;
                     }
                 }
                 total
@@ -931,9 +1050,9 @@ impl Simulation {
                     for i in rows {
                         let pi = p[i];
                         for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                            let c = cs[k];
-                            if c > 0.0 {
-                                part[k - base] = drag_term(c, &ns[k], pi - p[nl.half_index[k] as usize]);
+                            let w = ws[k];
+                            if w > 0.0 {
+                                part[k - base] = drag_term(w, &ds[k], pi - p[nl.half_index[k] as usize]);
                             }
                         }
                     }
@@ -944,56 +1063,27 @@ impl Simulation {
                     let mut acc = V3::zeros();
                     for k in nl.start[i] as usize..own {
                         let pk = nl.pair[k] as usize;
-                        if cs[pk] > 0.0 {
+                        if ws[pk] > 0.0 {
                             acc -= buffer[pk];
                         }
                     }
                     for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                        if cs[k] > 0.0 {
+                        if ws[k] > 0.0 {
                             acc += buffer[k];
                         }
                     }
-                    finish(i, &mut acc);
-                    *o = acc;
+                    *o = finish(i, &p[i], acc);
                 });
-                if want_pq {
-                    dot(par, p, out)
-                } else {
-                    0.0
-                }
+                dot(par, p, out)
             }
         };
-        let v = &mut particles.velocity_m_s;
-        // b = M v; start from v + the last correction (searched along from p = x); the kinetic
-        // energy and ‖b‖ on the way.
-        let (ke_before, b_norm2) = {
-            let v = &*v;
-            sum2_each2(par, rows, p, |i, row, pi| {
-                let vi = v[i];
-                row.b = vi * mass[i];
-                row.x = vi + row.correction;
-                *pi = row.x;
-                (0.5 * mass[i] * vi.norm_squared(), mass[i] * mass[i] * vi.norm_squared())
-            })
-        };
         let b_norm = b_norm2.sqrt();
-        apply(p, q, buffer, false);
-        // r = b − A x, z = P r (used only if not yet converged), p = z.
-        let (rr, mut rz) = {
-            let q = &*q;
-            sum2_each2(par, rows, p, |i, row, pi| {
-                row.r = row.b - q[i];
-                row.z = sym_mul(&pc[i], &row.r);
-                *pi = row.z;
-                (row.r.norm_squared(), row.r.dot(&row.z))
-            })
-        };
         let tol = lm.tolerance * b_norm;
         let mut iterations = 0u64;
         let mut converged = rr.sqrt() <= tol;
         if !converged {
             while iterations < lm.max_iterations as u64 {
-                let pq = apply(p, q, buffer, true);
+                let pq = apply(p, q, buffer);
                 if pq <= 0.0 {
                     break;
                 }
@@ -1019,6 +1109,7 @@ impl Simulation {
                 each(par, p, |i, pi| *pi = rows[i].z + *pi * beta);
             }
         }
+        let v = &mut particles.velocity_m_s;
         let (ke_after, _) = sum2_each2(par, rows, v, |i, row, vi| {
             row.correction = row.x - *vi;
             *vi = row.x;

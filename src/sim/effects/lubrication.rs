@@ -92,11 +92,30 @@ impl Law {
         if gap_m >= self.cutoff_gap_m {
             return 0.0;
         }
+        self.numerator / self.denominator(gap_m)
+    }
+
+    /// The gap beyond which the drag is off (m).
+    pub fn cutoff_gap_m(&self) -> f64 {
+        self.cutoff_gap_m
+    }
+
+    /// c(s)/|d|² for a pair at surface gap `gap_m` (inside the cut-off) whose centres are `d`
+    /// apart, with |d|² = `distance2_m2`: the weight w of the dashpot c n nᵀ = w d dᵀ, which the
+    /// solver uses so that a pair costs one division and no normalisation.
+    #[inline]
+    pub fn weight_over_distance2(&self, gap_m: f64, distance2_m2: f64) -> f64 {
+        self.numerator / (self.denominator(gap_m) * distance2_m2)
+    }
+
+    /// c(s) = numerator / this.
+    #[inline(always)]
+    fn denominator(&self, gap_m: f64) -> f64 {
         let h = gap_m.max(0.0) + self.roughness_m;
         if self.cylinder {
-            self.numerator / (h * h.sqrt())
+            h * h.sqrt()
         } else {
-            self.numerator / h
+            h
         }
     }
 }

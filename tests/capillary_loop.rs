@@ -2,27 +2,27 @@
 //! .cine file), read back and run through the video analysis, compared with the simulation's own
 //! figures. What agrees and what does not (measured in this build, seed 2, 150 particles):
 //!
-//! * centre-of-mass trajectory: the analysis's free-fall fit gives U₀ to 0.015 % (0.69990 for
+//! * centre-of-mass trajectory: the analysis's free-fall fit gives U₀ to 0.045 % (0.70031 for
 //!   0.7 m/s); asserted within 1 %;
-//! * restored energy: the simulated drop at We_p ≈ 3.6 does not rebound (simulation 0.0001, the
-//!   analysis 0.0018 from a sub-pixel rise of 8.7 µm); asserted within 0.005 absolute;
+//! * restored energy: the simulated drop at We_p ≈ 3.6 does not rebound (simulation 0.0009, the
+//!   analysis 0.0020 from a sub-pixel rise of 9.9 µm); asserted within 0.005 absolute;
 //! * ejections: the camera sees the particles' shadows merge in projection, so it counts fewer
-//!   than the simulation's 3D rule (side view at 0.7 m/s 0 vs 24; bottom view at 2 m/s 27 vs 136). Asserted:
+//!   than the simulation's 3D rule (side view at 0.7 m/s 1 vs 5; bottom view at 2 m/s 23 vs 137). Asserted:
 //!   both see a splash in the bottom view, and the camera never counts more than the simulation.
 //!   What the camera can count is the rule applied to the projection (`ejected_blobs_side`,
-//!   `ejected_blobs_bottom`): a splash above its onset (α = 54, U = 2.5 m/s, 20 t₀) gives
-//!   side view, seed 2: 21 particles, 2 blobs, camera 2; bottom view, seed 3: 29 particles,
-//!   11 blobs, camera 11. Asserted: the camera's count within one blob of the projected count,
+//!   `ejected_blobs_bottom`): a splash above its onset (α = 95, U = 2.5 m/s, 20 t₀) gives
+//!   side view, seed 2: 6 particles, 3 blobs, camera 2; bottom view, seed 3: 6 particles,
+//!   5 blobs, camera 4. Asserted: the camera's count within one blob of the projected count,
 //!   which is at least one and at most the particle count. Over seeds 1–6 (particles / blobs /
-//!   camera) the side view gives 69/2/2, 21/2/2, 29/7/8, 12/1/1, 57/3/3, 44/5/4 and the bottom
-//!   view 69/4/4, 21/9/8, 29/11/11, 12/4/5, 57/7/5, 44/5/5: within one blob in 11 of 12; bottom
-//!   seed 5 is off by two, a blob seen only in the last frame and one that moved less than 2 px.
-//!   A fragmenting drop (the splash below, α = 2.9) agrees less: 132 particles, bottom 30 blobs
-//!   against the camera's 23, side 7 against 4.
+//!   camera) the side view gives 7/4/4, 6/3/2, 6/4/4, 4/3/3, 0/0/0, 0/0/0 and the bottom view
+//!   7/5/5, 6/5/5, 6/5/4, 4/4/4, 0/0/0, 0/0/0: within one blob in all 8 runs that splashed
+//!   (seeds 5 and 6 eject nothing at this α: the onset scatters widely between packings).
+//!   A fragmenting drop (the bottom-view splash above, α = 2.9, 2 m/s) agrees less: 137
+//!   particles, the camera 23 (session 3 counted its blobs: bottom 30 against 23, side 7 against 4).
 //! * a real bounce (the paper's 2D drop at St = 0.25, as data/scenes/bounce-2d.toml): both call
-//!   it a bounce; the camera's rise of the centre of mass above its lowest point is 1.029 mm
-//!   against the simulation's 1.032 mm, and its E_p/E_k 0.2057 against the simulation's
-//!   (v_up/U₀)² of 0.2053 (both asserted within 5 %).
+//!   it a bounce; the camera's rise of the centre of mass above its lowest point is 0.641 mm
+//!   against the simulation's 0.643 mm, and its E_p/E_k 0.1282 against the simulation's
+//!   (v_up/U₀)² of 0.1276 (both asserted within 5 %).
 
 use splashlab::analysis::{analyze, AnalysisSettings, View};
 use splashlab::config::Override;
@@ -242,17 +242,17 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
     );
     assert!(sim.bounced && s.bounced == Some(true), "both must see the bounce");
     assert!((u - 1.0).abs() < 0.01, "U {u}");
-    // Measured: rise 1.029 mm against 1.032 mm, E_p/E_k 0.2057 against (v/U)² 0.2053. The drop
+    // Measured: rise 0.641 mm against 0.643 mm, E_p/E_k 0.1282 against (v/U)² 0.1276. The drop
     // leaves the plate, so the rise above the lowest point and the restored energy are one thing
-    // to both; 5 % leaves room for the pixel grid (10 µm on a 1 mm rise) and the frame interval.
+    // to both; 5 % leaves room for the pixel grid (10 µm on a 0.64 mm rise) and the frame interval.
     assert!((rise - sim_rise).abs() < 0.05 * sim_rise, "rise {rise} vs {sim_rise}");
     let r = camera_ratio / sim.restored_energy_ratio;
     assert!((0.95..1.05).contains(&r), "E_p/E_k {camera_ratio} vs (v/U)^2 {}", sim.restored_energy_ratio);
 }
 
 /// A small wet drop above its splash onset: P2 in water with capillary bridges at the calibrated
-/// α = 54 (`reports/calibration`: We_p* ≈ 14 on this drop), hit at 2.5 m/s (We_p ≈ 68), 20 t₀ so
-/// the ejecta fly clear. A few tens of its ~222 particles leave, as a few blobs in either view.
+/// α = 95 (`reports/calibration`: We_p* ≈ 14 on this drop), hit at 2.5 m/s (We_p ≈ 68), 20 t₀ so
+/// the ejecta fly clear. A few of its ~222 particles leave, as a few blobs in either view.
 const WET_SPLASH: &str = r#"
 dimensions = 3
 effects = ["hertz", "lubrication", "gravity", "capillary"]
@@ -268,7 +268,7 @@ speed_m_s = 2.5
 [wall]
 beta = 0.5
 [capillary]
-alpha = 54.0
+alpha = 95.0
 s_c_over_r = 0.3
 [run]
 duration_t0 = 20

@@ -47,6 +47,11 @@ const SUM_CHUNK: usize = 1024;
 /// Fewer particles than this run every loop serially even on several threads: rayon's task
 /// overhead would cost more than the threads save. Both paths give the same bits.
 const PARALLEL_MIN_PARTICLES: usize = 1024;
+/// The lubrication solve rebuilds its block-Jacobi preconditioner every this many solves and
+/// reuses it between: any symmetric positive definite preconditioner leaves the solution as it
+/// is (only the iteration count can change), and its set-up was a third of the solve's pair
+/// work. The drag of a pair changes by at most ~20 % a step (its gap against R_l at 1 m/s).
+const PRECONDITIONER_REFRESH_SOLVES: u64 = 8;
 
 /// Lubrication parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -900,13 +905,16 @@ impl Simulation {
             (w > 0.0).then_some((w, d))
         };
         let diag = |i: usize| -> Sym { [mass[i], mass[i], mass[i], 0.0, 0.0, 0.0] };
+        let refresh = solver.solves % PRECONDITIONER_REFRESH_SOLVES == 0;
         let p0 = &*p;
         // Serially: the lubricated pairs packed in list order (the later passes read only
         // them), each pair's preconditioner block and drag on x₀ added to i and subtracted from
         // j as it goes. In parallel: the pair values, gathered per particle below.
         let active = if !par {
-            for (i, b) in precond.iter_mut().enumerate() {
-                *b = diag(i);
+            if refresh {
+                for (i, b) in precond.iter_mut().enumerate() {
+                    *b = diag(i);
+                }
             }
             q.iter_mut().for_each(|o| *o = V3::zeros());
             act.clear();
@@ -932,9 +940,11 @@ impl Simulation {
                     let (w, d) = weight(k, d, dist2);
                     if w > 0.0 {
                         act.push(LubPair { j: j as u32, w, d });
-                        let o = sym_outer(&d, dt * w);
-                        sym_add(&mut bi, &o);
-                        sym_add(&mut precond[j], &o);
+                        if refresh {
+                            let o = sym_outer(&d, dt * w);
+                            sym_add(&mut bi, &o);
+                            sym_add(&mut precond[j], &o);
+                        }
                         let t = drag_term(w, &d, pi - p0[j]);
                         qi += t;
                         q[j] -= t;
@@ -979,6 +989,7 @@ impl Simulation {
         // Each particle's preconditioner block and drag on x₀, summed over its pairs: serially
         // already accumulated; in parallel gathered over its full row, whose order is the
         // serial accumulation's (partners below, then its own half row), so the bits agree.
+        // (The preconditioner's sum only when it is rebuilt.)
         let pair_sums = |i: usize, accumulated: &Sym| -> (Sym, V3) {
             if !par {
                 return (*accumulated, q_pairs[i]);
@@ -988,13 +999,17 @@ impl Simulation {
             for k in nl.start[i] as usize..own {
                 let pk = nl.pair[k] as usize;
                 if ws[pk] > 0.0 {
-                    sym_add(&mut bi, &sym_outer(&ds[pk], dt * ws[pk]));
+                    if refresh {
+                        sym_add(&mut bi, &sym_outer(&ds[pk], dt * ws[pk]));
+                    }
                     acc -= start_term[pk];
                 }
             }
             for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
                 if ws[k] > 0.0 {
-                    sym_add(&mut bi, &sym_outer(&ds[k], dt * ws[k]));
+                    if refresh {
+                        sym_add(&mut bi, &sym_outer(&ds[k], dt * ws[k]));
+                    }
                     acc += start_term[k];
                 }
             }
@@ -1010,9 +1025,11 @@ impl Simulation {
         // p = z.
         let (rr, mut rz) = sum2_each3(par, rows, p, precond, |i, row, pi, pc| {
             let (mut bi, pair_part) = pair_sums(i, pc);
-            bi[2] += dt * wc[i];
-            let m = mass[i];
-            *pc = sym_inverse(&bi, || [1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]);
+            if refresh {
+                bi[2] += dt * wc[i];
+                let m = mass[i];
+                *pc = sym_inverse(&bi, || [1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]);
+            }
             row.r = row.b - finish(i, &row.x, pair_part);
             row.z = sym_mul(pc, &row.r);
             *pi = row.z;

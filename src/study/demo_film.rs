@@ -222,8 +222,8 @@ pub fn section(films: &[FilmResult]) -> String {
          a blob that separates in the last frames is the simulation's and not yet the camera's). The analysis's \
          E_p/E_k is g h_max/(U²/2) from the rise of the projected centroid above its contact height, the \
          simulation's figure (v_up/U₀)² from the largest upward centre-of-mass speed after impact: the two \
-         agree once the drop has reached its apex (<code>tests/capillary_loop.rs</code>: 0.2057 against \
-         0.2053 for this 2D bounce filmed to its apex under raised gravity); a film that ends while the drop \
+         agree once the drop has reached its apex (<code>tests/capillary_loop.rs</code>: 0.1282 against \
+         0.1276 for this 2D bounce filmed to its apex under raised gravity); a film that ends while the drop \
          still rises gives only a lower bound, marked ≥.</p>",
     );
     for f in films {

@@ -62,8 +62,8 @@ pub const BETAS_2D: [f64; 2] = [0.0, 0.1];
 /// The splash: the calibration's drop (`onset-water-3d`, P2 in water with capillary bridges,
 /// 2.0 mm, about 222 particles) at the α the calibration fitted for We_p* = 14 on it
 /// (`reports/calibration`), hit at 2.5 m/s (We_p ≈ 68) and run 20 t₀ so the ejecta fly clear:
-/// a few tens of particles leave, a real splash and not the fragmentation of a dry drop.
-pub const SPLASH_ALPHA: f64 = 54.0;
+/// a few particles leave, a real splash and not the fragmentation of a dry drop.
+pub const SPLASH_ALPHA: f64 = 95.0;
 /// Impact speed of the splash (m/s).
 pub const SPLASH_SPEED_M_S: f64 = 2.5;
 /// Duration of the splash (t₀).

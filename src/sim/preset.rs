@@ -13,16 +13,17 @@
 //!
 //! | preset | what it sets | wall time | COM RMS | energy balance error |
 //! |---|---|---|---|---|
-//! | `fast` | 20 steps per contact | 1.0 s (0.5× default) | 2.7e-8 m (1.6× default) | 9.7e-3 |
-//! | `default` | the defaults (40 steps per contact, tolerance 1e-6) | 2.0 s | 1.7e-8 m | 4.9e-3 |
-//! | `precise` | 80 steps per contact | 3.5 s (1.7× default) | 6.6e-9 m (0.39× default) | 2.4e-3 |
+//! | `fast` | 20 steps per contact | 1.0 s (0.6× default) | 6.1e-7 m (2.3× default) | 5.2e-5 |
+//! | `default` | the defaults (40 steps per contact, tolerance 1e-6) | 1.6 s | 2.6e-7 m | 1.3e-5 |
+//! | `precise` | 80 steps per contact | 3.0 s (1.8× default) | 8.3e-8 m (0.32× default) | 3.2e-6 |
 //!
-//! The time step sets the energy balance (its error goes as 1/steps per contact) and most of the
-//! trajectory error. Loosening the solver tolerance from 1e-6 to 1e-4 makes the trajectory 9×
-//! worse (1.5e-7 m) for no measurable saving, so no preset does it; tightening it below 1e-6
-//! bought nothing measurable on top of 80 steps per contact, so `precise` leaves it. No preset
-//! changes the lubrication cut-off: it moves the trajectory 4,000× more than any numerical
-//! setting (6e-5 m), so it is a modelling choice, not an accuracy knob.
+//! The time step sets the energy balance (its error goes as the square of the step) and the
+//! trajectory error (about as the step). The solver tolerance does not matter at the default step
+//! (1e-4 gives 2.1e-7 m against 2.6e-7 m: the step's error dominates), but the stiff cases need
+//! the iterations, so no preset loosens it; tightening it below 1e-6 buys nothing on top of the
+//! step, so `precise` leaves it. No preset changes the lubrication cut-off: it moves the
+//! trajectory 240× more than the default's numerical error (6e-5 m), so it is a modelling choice,
+//! not an accuracy knob.
 
 use serde::{Deserialize, Serialize};
 

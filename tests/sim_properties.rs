@@ -120,6 +120,12 @@ proptest! {
         let z_start = sim.particles.centre_of_mass_m().z;
         let e0 = energy(&sim);
         let scale = e0 + 0.5 * mass * speed * speed;
+        // Without lubrication the energy balance errs only by velocity Verlet's O(dt²) wander of
+        // the conservative part (the dashpot's dissipation is booked exactly per kick): at most
+        // 1.2e-4 of the energy over 800 random cases at 40 steps per contact, dashpot on or off.
+        // With lubrication the kick–solve–drift splitting makes the error first order in dt
+        // (halving dt halves it; seen up to 6e-4), so that allowance stays 2e-3.
+        let allowance = if mu > 0.0 { 2e-3 } else { 3e-4 };
         for _ in 0..400 {
             sim.step();
             for (x, v) in sim.particles.position_m.iter().zip(&sim.particles.velocity_m_s) {
@@ -127,10 +133,7 @@ proptest! {
             }
             let g_work = if gravity { mass * 9.81 * (z_start - sim.particles.centre_of_mass_m().z) } else { 0.0 };
             let now = energy(&sim);
-            // Velocity Verlet's energy error at 40 steps per contact stays within 2e-3: it is
-            // second order in dt (the test below), and with the dry dashpot the dissipated energy is
-            // summed at one velocity per step (seen: 4.5e-4 of the energy at E = 10 MPa, 8 m/s).
-            prop_assert!(now <= e0 + g_work + 2e-3 * scale, "energy {now} > {e0} + {g_work}");
+            prop_assert!(now <= e0 + g_work + allowance * scale, "energy {now} > {e0} + {g_work}");
         }
     }
 
@@ -187,4 +190,34 @@ fn energy_excess_is_second_order_in_the_time_step() {
     assert!(coarse > 0.0 && coarse < 2e-3, "{coarse}");
     let order = (coarse / fine).log2();
     assert!((1.6..2.4).contains(&order), "order {order:.2} (excess {coarse:.3e} → {fine:.3e})");
+}
+
+/// The largest |E(t) − E(0)| over 400 steps of the case that once needed the property test's
+/// allowance (n = 2, seed = 592, E = 10 MPa, 8.36 m/s onto the wall; in the regressions file),
+/// relative to the property test's energy scale, with the dry-limit dashpot on or off.
+fn regression_case_error(dry: bool) -> f64 {
+    let speed = 8.358930877736418;
+    let mut p = cluster(2, 592, speed, 1e-4 * R);
+    p.velocity_m_s.iter_mut().for_each(|v| v.z = -v.z.abs());
+    let mut sim = Simulation::new(model(1e7, 0.0, speed, dry, false), p, Vec::new());
+    let e0 = energy(&sim);
+    let scale = e0 + 0.5 * sim.particles.total_mass_kg() * speed * speed;
+    let mut worst = 0.0_f64;
+    for _ in 0..400 {
+        sim.step();
+        worst = worst.max((energy(&sim) - e0).abs());
+    }
+    worst / scale
+}
+
+/// The dashpot's dissipation is the energy the kicks remove, −h F_damp·(v + v′)/2 each, so with
+/// it on the balance errs by no more than velocity Verlet's own wander with it off: 5.9e-5
+/// against 5.7e-5 (booked as dt × the power at one velocity per step, it erred by 2.1e-4).
+#[test]
+fn dashpot_dissipation_is_booked_exactly() {
+    let damped = regression_case_error(true);
+    let undamped = regression_case_error(false);
+    println!("largest energy balance error / energy: {damped:.3e} with the dashpot, {undamped:.3e} without");
+    assert!(damped > 0.0 && undamped > 0.0);
+    assert!(damped < 1.5 * undamped, "{damped:.3e} vs {undamped:.3e} undamped");
 }

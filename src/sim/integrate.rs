@@ -18,6 +18,9 @@
 //! 5. forces      F(x, v) with the new positions and the half-step velocities (the dashpot)
 //! 6. half kick   v ← v + (dt/2) F/m
 //!
+//! The dry-limit dashpot's dissipated energy is the kinetic energy each kick removes through the
+//! dashpot's share of F (exact for the scheme; see `kick`), so the balance kinetic + elastic +
+//! dissipated errs only by velocity Verlet's O(dt²) wander of the conservative part.
 //!
 
 //! **Pairs once, same bits on any thread count.** Pair forces, the preconditioner and the
@@ -197,10 +200,10 @@ struct PairCache {
     lubrication: Vec<(lubrication::Law, f64)>,
     /// Pair values for the parallel force pass (zero for the pairs that cannot touch).
     force_buffer: Vec<V3>,
+    /// The dashpot's share of `force_buffer` (empty when the dry limit is off).
+    damping_buffer: Vec<V3>,
     /// Pair values for the parallel solver passes (A p).
     buffer: Vec<V3>,
-    /// Dissipated power of each particle's own half row (parallel force pass).
-    row_power_w: Vec<f64>,
 }
 
 /// Per-particle constants of the wall contact (the radii and masses are fixed).
@@ -271,7 +274,9 @@ pub struct Simulation {
     /// Plug-in force laws.
     pub hooks: Vec<Box<dyn ForceHook>>,
     force: Vec<V3>,
-    dissipation_w: Vec<f64>,
+    /// The dry-limit dashpot's share of `force` (the total minus the Hertz spring, the clamp
+    /// included); empty when the dry limit is off.
+    damping_force: Vec<V3>,
     pairs: PairCache,
     wall: WallConst,
     lub: Option<LubState>,
@@ -408,11 +413,11 @@ fn dot(par: bool, a: &[V3], b: &[V3]) -> f64 {
     sum(par, a.len(), |i| a[i].dot(&b[i]))
 }
 
-/// The normal force of a particle pair (on i, along d = x_i − x_j) and the power its dashpot
-/// dissipates (with the dry-limit dashpot if `DAMPED`), or `None` beyond contact. The velocities
+/// The normal force of a particle pair (on i, along d = x_i − x_j) and its dashpot's share
+/// (with the dry-limit dashpot if `DAMPED`, else zero), or `None` beyond contact. The velocities
 /// are read only when damped.
 #[inline(always)]
-fn contact<const DAMPED: bool>(xi: &V3, vi: &V3, xj: &V3, vj: &V3, c: &ContactConst) -> Option<(V3, f64)> {
+fn contact<const DAMPED: bool>(xi: &V3, vi: &V3, xj: &V3, vj: &V3, c: &ContactConst) -> Option<(V3, V3)> {
     let d = xi - xj;
     let dist2 = d.norm_squared();
     let sum_radius = c.sum_radius_m;
@@ -426,13 +431,13 @@ fn contact<const DAMPED: bool>(xi: &V3, vi: &V3, xj: &V3, vj: &V3, c: &ContactCo
     if DAMPED {
         let u = (vi - vj).dot(&d) * inv;
         let fnorm = (fe - dry_restitution::dashpot_at(c.dashpot, overlap) * u).max(0.0);
-        Some((d * (fnorm * inv), (fe - fnorm) * u))
+        Some((d * (fnorm * inv), d * ((fnorm - fe) * inv)))
     } else {
-        Some((d * (fe * inv), 0.0))
+        Some((d * (fe * inv), V3::zeros()))
     }
 }
 
-/// The wall's normal force on a particle (z) and the power its dashpot dissipates, from the
+/// The wall's normal force on a particle (z) and its dashpot's share (zero if undamped), from the
 /// particle's wall stiffness and (if damped) its wall dashpot prefactor γ √(m K).
 #[inline(always)]
 fn wall_contact(k: f64, eta: Option<f64>, radius: f64, z: f64, vz: f64) -> (f64, f64) {
@@ -445,16 +450,17 @@ fn wall_contact(k: f64, eta: Option<f64>, radius: f64, z: f64, vz: f64) -> (f64,
     match eta {
         Some(eta) => {
             let fnorm = (fe - dry_restitution::dashpot_at(eta, overlap) * vz).max(0.0);
-            (fnorm, (fe - fnorm) * vz)
+            (fnorm, fnorm - fe)
         }
         None => (fe, 0.0),
     }
 }
 
-/// The serial pair pass: each pair of the contact rows (`row_start`, see `PairCache::contact`) once, its force added to i and subtracted
-/// from j as it goes, then `finish(i, f_i, power_i)` (the wall and gravity) once i's row is done
-/// (every later row only touches j > i). Zero-force pairs are skipped: adding them changed
-/// nothing (no sum here can be −0), so the bits are those of the full sum.
+/// The serial pair pass: each pair of the contact rows (`row_start`, see `PairCache::contact`)
+/// once, its force (and if `DAMPED` its dashpot's share, into `damping`) added to i and
+/// subtracted from j as it goes, then `finish(i, f_i, damping_i)` (the wall and gravity) once
+/// i's row is done (every later row only touches j > i). Zero-force pairs are skipped: adding
+/// them changed nothing (no sum here can be −0), so the bits are those of the full sum.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn serial_pair_pass<const DAMPED: bool>(
@@ -463,25 +469,31 @@ fn serial_pair_pass<const DAMPED: bool>(
     row_start: &[u32],
     consts: &[ContactConst],
     force: &mut [V3],
-    dissipation_w: &mut [f64],
-    finish: impl Fn(usize, &mut V3, &mut f64),
+    damping: &mut [V3],
+    finish: impl Fn(usize, &mut V3, &mut V3),
 ) {
     force.iter_mut().for_each(|f| *f = V3::zeros());
+    damping.iter_mut().for_each(|f| *f = V3::zeros());
     for i in 0..x.len() {
         let (xi, vi) = (x[i], v[i]);
         let mut fi = force[i];
-        let mut pw = 0.0;
+        let mut di = if DAMPED { damping[i] } else { V3::zeros() };
         for c in &consts[row_start[i] as usize..row_start[i + 1] as usize] {
             let j = c.j as usize;
-            if let Some((f, p)) = contact::<DAMPED>(&xi, &vi, &x[j], &v[j], c) {
+            if let Some((f, fd)) = contact::<DAMPED>(&xi, &vi, &x[j], &v[j], c) {
                 fi += f;
                 force[j] -= f;
-                pw += p;
+                if DAMPED {
+                    di += fd;
+                    damping[j] -= fd;
+                }
             }
         }
-        finish(i, &mut fi, &mut pw);
+        finish(i, &mut fi, &mut di);
         force[i] = fi;
-        dissipation_w[i] = pw;
+        if DAMPED {
+            damping[i] = di;
+        }
     }
 }
 
@@ -539,13 +551,14 @@ impl Simulation {
                 .collect(),
             None => Vec::new(),
         };
+        let damping_force = if model.dry_damping.is_some() { vec![V3::zeros(); n] } else { Vec::new() };
         let mut sim = Simulation {
             model,
             particles,
             neighbours,
             hooks,
             force: vec![V3::zeros(); n],
-            dissipation_w: vec![0.0; n],
+            damping_force,
             pairs: PairCache::default(),
             wall: WallConst { stiffness, dashpot },
             lub,
@@ -609,16 +622,28 @@ impl Simulation {
         let t5 = Instant::now();
         self.timing.forces_s += (t5 - t4).as_secs_f64();
         self.kick(0.5 * dt, par);
-        let w = &self.dissipation_w;
-        self.dissipated_dashpot_j += dt * sum(par, w.len(), |i| w[i]);
         self.timing.integration_s += t5.elapsed().as_secs_f64();
         self.time_s += dt;
         self.steps += 1;
     }
 
+    /// v ← v + h F/m. With the dry limit on, also the energy the kick removes through the
+    /// dashpot: the kinetic energy changes by exactly h F·(v + v′)/2, which splits linearly over
+    /// the parts of F, so the damping share removes −h F_damp·(v + v′)/2 (exact for the scheme,
+    /// unlike the power at one velocity times dt).
     fn kick(&mut self, h: f64, par: bool) {
-        let (f, m) = (&self.force, &self.particles.mass_kg);
-        each(par, &mut self.particles.velocity_m_s, |i, v| *v += f[i] * (h / m[i]));
+        let (f, fd, m) = (&self.force, &self.damping_force, &self.particles.mass_kg);
+        let v = &mut self.particles.velocity_m_s;
+        if fd.is_empty() {
+            each(par, v, |i, v| *v += f[i] * (h / m[i]));
+        } else {
+            let (work, _) = sum2_each(par, v, |i, v| {
+                let before = *v;
+                *v += f[i] * (h / m[i]);
+                (fd[i].dot(&(before + *v)), 0.0)
+            });
+            self.dissipated_dashpot_j -= 0.5 * h * work;
+        }
     }
 
     fn update_neighbours(&mut self) {
@@ -688,7 +713,10 @@ impl Simulation {
         pairs.force_buffer.clear();
         pairs.force_buffer.resize(np, V3::zeros());
         pairs.buffer.resize(np, V3::zeros());
-        pairs.row_power_w.resize(particles.len(), 0.0);
+        if model.dry_damping.is_some() {
+            pairs.damping_buffer.clear();
+            pairs.damping_buffer.resize(np, V3::zeros());
+        }
         if let Some(st) = lub.as_mut() {
             st.c.resize(np, 0.0);
             st.n.resize(np, V3::zeros());
@@ -696,37 +724,38 @@ impl Simulation {
         pairs.build = nl.builds;
     }
 
-    /// Explicit forces at the current positions and velocities.
+    /// Explicit forces at the current positions and velocities (and, with the dry limit on,
+    /// their dashpot share in `damping_force`).
     fn compute_forces(&mut self) {
         let par = self.parallel();
         let Simulation {
-            model, particles, neighbours, force, dissipation_w, hooks, steps, pairs, wall, ..
+            model, particles, neighbours, force, damping_force, hooks, steps, pairs, wall, ..
         } = self;
         let (x, v, rad, mass) =
             (&particles.position_m, &particles.velocity_m_s, &particles.radius_m, &particles.mass_kg);
         let damped = model.dry_damping.is_some();
         let g = model.gravity_m_s2;
         let nl = &*neighbours;
-        let PairCache { contact: consts, contact_start, force_buffer: buffer, row_power_w, .. } = pairs;
+        let PairCache { contact: consts, contact_start, force_buffer, damping_buffer, .. } = pairs;
         // The wall and gravity, after the pairs.
-        let finish = |i: usize, f: &mut V3, pw: &mut f64| {
+        let finish = |i: usize, f: &mut V3, fd: &mut V3| {
             let eta = if damped { Some(wall.dashpot[i]) } else { None };
-            let (fz, p) = wall_contact(wall.stiffness[i], eta, rad[i], x[i].z, v[i].z);
+            let (fz, fdz) = wall_contact(wall.stiffness[i], eta, rad[i], x[i].z, v[i].z);
             f.z += fz;
-            *pw += p;
+            fd.z += fdz;
             if let Some(g) = g {
                 f.z += gravity::force_z(mass[i], g);
             }
         };
         if !par {
             if damped {
-                serial_pair_pass::<true>(x, v, contact_start, consts, force, dissipation_w, finish);
+                serial_pair_pass::<true>(x, v, contact_start, consts, force, damping_force, finish);
             } else {
-                serial_pair_pass::<false>(x, v, contact_start, consts, force, dissipation_w, finish);
+                serial_pair_pass::<false>(x, v, contact_start, consts, force, damping_force, finish);
             }
         } else {
             let pair = |c: &ContactConst, i: usize| {
-                let (j, zero) = (c.j as usize, (V3::zeros(), 0.0));
+                let (j, zero) = (c.j as usize, (V3::zeros(), V3::zeros()));
                 if damped {
                     contact::<true>(&x[i], &v[i], &x[j], &v[j], c).unwrap_or(zero)
                 } else {
@@ -734,40 +763,56 @@ impl Simulation {
                 }
             };
             // Only the pairs that can touch are written; the others stay zero from the build.
-            row_groups(nl, buffer).into_par_iter().zip(row_power_w.par_chunks_mut(MIN_LEN)).for_each(
-                |((rows, part), power)| {
-                    let base = nl.half_start[rows.start] as usize;
-                    for (i, pw) in rows.zip(power) {
-                        let mut s = 0.0;
-                        for c in &consts[contact_start[i] as usize..contact_start[i + 1] as usize] {
-                            let (f, p) = pair(c, i);
-                            part[c.k as usize - base] = f;
-                            s += p;
+            let groups = row_groups(nl, force_buffer);
+            let damping_parts: Vec<&mut [V3]> = if damped {
+                row_groups(nl, damping_buffer).into_iter().map(|(_, part)| part).collect()
+            } else {
+                groups.iter().map(|_| <&mut [V3]>::default()).collect()
+            };
+            groups.into_par_iter().zip(damping_parts).for_each(|((rows, part), damping_part)| {
+                let base = nl.half_start[rows.start] as usize;
+                for i in rows {
+                    for c in &consts[contact_start[i] as usize..contact_start[i + 1] as usize] {
+                        let (f, fd) = pair(c, i);
+                        part[c.k as usize - base] = f;
+                        if damped {
+                            damping_part[c.k as usize - base] = fd;
                         }
-                        *pw = s;
                     }
-                },
-            );
-            let buffer = &*buffer;
-            force
-                .par_iter_mut()
-                .zip(dissipation_w.par_iter_mut())
-                .with_min_len(MIN_LEN)
-                .enumerate()
-                .for_each(|(i, (f, pw))| {
-                    let (row, own) = (nl.start[i] as usize, nl.start[i + 1] as usize - nl.half_row(i).len());
-                    let mut fi = V3::zeros();
-                    for k in row..own {
-                        fi -= buffer[nl.pair[k] as usize];
-                    }
-                    for b in &buffer[nl.half_start[i] as usize..nl.half_start[i + 1] as usize] {
-                        fi += b;
-                    }
-                    let mut p = row_power_w[i];
-                    finish(i, &mut fi, &mut p);
+                }
+            });
+            // Each particle's sum over its full row, in the serial pass's order.
+            let gather = |i: usize, buffer: &[V3]| {
+                let (row, own) = (nl.start[i] as usize, nl.start[i + 1] as usize - nl.half_row(i).len());
+                let mut fi = V3::zeros();
+                for k in row..own {
+                    fi -= buffer[nl.pair[k] as usize];
+                }
+                for b in &buffer[nl.half_start[i] as usize..nl.half_start[i + 1] as usize] {
+                    fi += b;
+                }
+                fi
+            };
+            let (force_buffer, damping_buffer) = (&*force_buffer, &*damping_buffer);
+            if damped {
+                force
+                    .par_iter_mut()
+                    .zip(damping_force.par_iter_mut())
+                    .with_min_len(MIN_LEN)
+                    .enumerate()
+                    .for_each(|(i, (f, fd))| {
+                        let (mut fi, mut di) = (gather(i, force_buffer), gather(i, damping_buffer));
+                        finish(i, &mut fi, &mut di);
+                        *f = fi;
+                        *fd = di;
+                    });
+            } else {
+                each(par, force, |i, f| {
+                    let mut fi = gather(i, force_buffer);
+                    finish(i, &mut fi, &mut V3::zeros());
                     *f = fi;
-                    *pw = p;
                 });
+            }
         }
         for h in hooks.iter_mut() {
             h.prepare(particles, neighbours, *steps);

@@ -274,6 +274,8 @@ pub struct Simulation {
     /// Plug-in force laws.
     pub hooks: Vec<Box<dyn ForceHook>>,
     force: Vec<V3>,
+    /// 1/m per particle (the kicks multiply: a division per particle was a third of a kick).
+    inverse_mass: Vec<f64>,
     /// The dry-limit dashpot's share of `force` (the total minus the Hertz spring, the clamp
     /// included); empty when the dry limit is off.
     damping_force: Vec<V3>,
@@ -458,8 +460,8 @@ fn wall_contact(k: f64, eta: Option<f64>, radius: f64, z: f64, vz: f64) -> (f64,
 
 /// The serial pair pass: each pair of the contact rows (`row_start`, see `PairCache::contact`)
 /// once, its force (and if `DAMPED` its dashpot's share, into `damping`) added to i and
-/// subtracted from j as it goes, then `finish(i, f_i, damping_i)` (the wall and gravity) once
-/// i's row is done (every later row only touches j > i). Zero-force pairs are skipped: adding
+/// subtracted from j as it goes, then the z forces `finish(i)` gives (the wall and gravity; the
+/// damping share second) once i's row is done (every later row only touches j > i). Zero-force pairs are skipped: adding
 /// them changed nothing (no sum here can be −0), so the bits are those of the full sum.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
@@ -470,7 +472,7 @@ fn serial_pair_pass<const DAMPED: bool>(
     consts: &[ContactConst],
     force: &mut [V3],
     damping: &mut [V3],
-    finish: impl Fn(usize, &mut V3, &mut V3),
+    finish: impl Fn(usize) -> (f64, f64),
 ) {
     force.iter_mut().for_each(|f| *f = V3::zeros());
     damping.iter_mut().for_each(|f| *f = V3::zeros());
@@ -489,7 +491,9 @@ fn serial_pair_pass<const DAMPED: bool>(
                 }
             }
         }
-        finish(i, &mut fi, &mut di);
+        let (fz, fdz) = finish(i);
+        fi.z += fz;
+        di.z += fdz;
         force[i] = fi;
         if DAMPED {
             damping[i] = di;
@@ -551,6 +555,7 @@ impl Simulation {
                 .collect(),
             None => Vec::new(),
         };
+        let inverse_mass = particles.mass_kg.iter().map(|m| 1.0 / m).collect();
         let damping_force = if model.dry_damping.is_some() { vec![V3::zeros(); n] } else { Vec::new() };
         let mut sim = Simulation {
             model,
@@ -558,6 +563,7 @@ impl Simulation {
             neighbours,
             hooks,
             force: vec![V3::zeros(); n],
+            inverse_mass,
             damping_force,
             pairs: PairCache::default(),
             wall: WallConst { stiffness, dashpot },
@@ -632,14 +638,14 @@ impl Simulation {
     /// the parts of F, so the damping share removes −h F_damp·(v + v′)/2 (exact for the scheme,
     /// unlike the power at one velocity times dt).
     fn kick(&mut self, h: f64, par: bool) {
-        let (f, fd, m) = (&self.force, &self.damping_force, &self.particles.mass_kg);
+        let (f, fd, inv_m) = (&self.force, &self.damping_force, &self.inverse_mass);
         let v = &mut self.particles.velocity_m_s;
         if fd.is_empty() {
-            each(par, v, |i, v| *v += f[i] * (h / m[i]));
+            each(par, v, |i, v| *v += f[i] * (h * inv_m[i]));
         } else {
             let (work, _) = sum2_each(par, v, |i, v| {
                 let before = *v;
-                *v += f[i] * (h / m[i]);
+                *v += f[i] * (h * inv_m[i]);
                 (fd[i].dot(&(before + *v)), 0.0)
             });
             self.dissipated_dashpot_j -= 0.5 * h * work;
@@ -737,15 +743,16 @@ impl Simulation {
         let g = model.gravity_m_s2;
         let nl = &*neighbours;
         let PairCache { contact: consts, contact_start, force_buffer, damping_buffer, .. } = pairs;
-        // The wall and gravity, after the pairs.
-        let finish = |i: usize, f: &mut V3, fd: &mut V3| {
+        // The wall and gravity (z force, its damping share), added after the pairs. Returned by
+        // value: written through pointers, they went to the stack and the next row's loads
+        // stalled on store forwarding (a seventh of the serial pass).
+        let finish = |i: usize| -> (f64, f64) {
             let eta = if damped { Some(wall.dashpot[i]) } else { None };
-            let (fz, fdz) = wall_contact(wall.stiffness[i], eta, rad[i], x[i].z, v[i].z);
-            f.z += fz;
-            fd.z += fdz;
+            let (mut fz, fdz) = wall_contact(wall.stiffness[i], eta, rad[i], x[i].z, v[i].z);
             if let Some(g) = g {
-                f.z += gravity::force_z(mass[i], g);
+                fz += gravity::force_z(mass[i], g);
             }
+            (fz, fdz)
         };
         if !par {
             if damped {
@@ -802,14 +809,16 @@ impl Simulation {
                     .enumerate()
                     .for_each(|(i, (f, fd))| {
                         let (mut fi, mut di) = (gather(i, force_buffer), gather(i, damping_buffer));
-                        finish(i, &mut fi, &mut di);
+                        let (fz, fdz) = finish(i);
+                        fi.z += fz;
+                        di.z += fdz;
                         *f = fi;
                         *fd = di;
                     });
             } else {
                 each(par, force, |i, f| {
                     let mut fi = gather(i, force_buffer);
-                    finish(i, &mut fi, &mut V3::zeros());
+                    fi.z += finish(i).0;
                     *f = fi;
                 });
             }

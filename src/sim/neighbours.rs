@@ -4,7 +4,9 @@
 //!
 //! The list is stored twice over the same pairs:
 //! - a *half* list (each pair once, in the row of its lower index: `half_index[half_start[i]..]`
-//!   holds the j > i), which the force loops walk to evaluate each pair once (Newton's third law);
+//!   holds the j > i), which the force loops walk to evaluate each pair once (Newton's third law).
+//!   The build finds each pair once too, from whichever particle comes first in cell order,
+//!   searching only the forward half of the cells around it;
 //! - a *full* list (each pair in both rows), whose row i holds first the partners j < i in
 //!   ascending order, then i's own half row in its order, with `pair[k]` naming the half-list
 //!   entry. That is exactly the order in which a serial pass over the half rows (adding to i,
@@ -121,47 +123,60 @@ impl NeighbourList {
                 [x.x, x.y, x.z, r]
             })
             .collect();
-        // Partners j > i in the order the grid visits them (cells, then index within a cell).
-        // Branch-free: every candidate is written at the row's end, which advances only when
-        // it is a partner (about half the candidates are, in no pattern a predictor can learn).
-        let half_row = |i: usize, row: &mut Vec<u32>| {
-            let xi = position_m[i];
-            let ri = radius_m[i];
-            grid.for_each_run(xi, |run| {
-                let mut len = row.len();
-                row.resize(len + run.len(), 0);
-                for s in run {
-                    let j = grid.sorted_index[s];
-                    let [px, py, pz, rj] = packed[s];
+        // Each pair once, from whichever of the two comes first in cell order (the forward half
+        // of its stencil: visiting all 27 cells and keeping j > i checked every pair twice), as
+        // (lower index, higher index) in the order found. Branch-free: every candidate is
+        // written at the end, which advances only when it is near (in no pattern a predictor
+        // can learn).
+        let forward_pairs = |s: usize, found: &mut Vec<[u32; 2]>| {
+            let i = grid.sorted_index[s];
+            let [xi, yi, zi, ri] = packed[s];
+            let xi = Vector3::new(xi, yi, zi);
+            grid.for_each_forward_run(s, xi, |run| {
+                let mut len = found.len();
+                found.resize(len + run.len(), [0, 0]);
+                for (&j, &[px, py, pz, rj]) in grid.sorted_index[run.clone()].iter().zip(&packed[run]) {
                     let lim = ri + rj + reach;
                     let near = (xi - Vector3::new(px, py, pz)).norm_squared() < lim * lim;
-                    row[len] = j;
-                    len += ((j as usize > i) & near) as usize;
+                    found[len] = [i.min(j), i.max(j)];
+                    len += near as usize;
                 }
-                row.truncate(len);
+                found.truncate(len);
             });
         };
-        self.half_start.reserve(n + 1);
-        self.half_start.push(0);
-        if self.parallel && n >= 2 * ROWS_PER_TASK {
-            let rows: Vec<Vec<u32>> = (0..n)
+        let found: Vec<[u32; 2]> = if self.parallel && n >= 2 * ROWS_PER_TASK {
+            let parts: Vec<Vec<[u32; 2]>> = (0..n.div_ceil(ROWS_PER_TASK))
                 .into_par_iter()
-                .with_min_len(ROWS_PER_TASK)
-                .map(|i| {
-                    let mut row = Vec::with_capacity(16);
-                    half_row(i, &mut row);
-                    row
+                .map(|c| {
+                    let mut part = Vec::with_capacity(8 * ROWS_PER_TASK);
+                    for s in c * ROWS_PER_TASK..((c + 1) * ROWS_PER_TASK).min(n) {
+                        forward_pairs(s, &mut part);
+                    }
+                    part
                 })
                 .collect();
-            for row in &rows {
-                self.half_index.extend_from_slice(row);
-                self.half_start.push(self.half_index.len() as u32);
-            }
+            parts.concat()
         } else {
-            for i in 0..n {
-                half_row(i, &mut self.half_index);
-                self.half_start.push(self.half_index.len() as u32);
+            let mut found = Vec::with_capacity(8 * n);
+            for s in 0..n {
+                forward_pairs(s, &mut found);
             }
+            found
+        };
+        // Half rows: each pair in the row of its lower index, in the order found.
+        self.half_start.resize(n + 1, 0);
+        for &[lo, _] in &found {
+            self.half_start[lo as usize + 1] += 1;
+        }
+        for i in 0..n {
+            self.half_start[i + 1] += self.half_start[i];
+        }
+        self.half_index.resize(found.len(), 0);
+        let mut fill: Vec<u32> = self.half_start[..n].to_vec();
+        for &[lo, hi] in &found {
+            let f = &mut fill[lo as usize];
+            self.half_index[*f as usize] = hi;
+            *f += 1;
         }
         // How many partners below each particle has (its full row's first part).
         let mut below = vec![0u32; n];
@@ -300,15 +315,40 @@ impl Grid {
         for cz in range(2) {
             for cy in range(1) {
                 // The three cells of a row are contiguous in key order.
-                let first = self.key([x0, cy, cz]);
-                let last = self.key([x1, cy, cz]);
-                if !self.cell_start.is_empty() {
-                    f(self.cell_start[first as usize] as usize..self.cell_start[last as usize + 1] as usize);
-                } else {
-                    let a = self.sorted_key.partition_point(|&k| k < first);
-                    let b = a + self.sorted_key[a..].partition_point(|&k| k <= last);
-                    f(a..b);
-                }
+                f(self.row_run(x0, x1, cy, cz));
+            }
+        }
+    }
+
+    /// The run of the cells `x0..=x1` of row (cy, cz) in the cell-sorted order.
+    #[inline]
+    fn row_run(&self, x0: u64, x1: u64, cy: u64, cz: u64) -> std::ops::Range<usize> {
+        let first = self.key([x0, cy, cz]);
+        let last = self.key([x1, cy, cz]);
+        if !self.cell_start.is_empty() {
+            self.cell_start[first as usize] as usize..self.cell_start[last as usize + 1] as usize
+        } else {
+            let a = self.sorted_key.partition_point(|&k| k < first);
+            let b = a + self.sorted_key[a..].partition_point(|&k| k <= last);
+            a..b
+        }
+    }
+
+    /// Call `f(range)` for the runs that follow sorted position `s` (a particle at x) in key
+    /// order among the cells around it: the rest of its own row of three cells, then the four
+    /// rows after it (y + 1 in its plane, and the three of the next plane). Over every s, each
+    /// two particles in neighbouring cells meet exactly once.
+    #[inline]
+    fn for_each_forward_run(&self, s: usize, x: Vector3<f64>, mut f: impl FnMut(std::ops::Range<usize>)) {
+        let [cx, cy, cz] = self.cell_of(&x);
+        let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(self.dims[0] - 1));
+        f(s + 1..self.row_run(x0, x1, cy, cz).end);
+        if cy + 1 < self.dims[1] {
+            f(self.row_run(x0, x1, cy + 1, cz));
+        }
+        if cz + 1 < self.dims[2] {
+            for y in cy.saturating_sub(1)..=(cy + 1).min(self.dims[1] - 1) {
+                f(self.row_run(x0, x1, y, cz + 1));
             }
         }
     }
@@ -369,6 +409,44 @@ mod tests {
                 let (lo, hi) = if (j as usize) < i { (j as usize, i as u32) } else { (i, j) };
                 assert!(p >= list.half_start[lo] as usize && p < list.half_start[lo + 1] as usize);
                 assert_eq!(list.half_index[p], hi);
+            }
+        }
+    }
+
+    /// Over every sorted position, the forward runs meet each two particles of neighbouring cells
+    /// exactly once (in 3D and 2D, with and without the table of cell starts).
+    #[test]
+    fn forward_runs_meet_each_neighbouring_pair_once() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for two_d in [false, true] {
+            let pos: Vec<Vector3<f64>> = (0..300)
+                .map(|_| {
+                    let y = if two_d { 0.0 } else { rng.random::<f64>() };
+                    Vector3::new(rng.random::<f64>(), y, rng.random::<f64>()) * 5.0
+                })
+                .collect();
+            for table in [true, false] {
+                let grid = Grid::with_table(&pos, 0.6, two_d, table);
+                let mut met = std::collections::HashMap::new();
+                for s in 0..pos.len() {
+                    let i = grid.sorted_index[s] as usize;
+                    grid.for_each_forward_run(s, pos[i], |run| {
+                        for &j in &grid.sorted_index[run] {
+                            *met.entry((i.min(j as usize), i.max(j as usize))).or_insert(0) += 1;
+                        }
+                    });
+                }
+                let mut want = 0;
+                for (i, x) in pos.iter().enumerate() {
+                    grid.for_each_near(*x, |j| {
+                        if j > i {
+                            want += 1;
+                            assert_eq!(met.get(&(i, j)), Some(&1), "pair ({i}, {j}), 2D {two_d}");
+                        }
+                    });
+                }
+                assert!(want > 300, "{want}");
+                assert_eq!(met.len(), want, "2D {two_d}, table {table}");
             }
         }
     }

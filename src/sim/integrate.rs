@@ -325,6 +325,25 @@ fn each<T: Send>(par: bool, out: &mut [T], f: impl Fn(usize, &mut T) + Sync + Se
     }
 }
 
+/// [`each`] over two slices of the same length, f(i, &mut a[i], &mut b[i]).
+#[inline]
+fn each2<T: Send, U: Send>(
+    par: bool,
+    a: &mut [T],
+    b: &mut [U],
+    f: impl Fn(usize, &mut T, &mut U) + Sync + Send,
+) {
+    if par {
+        a.par_iter_mut()
+            .zip(b.par_iter_mut())
+            .with_min_len(MIN_LEN)
+            .enumerate()
+            .for_each(|(i, (x, y))| f(i, x, y));
+    } else {
+        a.iter_mut().zip(b.iter_mut()).enumerate().for_each(|(i, (x, y))| f(i, x, y));
+    }
+}
+
 /// Σ f(i) over 0..n in chunks of `SUM_CHUNK` added in order: the same bits in parallel or not.
 #[inline]
 fn sum(par: bool, n: usize, f: impl Fn(usize) -> f64 + Sync + Send) -> f64 {
@@ -460,8 +479,7 @@ fn wall_contact(k: f64, eta: Option<f64>, radius: f64, z: f64, vz: f64) -> (f64,
 
 /// The serial pair pass: each pair of the contact rows (`row_start`, see `PairCache::contact`)
 /// once, its force (and if `DAMPED` its dashpot's share, into `damping`) added to i and
-/// subtracted from j as it goes, then the z forces `finish(i)` gives (the wall and gravity; the
-/// damping share second) once i's row is done (every later row only touches j > i). Zero-force pairs are skipped: adding
+/// subtracted from j as it goes. Zero-force pairs are skipped: adding
 /// them changed nothing (no sum here can be −0), so the bits are those of the full sum.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
@@ -472,7 +490,6 @@ fn serial_pair_pass<const DAMPED: bool>(
     consts: &[ContactConst],
     force: &mut [V3],
     damping: &mut [V3],
-    finish: impl Fn(usize) -> (f64, f64),
 ) {
     force.iter_mut().for_each(|f| *f = V3::zeros());
     damping.iter_mut().for_each(|f| *f = V3::zeros());
@@ -491,9 +508,6 @@ fn serial_pair_pass<const DAMPED: bool>(
                 }
             }
         }
-        let (fz, fdz) = finish(i);
-        fi.z += fz;
-        di.z += fdz;
         force[i] = fi;
         if DAMPED {
             damping[i] = di;
@@ -643,12 +657,23 @@ impl Simulation {
         if fd.is_empty() {
             each(par, v, |i, v| *v += f[i] * (h * inv_m[i]));
         } else {
-            let (work, _) = sum2_each(par, v, |i, v| {
-                let before = *v;
-                *v += f[i] * (h * inv_m[i]);
-                (fd[i].dot(&(before + *v)), 0.0)
-            });
-            self.dissipated_dashpot_j -= 0.5 * h * work;
+            // Chunked as `sum`; zipped slices, so that the loop reads no bounds or captures.
+            let chunk = |(c, part): (usize, &mut [V3])| -> f64 {
+                let lo = c * SUM_CHUNK;
+                let mut s = 0.0;
+                for (((v, f), fd), im) in part.iter_mut().zip(&f[lo..]).zip(&fd[lo..]).zip(&inv_m[lo..]) {
+                    let before = *v;
+                    *v += f * (h * im);
+                    s += fd.dot(&(before + *v));
+                }
+                s
+            };
+            let parts: Vec<f64> = if par {
+                v.par_chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect()
+            } else {
+                v.chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect()
+            };
+            self.dissipated_dashpot_j -= 0.5 * h * parts.iter().fold(0.0, |a, b| a + b);
         }
     }
 
@@ -684,8 +709,8 @@ impl Simulation {
                 let j = nl.half_index[k] as usize;
                 let lim = rad[i] + rad[j];
                 let r_eff = rad[i] * rad[j] / lim;
-                let stiffness = hertz::stiffness(e, r_eff);
-                if (x[i] - x[j]).norm() < lim + reach {
+                if (x[i] - x[j]).norm_squared() < (lim + reach) * (lim + reach) {
+                    let stiffness = hertz::stiffness(e, r_eff);
                     let dashpot = match model.dry_damping {
                         Some(gm) => {
                             let m_star = mass[i] * mass[j] / (mass[i] + mass[j]);
@@ -743,22 +768,11 @@ impl Simulation {
         let g = model.gravity_m_s2;
         let nl = &*neighbours;
         let PairCache { contact: consts, contact_start, force_buffer, damping_buffer, .. } = pairs;
-        // The wall and gravity (z force, its damping share), added after the pairs. Returned by
-        // value: written through pointers, they went to the stack and the next row's loads
-        // stalled on store forwarding (a seventh of the serial pass).
-        let finish = |i: usize| -> (f64, f64) {
-            let eta = if damped { Some(wall.dashpot[i]) } else { None };
-            let (mut fz, fdz) = wall_contact(wall.stiffness[i], eta, rad[i], x[i].z, v[i].z);
-            if let Some(g) = g {
-                fz += gravity::force_z(mass[i], g);
-            }
-            (fz, fdz)
-        };
         if !par {
             if damped {
-                serial_pair_pass::<true>(x, v, contact_start, consts, force, damping_force, finish);
+                serial_pair_pass::<true>(x, v, contact_start, consts, force, damping_force);
             } else {
-                serial_pair_pass::<false>(x, v, contact_start, consts, force, damping_force, finish);
+                serial_pair_pass::<false>(x, v, contact_start, consts, force, damping_force);
             }
         } else {
             let pair = |c: &ContactConst, i: usize| {
@@ -801,27 +815,29 @@ impl Simulation {
                 fi
             };
             let (force_buffer, damping_buffer) = (&*force_buffer, &*damping_buffer);
+            each(par, force, |i, f| *f = gather(i, force_buffer));
             if damped {
-                force
-                    .par_iter_mut()
-                    .zip(damping_force.par_iter_mut())
-                    .with_min_len(MIN_LEN)
-                    .enumerate()
-                    .for_each(|(i, (f, fd))| {
-                        let (mut fi, mut di) = (gather(i, force_buffer), gather(i, damping_buffer));
-                        let (fz, fdz) = finish(i);
-                        fi.z += fz;
-                        di.z += fdz;
-                        *f = fi;
-                        *fd = di;
-                    });
-            } else {
-                each(par, force, |i, f| {
-                    let mut fi = gather(i, force_buffer);
-                    fi.z += finish(i).0;
-                    *f = fi;
-                });
+                each(par, damping_force, |i, f| *f = gather(i, damping_buffer));
             }
+        }
+        // The wall and gravity (z force, its damping share), added after the pairs in a pass of
+        // their own: called per particle inside the pair pass, it cost more than the pass.
+        let wall_and_gravity = |i: usize| -> (f64, f64) {
+            let eta = if damped { Some(wall.dashpot[i]) } else { None };
+            let (mut fz, fdz) = wall_contact(wall.stiffness[i], eta, rad[i], x[i].z, v[i].z);
+            if let Some(g) = g {
+                fz += gravity::force_z(mass[i], g);
+            }
+            (fz, fdz)
+        };
+        if damped {
+            each2(par, force, damping_force, |i, f, fd| {
+                let (fz, fdz) = wall_and_gravity(i);
+                f.z += fz;
+                fd.z += fdz;
+            });
+        } else {
+            each(par, force, |i, f| f.z += wall_and_gravity(i).0);
         }
         for h in hooks.iter_mut() {
             h.prepare(particles, neighbours, *steps);

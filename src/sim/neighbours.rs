@@ -85,11 +85,16 @@ impl NeighbourList {
             return true;
         }
         let limit2 = 0.25 * self.skin_m * self.skin_m;
-        let moved = |(x, x0): (&Vector3<f64>, &Vector3<f64>)| (x - x0).norm_squared() > limit2;
+        // Whether any particle of a chunk moved too far, without a branch per particle (the
+        // answer is almost always no, so stopping at the first one saved little).
+        let moved = |(xs, x0s): (&[Vector3<f64>], &[Vector3<f64>])| {
+            xs.iter().zip(x0s).fold(false, |far, (x, x0)| far | ((x - x0).norm_squared() > limit2))
+        };
+        const CHUNK: usize = 256;
         if self.parallel && position_m.len() >= 8192 {
-            position_m.par_iter().with_min_len(4096).zip(&self.reference_m).any(moved)
+            position_m.par_chunks(CHUNK).with_min_len(16).zip(self.reference_m.par_chunks(CHUNK)).any(moved)
         } else {
-            position_m.iter().zip(&self.reference_m).any(moved)
+            position_m.chunks(CHUNK).zip(self.reference_m.chunks(CHUNK)).any(moved)
         }
     }
 

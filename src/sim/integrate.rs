@@ -768,11 +768,30 @@ impl Simulation {
         let g = model.gravity_m_s2;
         let nl = &*neighbours;
         let PairCache { contact: consts, contact_start, force_buffer, damping_buffer, .. } = pairs;
+        // The wall and gravity (z force, its damping share), added to a particle's pair sum.
+        let wall_and_gravity = |i: usize| -> (f64, f64) {
+            let eta = if damped { Some(wall.dashpot[i]) } else { None };
+            let (mut fz, fdz) = wall_contact(wall.stiffness[i], eta, rad[i], x[i].z, v[i].z);
+            if let Some(g) = g {
+                fz += gravity::force_z(mass[i], g);
+            }
+            (fz, fdz)
+        };
         if !par {
             if damped {
                 serial_pair_pass::<true>(x, v, contact_start, consts, force, damping_force);
             } else {
                 serial_pair_pass::<false>(x, v, contact_start, consts, force, damping_force);
+            }
+            // In a pass of their own: called per particle inside the pair pass, it cost more.
+            if damped {
+                each2(false, force, damping_force, |i, f, fd| {
+                    let (fz, fdz) = wall_and_gravity(i);
+                    f.z += fz;
+                    fd.z += fdz;
+                });
+            } else {
+                each(false, force, |i, f| f.z += wall_and_gravity(i).0);
             }
         } else {
             let pair = |c: &ContactConst, i: usize| {
@@ -815,29 +834,21 @@ impl Simulation {
                 fi
             };
             let (force_buffer, damping_buffer) = (&*force_buffer, &*damping_buffer);
-            each(par, force, |i, f| *f = gather(i, force_buffer));
+            // One parallel pass (rayon's overhead per pass is felt at a few thousand particles).
             if damped {
-                each(par, damping_force, |i, f| *f = gather(i, damping_buffer));
+                each2(par, force, damping_force, |i, f, fd| {
+                    let (fz, fdz) = wall_and_gravity(i);
+                    *f = gather(i, force_buffer);
+                    f.z += fz;
+                    *fd = gather(i, damping_buffer);
+                    fd.z += fdz;
+                });
+            } else {
+                each(par, force, |i, f| {
+                    *f = gather(i, force_buffer);
+                    f.z += wall_and_gravity(i).0;
+                });
             }
-        }
-        // The wall and gravity (z force, its damping share), added after the pairs in a pass of
-        // their own: called per particle inside the pair pass, it cost more than the pass.
-        let wall_and_gravity = |i: usize| -> (f64, f64) {
-            let eta = if damped { Some(wall.dashpot[i]) } else { None };
-            let (mut fz, fdz) = wall_contact(wall.stiffness[i], eta, rad[i], x[i].z, v[i].z);
-            if let Some(g) = g {
-                fz += gravity::force_z(mass[i], g);
-            }
-            (fz, fdz)
-        };
-        if damped {
-            each2(par, force, damping_force, |i, f, fd| {
-                let (fz, fdz) = wall_and_gravity(i);
-                f.z += fz;
-                fd.z += fdz;
-            });
-        } else {
-            each(par, force, |i, f| f.z += wall_and_gravity(i).0);
         }
         for h in hooks.iter_mut() {
             h.prepare(particles, neighbours, *steps);

@@ -4,19 +4,20 @@
 //!
 //! * centre-of-mass trajectory: the analysis's free-fall fit gives U₀ to 0.045 % (0.70031 for
 //!   0.7 m/s); asserted within 1 %;
-//! * restored energy: the simulated drop at We_p ≈ 3.6 does not rebound (simulation 0.0009, the
-//!   analysis 0.0020 from a sub-pixel rise of 9.9 µm); asserted within 0.005 absolute;
+//! * restored energy: the simulated drop at We_p ≈ 3.6 does not rebound (simulation 0.0000, the
+//!   analysis 0.0020 from a sub-pixel rise of 9.8 µm); asserted within 0.005 absolute;
 //! * ejections: the camera sees the particles' shadows merge in projection, so it counts fewer
-//!   than the simulation's 3D rule (side view at 0.7 m/s 1 vs 5; bottom view at 2 m/s 23 vs 137). Asserted:
+//!   than the simulation's 3D rule (side view at 0.7 m/s 1 vs 21; bottom view at 2 m/s 23 vs 137). Asserted:
 //!   both see a splash in the bottom view, and the camera never counts more than the simulation.
 //!   What the camera can count is the rule applied to the projection (`ejected_blobs_side`,
 //!   `ejected_blobs_bottom`): a splash above its onset (α = 95, U = 2.5 m/s, 20 t₀) gives
-//!   side view, seed 2: 6 particles, 3 blobs, camera 2; bottom view, seed 3: 6 particles,
-//!   5 blobs, camera 4. Asserted: the camera's count within one blob of the projected count,
+//!   side view, seed 2: 5 particles, 3 blobs, camera 2; bottom view, seed 3: 6 particles,
+//!   5 blobs, camera 5. Asserted: the camera's count within one blob of the projected count,
 //!   which is at least one and at most the particle count. Over seeds 1–6 (particles / blobs /
-//!   camera) the side view gives 7/4/4, 6/3/2, 6/4/4, 4/3/3, 0/0/0, 0/0/0 and the bottom view
-//!   7/5/5, 6/5/5, 6/5/4, 4/4/4, 0/0/0, 0/0/0: within one blob in all 8 runs that splashed
-//!   (seeds 5 and 6 eject nothing at this α: the onset scatters widely between packings).
+//!   camera) the side view gives 7/4/4, 5/3/2, 6/4/4, 3/3/3, 0/0/0, 2/0/0 and the bottom view
+//!   7/5/5, 5/4/4, 6/5/5, 3/3/3, 0/0/0, 2/1/1: within one blob in all 12 (seed 5 ejects nothing
+//!   at this α, seed 6 two particles hidden behind the drop from the side: the onset scatters
+//!   widely between packings).
 //!   A fragmenting drop (the bottom-view splash above, α = 2.9, 2 m/s) agrees less: 137
 //!   particles, the camera 23 (session 3 counted its blobs: bottom 30 against 23, side 7 against 4).
 //! * a real bounce (the paper's 2D drop at St = 0.25, as data/scenes/bounce-2d.toml): both call

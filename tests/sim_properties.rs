@@ -86,6 +86,11 @@ fn model(e: f64, mu: f64, speed: f64, dry: bool, gravity: bool) -> Model {
     }
 }
 
+/// The property test's allowance on the energy balance, relative to its energy scale: the largest
+/// excess over 600 random cases at 40 steps per contact was 1.09e-4 without lubrication and
+/// 1.11e-4 with it (dashpot on or off), so 3e-4 leaves a margin of 2.7.
+const ENERGY_ALLOWANCE: f64 = 3e-4;
+
 fn energy(sim: &Simulation) -> f64 {
     let o = sim.observe();
     o.kinetic_j + o.elastic_j + sim.dissipated_j()
@@ -120,6 +125,11 @@ proptest! {
         let z_start = sim.particles.centre_of_mass_m().z;
         let e0 = energy(&sim);
         let scale = e0 + 0.5 * mass * speed * speed;
+        // The energy balance errs only by velocity Verlet's O(dt²) wander of the conservative
+        // part: the dashpot's dissipation is booked exactly per kick, and the lubrication solve
+        // comes before the kick (between the kick and the drift it made the error first order:
+        // 5e-2 at n = 4, seed 736, μ = 0.82 Pa·s, E = 6.6e8 Pa, 0.022 m/s).
+        let allowance = ENERGY_ALLOWANCE;
         for _ in 0..400 {
             sim.step();
             for (x, v) in sim.particles.position_m.iter().zip(&sim.particles.velocity_m_s) {
@@ -127,10 +137,7 @@ proptest! {
             }
             let g_work = if gravity { mass * 9.81 * (z_start - sim.particles.centre_of_mass_m().z) } else { 0.0 };
             let now = energy(&sim);
-            // Velocity Verlet's energy error at 40 steps per contact stays within 2e-3: it is
-            // second order in dt (the test below), and with the dry dashpot the dissipated energy is
-            // summed at one velocity per step (seen: 4.5e-4 of the energy at E = 10 MPa, 8 m/s).
-            prop_assert!(now <= e0 + g_work + 2e-3 * scale, "energy {now} > {e0} + {g_work}");
+            prop_assert!(now <= e0 + g_work + allowance * scale, "energy {now} > {e0} + {g_work}");
         }
     }
 
@@ -205,4 +212,56 @@ fn energy_excess_with_lubrication_is_second_order_in_the_time_step() {
         let order = (coarse / fine).log2();
         assert!((1.6..2.6).contains(&order), "μ = {mu}: order {order:.2} (excess {coarse:.3e} → {fine:.3e})");
     }
+}
+
+/// The largest |E(t) − E(0)| over 400 steps of the case that once needed the property test's
+/// allowance (n = 2, seed = 592, E = 10 MPa, 8.36 m/s onto the wall; in the regressions file),
+/// relative to the property test's energy scale, with the dry-limit dashpot on or off.
+fn regression_case_error(dry: bool) -> f64 {
+    let speed = 8.358930877736418;
+    let mut p = cluster(2, 592, speed, 1e-4 * R);
+    p.velocity_m_s.iter_mut().for_each(|v| v.z = -v.z.abs());
+    let mut sim = Simulation::new(model(1e7, 0.0, speed, dry, false), p, Vec::new());
+    let e0 = energy(&sim);
+    let scale = e0 + 0.5 * sim.particles.total_mass_kg() * speed * speed;
+    let mut worst = 0.0_f64;
+    for _ in 0..400 {
+        sim.step();
+        worst = worst.max((energy(&sim) - e0).abs());
+    }
+    worst / scale
+}
+
+/// The dashpot's dissipation is the energy the kicks remove, −h F_damp·(v + v′)/2 each, so with
+/// it on the balance errs by no more than velocity Verlet's own wander with it off: 5.9e-5
+/// against 5.7e-5 (booked as dt × the power at one velocity per step, it erred by 2.1e-4).
+#[test]
+fn dashpot_dissipation_is_booked_exactly() {
+    let damped = regression_case_error(true);
+    let undamped = regression_case_error(false);
+    println!("largest energy balance error / energy: {damped:.3e} with the dashpot, {undamped:.3e} without");
+    assert!(damped > 0.0 && undamped > 0.0);
+    assert!(damped < 1.5 * undamped, "{damped:.3e} vs {undamped:.3e} undamped");
+}
+
+/// The case that showed the drag's old place (between the kick and the drift) gaining energy at
+/// first order: 5.0e-2 of the energy scale, halving with dt. Now within the property test's
+/// allowance.
+#[test]
+fn slow_viscous_cluster_gains_no_energy() {
+    let speed = 0.022;
+    let mut sim = Simulation::new(
+        model(6.64e8, 0.82, speed, false, false),
+        cluster(4, 736, speed, 100.0 * R),
+        Vec::new(),
+    );
+    let e0 = energy(&sim);
+    let scale = e0 + 0.5 * sim.particles.total_mass_kg() * speed * speed;
+    let mut worst = 0.0_f64;
+    for _ in 0..400 {
+        sim.step();
+        worst = worst.max(energy(&sim) - e0);
+    }
+    println!("largest energy excess / scale: {:.3e}", worst / scale);
+    assert!(worst <= ENERGY_ALLOWANCE * scale, "excess {:.3e} of the scale", worst / scale);
 }

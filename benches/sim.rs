@@ -9,21 +9,20 @@
 //!
 //! `cargo bench --bench sim -- --quick` for a short run (`-- --quick capillary` for the last).
 //!
-//! Last measured (2026-12-13, 2-core Xeon VM shared with other sessions, load average 0.9–3;
-//! figures move by ±30 % between identical runs, so compare only runs back to back). Packed
-//! per-pair contact data, contact-only rows, the branch-free neighbour build and the fused
-//! solver passes (same bits), before → after, one `--quick` run each, base and new alternated:
-//! - full run at 07:48–07:51, load 2.9 → 1.2: dry-3d (2,873 particles) 1 thread 7.34e6 →
-//!   13.5e6 (1.83×), 2 threads 9.53e6 → 10.2e6; wet-3d 1 thread 1.83e6 → 3.01e6 (1.65×),
-//!   2 threads 1.99e6 → 1.92e6; dry drop of 300 / 3,000 / 30,000 on 1 thread 30.4e6 / 7.51e6 /
-//!   7.46e6 → 21.9e6 / 8.78e6 / 7.38e6 (a rerun gave 22.6e6 / 12.7e6 / 7.24e6 new against
-//!   25.1e6 / 6.62e6 / 5.13e6 base: the small and large sizes are within the noise);
-//! - `-- --quick scene/` twice more, load about 1: dry-3d 1 thread 6.94e6 → 10.0e6 and
-//!   8.50e6 → 13.5e6 (1.45×, 1.58×); wet-3d 1 thread 1.77e6 → 2.00e6 and 2.61e6 → 3.37e6
-//!   (1.12×, 1.29×).
+//! Last measured (2026-12-13, session 4, 2-core Xeon VM, nothing else running, load average
+//! 0.9; figures move by ±20 % between identical runs, so compare only runs back to back), at
+//! 6d13040 (the lubrication solve before the kick, fused set-up, reused preconditioner; exact
+//! dashpot booking, half-stencil neighbour build), `-- --quick` three times:
+//! - dry-3d (2,873 particles) 1 thread 10.2e6, 10.4e6, 12.1e6; 2 threads 10.4e6, 8.8e6;
+//! - wet-3d 1 thread 3.91e6, 2.90e6, 3.12e6; 2 threads 2.54e6, 2.61e6;
+//! - dry drop of 300 / 3,000 / 30,000 particles on 1 thread: 26.3e6 / 13.2e6 / 9.09e6;
+//! - capillary cost (1,000 particles, 1 thread): 5.41e6 without bridges, 3.84e6 with.
 //!
-//! Wet per step costs 4–5× dry on 1 thread (the target is < 2×): the implicit solve (its pair
-//! set-up and about 2.7 applications of A per step) is three quarters of a wet step.
+//! Wet per step costs 2.6–3.9× dry on 1 thread (the target is < 2×; it was 4–5×): the implicit
+//! solve is still about two thirds of a wet step (its pair pass: a square root, a division and
+//! the preconditioner and drag sums per lubricated pair; then about 1.5 applications of A).
+//! Against the previous build with `simulate ... --set run.duration_t0=6 --threads 1`, three
+//! alternations: dry-3d 0.96–1.20e7 → 1.09–1.33e7, wet-3d 2.5–2.9e6 → 3.3–4.2e6.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use splashlab::config::Override;

@@ -6,8 +6,11 @@
 //! 1. lubrication v ← the solution of (M + dt C(x + (dt/2) v)) v′ = M v (backward Euler on the
 //!    drag alone, its coefficients at the positions predicted for mid-step),
 //!    with C the dashpot matrix of every lubricated pair and the wall; solved by conjugate
-//!    gradients with a 3×3 block-Jacobi preconditioner, warm-started from the last step's
-//!    correction, to a relative residual `numerics.solver_tolerance`. M + dt C is symmetric
+//!    gradients with a 3×3 block-Jacobi preconditioner (rebuilt every
+//!    `PRECONDITIONER_REFRESH_SOLVES` solves), warm-started from the last step's correction, to
+//!    a relative residual `numerics.solver_tolerance`. It comes first, before the kick, so that
+//!    the drift moves with the velocity the kicks' work saw (see `step`: anywhere between the
+//!    kicks the scheme gains energy at first order in dt). M + dt C is symmetric
 //!    positive definite for any μ ≥ 0 and dt > 0, and the kinetic energy can only fall
 //!    (v′ᵀMv′ ≤ v′ᵀMv ≤ |v′|_M |v|_M), so the drag never limits the time step: it is
 //!    unconditionally stable from μ = 0 to 10 Pa·s and beyond. Its time constant m*/c may be a

@@ -349,7 +349,7 @@ fn each<T: Send>(par: bool, out: &mut [T], f: impl Fn(usize, &mut T) + Sync + Se
     }
 }
 
-/// [`each`] over two slices of the same length, f(i, &mut a[i], &mut b[i]).
+/// [`each`] over two slices of the same length, `f(i, &mut a[i], &mut b[i])`.
 #[inline]
 fn each2<T: Send, U: Send>(
     par: bool,
@@ -387,7 +387,7 @@ fn sum(par: bool, n: usize, f: impl Fn(usize) -> f64 + Sync + Send) -> f64 {
     }
 }
 
-/// Two sums of f(i, &mut out[i]) over every i, chunked as [`sum`] (each the bits that `sum`
+/// Two sums of `f(i, &mut out[i])` over every i, chunked as [`sum`] (each the bits that `sum`
 /// would give it alone).
 #[inline]
 fn sum2_each<T: Send>(
@@ -412,7 +412,7 @@ fn sum2_each<T: Send>(
     parts.iter().fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d))
 }
 
-/// [`sum2_each`] over two slices of the same length, f(i, &mut a[i], &mut b[i]).
+/// [`sum2_each`] over two slices of the same length, `f(i, &mut a[i], &mut b[i])`.
 #[inline]
 fn sum2_each2<T: Send, U: Send>(
     par: bool,
@@ -424,7 +424,7 @@ fn sum2_each2<T: Send, U: Send>(
     sum2_each3(par, a, b, &mut vec![(); a.len()], |i, x, y, _| f(i, x, y))
 }
 
-/// [`sum2_each`] over three slices of the same length, f(i, &mut a[i], &mut b[i], &mut c[i]).
+/// [`sum2_each`] over three slices of the same length, `f(i, &mut a[i], &mut b[i], &mut c[i])`.
 #[inline]
 fn sum2_each3<T: Send, U: Send, W: Send>(
     par: bool,

@@ -46,6 +46,10 @@ fn prepared(name: &str, count: Option<usize>, threads: usize) -> (Simulation, ra
     let scene = scene_from_toml(&text, &[]).unwrap();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     let mut sim = pool.install(|| splashlab::sim::run::start(&scene).unwrap().0);
+    // On several threads, the threaded passes even below the size where a run would choose them.
+    if threads > 1 {
+        sim.force_parallel(Some(true));
+    }
     pool.install(|| {
         for _ in 0..400 {
             sim.step();

@@ -51,8 +51,12 @@ const MIN_LEN: usize = 256;
 /// Sums over particles are taken in chunks of this size, then added in order.
 const SUM_CHUNK: usize = 1024;
 /// Fewer particles than this run every loop serially even on several threads: rayon's task
-/// overhead would cost more than the threads save. Both paths give the same bits.
-const PARALLEL_MIN_PARTICLES: usize = 1024;
+/// overhead (about ten passes a step) costs more than the threads save. Both paths give the same
+/// bits. Measured on 2 cores, one thread against two (particle-steps/s): 2,873 particles
+/// (`cargo bench --bench sim`) dry 1.02–1.21e7 / 0.88–1.04e7, wet 2.9–3.9e6 / 2.5–2.6e6;
+/// `simulate --threads 1|2` at 6,000 dry 8.6–8.9e6 / 7.8–7.9e6, wet 2.7–2.9e6 / 2.8e6, at
+/// 12,000 dry 7.5e6 / 8.4e6, wet 2.9e6 / 3.0e6.
+const PARALLEL_MIN_PARTICLES: usize = 8192;
 /// The lubrication solve rebuilds its block-Jacobi preconditioner every this many solves and
 /// reuses it between: any symmetric positive definite preconditioner leaves the solution as it
 /// is (only the iteration count can change), and its set-up was a third of the solve's pair
@@ -306,7 +310,7 @@ pub struct Simulation {
     pairs: PairCache,
     wall: WallConst,
     lub: Option<LubState>,
-    /// Force the parallel (Some(true)) or serial (Some(false)) passes, for tests.
+    /// Force the parallel (Some(true)) or serial (Some(false)) passes (`force_parallel`).
     parallel_override: Option<bool>,
     /// Simulated time (s).
     pub time_s: f64,
@@ -658,6 +662,13 @@ impl Simulation {
     /// The plug-in effects' timeseries columns (name with unit, value).
     pub fn hook_columns(&self) -> Vec<(String, f64)> {
         self.hooks.iter().flat_map(|h| h.columns(&self.particles)).collect()
+    }
+
+    /// Run the parallel passes (true) or the serial ones (false) whatever the drop's size, or
+    /// choose by size again (None): for benchmarks of the threaded path on drops below
+    /// `PARALLEL_MIN_PARTICLES` (8,192). Both give the same bits.
+    pub fn force_parallel(&mut self, parallel: Option<bool>) {
+        self.parallel_override = parallel;
     }
 
     /// Whether this step's loops run in parallel: on more than one thread of the current rayon

@@ -61,7 +61,7 @@ fn cluster(n: usize, seed: u64, speed: f64, z0: f64) -> Particles {
     p
 }
 
-fn model(e: f64, mu: f64, speed: f64, dry: bool, gravity: bool) -> Model {
+fn model(e: f64, mu: f64, speed: f64, dry: bool, gravity: bool, explicit_limit: f64) -> Model {
     let r = 0.9 * R;
     let m = sphere_mass_kg(r, RHO);
     // Closing speeds up to 2√3 · speed between two particles of random velocities.
@@ -79,6 +79,7 @@ fn model(e: f64, mu: f64, speed: f64, dry: bool, gravity: bool) -> Model {
             cutoff_ratio: 0.5,
             tolerance: 1e-12,
             max_iterations: 500,
+            explicit_limit,
         }),
         gravity_m_s2: gravity.then_some(9.81),
         dt_s: dt,
@@ -110,6 +111,7 @@ proptest! {
         dry in any::<bool>(),
         gravity in any::<bool>(),
         on_wall in any::<bool>(),
+        explicit in any::<bool>(),
     ) {
         let mu = if wet { 10f64.powf(log_mu) } else { 0.0 };
         let e = 10f64.powf(log_e);
@@ -119,7 +121,8 @@ proptest! {
         if on_wall {
             p.velocity_m_s.iter_mut().for_each(|v| v.z = -v.z.abs());
         }
-        let m = model(e, mu, speed, dry, gravity);
+        // The drag explicit where soft (the default) or always solved.
+        let m = model(e, mu, speed, dry, gravity, if explicit { 1.0 } else { 0.0 });
         let mut sim = Simulation::new(m, p, Vec::new());
         let mass = sim.particles.total_mass_kg();
         let z_start = sim.particles.centre_of_mass_m().z;
@@ -149,9 +152,10 @@ proptest! {
         log_e in 7.0f64..9.0,
         speed in 0.01f64..10.0,
         dry in any::<bool>(),
+        explicit in any::<bool>(),
     ) {
         let p = cluster(n, seed, speed, 100.0 * R);
-        let m = model(10f64.powf(log_e), 10f64.powf(log_mu), speed, dry, false);
+        let m = model(10f64.powf(log_e), 10f64.powf(log_mu), speed, dry, false, if explicit { 1.0 } else { 0.0 });
         let mut sim = Simulation::new(m, p, Vec::new());
         let p0 = sim.particles.momentum_kg_m_s();
         let scale: f64 = sim.particles.velocity_m_s.iter().zip(&sim.particles.mass_kg).map(|(v, m)| m * v.norm()).sum();
@@ -166,9 +170,9 @@ proptest! {
 /// The largest excess of kinetic + elastic + dissipated energy over its start, relative to it, for
 /// a cluster of 12 particles at 10 m/s (E = 1 GPa, viscosity `mu`, no dashpot, no gravity) over
 /// the same simulated time at `steps_per_contact`.
-fn largest_energy_excess(mu: f64, steps_per_contact: f64) -> f64 {
+fn largest_energy_excess(mu: f64, steps_per_contact: f64, explicit_limit: f64) -> f64 {
     let speed = 10.0;
-    let mut m = model(1e9, mu, speed, false, false);
+    let mut m = model(1e9, mu, speed, false, false, explicit_limit);
     m.dt_s *= 40.0 / steps_per_contact;
     let mut sim = Simulation::new(m, cluster(12, 7, speed, 100.0 * R), Vec::new());
     let e0 = energy(&sim);
@@ -187,8 +191,8 @@ fn largest_energy_excess(mu: f64, steps_per_contact: f64) -> f64 {
 /// wrong force would not scale so.
 #[test]
 fn energy_excess_is_second_order_in_the_time_step() {
-    let coarse = largest_energy_excess(0.0, 40.0);
-    let fine = largest_energy_excess(0.0, 80.0);
+    let coarse = largest_energy_excess(0.0, 40.0, 1.0);
+    let fine = largest_energy_excess(0.0, 80.0, 1.0);
     println!(
         "largest energy excess / initial energy: {coarse:.3e} at 40 steps per contact, {fine:.3e} at 80"
     );
@@ -197,16 +201,17 @@ fn energy_excess_is_second_order_in_the_time_step() {
     assert!((1.6..2.4).contains(&order), "order {order:.2} (excess {coarse:.3e} → {fine:.3e})");
 }
 
-/// With lubrication the same holds, dissipated energy counted: the implicit drag must not add a
-/// first-order gain (it did when it acted between the kick and the drift: the drift then moved
-/// with a velocity the kicks' work did not see).
+/// With lubrication the same holds, dissipated energy counted, for the drag solved and explicit:
+/// neither may add a first-order gain (the solve did when it acted between the kick and the
+/// drift: the drift then moved with a velocity the kicks' work did not see; the explicit drag
+/// did when it was applied inside the kick, through the cross term of the kick's work).
 #[test]
 fn energy_excess_with_lubrication_is_second_order_in_the_time_step() {
-    for mu in [0.01, 0.1] {
-        let coarse = largest_energy_excess(mu, 40.0);
-        let fine = largest_energy_excess(mu, 80.0);
+    for (mu, explicit_limit) in [(0.01, 0.0), (0.1, 0.0), (0.01, 1.0), (0.1, 1.0)] {
+        let coarse = largest_energy_excess(mu, 40.0, explicit_limit);
+        let fine = largest_energy_excess(mu, 80.0, explicit_limit);
         println!(
-            "μ = {mu} Pa·s: largest energy excess {coarse:.3e} at 40 steps per contact, {fine:.3e} at 80"
+            "μ = {mu} Pa·s, explicit limit {explicit_limit}: largest energy excess {coarse:.3e} at 40 steps per contact, {fine:.3e} at 80"
         );
         assert!(coarse > 0.0 && coarse < 2e-3, "μ = {mu}: {coarse}");
         let order = (coarse / fine).log2();
@@ -221,7 +226,7 @@ fn regression_case_error(dry: bool) -> f64 {
     let speed = 8.358930877736418;
     let mut p = cluster(2, 592, speed, 1e-4 * R);
     p.velocity_m_s.iter_mut().for_each(|v| v.z = -v.z.abs());
-    let mut sim = Simulation::new(model(1e7, 0.0, speed, dry, false), p, Vec::new());
+    let mut sim = Simulation::new(model(1e7, 0.0, speed, dry, false, 1.0), p, Vec::new());
     let e0 = energy(&sim);
     let scale = e0 + 0.5 * sim.particles.total_mass_kg() * speed * speed;
     let mut worst = 0.0_f64;
@@ -250,18 +255,25 @@ fn dashpot_dissipation_is_booked_exactly() {
 #[test]
 fn slow_viscous_cluster_gains_no_energy() {
     let speed = 0.022;
-    let mut sim = Simulation::new(
-        model(6.64e8, 0.82, speed, false, false),
-        cluster(4, 736, speed, 100.0 * R),
-        Vec::new(),
-    );
-    let e0 = energy(&sim);
-    let scale = e0 + 0.5 * sim.particles.total_mass_kg() * speed * speed;
-    let mut worst = 0.0_f64;
-    for _ in 0..400 {
-        sim.step();
-        worst = worst.max(energy(&sim) - e0);
+    for explicit_limit in [1.0, 0.0] {
+        let mut sim = Simulation::new(
+            model(6.64e8, 0.82, speed, false, false, explicit_limit),
+            cluster(4, 736, speed, 100.0 * R),
+            Vec::new(),
+        );
+        let e0 = energy(&sim);
+        let scale = e0 + 0.5 * sim.particles.total_mass_kg() * speed * speed;
+        let mut worst = 0.0_f64;
+        for _ in 0..400 {
+            sim.step();
+            worst = worst.max(energy(&sim) - e0);
+        }
+        println!(
+            "explicit limit {explicit_limit}: largest energy excess / scale {:.3e} ({} steps explicit, {} solved)",
+            worst / scale,
+            sim.solver.explicit_steps,
+            sim.solver.solves
+        );
+        assert!(worst <= ENERGY_ALLOWANCE * scale, "excess {:.3e} of the scale", worst / scale);
     }
-    println!("largest energy excess / scale: {:.3e}", worst / scale);
-    assert!(worst <= ENERGY_ALLOWANCE * scale, "excess {:.3e} of the scale", worst / scale);
 }

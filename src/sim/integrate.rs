@@ -1,6 +1,6 @@
 //! Time integration: velocity Verlet for the explicit forces (Hertz, the dry-limit dashpot,
-//! gravity, hooks such as capillary bridges) with the lubrication drag solved implicitly at the
-//! start of each step.
+//! gravity, hooks such as capillary bridges) with the lubrication drag applied at the start of
+//! each step: solved implicitly where it is stiff, explicitly where it is soft.
 //!
 //! One step of length dt:
 //! 1. lubrication v ← the solution of (M + dt C(x + (dt/2) v)) v′ = M v (backward Euler on the
@@ -16,10 +16,16 @@
 //!    unconditionally stable from μ = 0 to 10 Pa·s and beyond. Its time constant m*/c may be a
 //!    hundred times shorter than dt; backward Euler then damps the relative velocity as the
 //!    physical drag would (to 1/(1 + dt c/m*) instead of e^{−dt c/m*} per step).
+//!    Or, when the last force pass found the drag soft (its load within
+//!    `LubricationModel::explicit_limit`), v ← v + dt D/m with D the drag that pass computed:
+//!    each pair's backward Euler as if the pair were alone, at the same midpoint, booked the same
+//!    way, with no solve (see `explicit_drag.rs`).
 //! 2. half kick   v ← v + (dt/2) F(x, v)/m
 //! 3. drift       x ← x + dt v
 //! 4. neighbours  rebuild the Verlet list if a particle moved more than skin/2
-//! 5. forces      F(x, v) with the new positions and the half-step velocities (the dashpot)
+//! 5. forces      F(x, v) with the new positions and the half-step velocities (the dashpot);
+//!    with the drag explicit (or every `PROBE_INTERVAL_STEPS` steps when it is solved) the same
+//!    pass computes the next step's D and its load, and decides whether that step solves
 //! 6. half kick   v ← v + (dt/2) F/m
 //!
 //! The dry-limit dashpot's dissipated energy is the kinetic energy each kick removes through the
@@ -46,6 +52,8 @@ use std::time::Instant;
 
 type V3 = Vector3<f64>;
 
+mod explicit_drag;
+
 /// Parallel tasks work on at least this many particles (or list rows).
 const MIN_LEN: usize = 256;
 /// Sums over particles are taken in chunks of this size, then added in order.
@@ -62,6 +70,11 @@ const PARALLEL_MIN_PARTICLES: usize = 8192;
 /// is (only the iteration count can change), and its set-up was a third of the solve's pair
 /// work. The drag of a pair changes by at most ~20 % a step (its gap against R_l at 1 m/s).
 const PRECONDITIONER_REFRESH_SOLVES: u64 = 8;
+/// After an implicit step the force pass computes the explicit drag, to see whether the next
+/// step may use it, only every this many steps (the pass costs more than the contacts alone).
+const PROBE_INTERVAL_STEPS: u64 = 8;
+/// After an implicit step the drag turns explicit only at this fraction of the limit.
+const RETURN_FRACTION: f64 = 0.8;
 
 /// Lubrication parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -80,6 +93,11 @@ pub struct LubricationModel {
     pub tolerance: f64,
     /// Most iterations per step.
     pub max_iterations: usize,
+    /// The drag is integrated explicitly, in the force pass, while its load (the Gershgorin
+    /// bound dt·λ_max of M⁻¹C, see `explicit_drag.rs`) stays at or below this; above it, and
+    /// always when 0, it is solved implicitly. At most 1: the drag may then stop a relative
+    /// velocity within a step but never reverse it.
+    pub explicit_limit: f64,
 }
 
 /// The force model and numerics of a simulation; an effect that is off is `None` here.
@@ -134,6 +152,10 @@ pub struct SolverStats {
     pub max_iterations: u64,
     /// Steps that stopped at the iteration limit before the tolerance.
     pub unconverged: u64,
+    /// Steps whose drag was explicit (no solve).
+    pub explicit_steps: u64,
+    /// The largest drag load dt·λ_max bound met by a force pass that computed it.
+    pub largest_drag_load: f64,
 }
 
 /// A symmetric 3×3 matrix as (xx, yy, zz, xy, xz, yz).
@@ -217,6 +239,13 @@ struct PairCache {
     damping_buffer: Vec<V3>,
     /// Pair values for the parallel solver passes (A p).
     buffer: Vec<V3>,
+    /// The explicit pass's pair values in parallel: the drag, and its coefficient c (empty
+    /// when lubrication is off).
+    drag_buffer: Vec<V3>,
+    coefficient_buffer: Vec<f64>,
+    /// The explicit pass wrote every pair of `force_buffer` (and `damping_buffer`): the contact
+    /// pass, which writes only the pairs that can touch, must clear them first.
+    buffers_full: bool,
 }
 
 /// Per-particle constants of the wall contact (the radii and masses are fixed).
@@ -227,7 +256,8 @@ struct WallConst {
     dashpot: Vec<f64>,
 }
 
-/// The lubrication constants of one pair of the list.
+/// The lubrication constants of one pair of the list, with its contact constants for the
+/// explicit pass (which computes contact and drag together).
 #[derive(Debug, Clone, Copy)]
 struct LubConst {
     law: lubrication::Law,
@@ -236,6 +266,12 @@ struct LubConst {
     /// (r_i + r_j + the cut-off gap)²: beyond this squared distance the pair has no drag, found
     /// without a square root (most pairs of the list are).
     reach2_m2: f64,
+    /// Hertz stiffness K.
+    stiffness: f64,
+    /// The dry-limit dashpot prefactor γ √(m* K) (0 when the dry limit is off).
+    dashpot: f64,
+    /// dt/m*: the explicit pass's step over the pair's reduced mass.
+    step_over_reduced_mass: f64,
 }
 
 /// A lubricated pair this step (c > 0), for the serial passes. Its dashpot c n nᵀ is stored as
@@ -278,6 +314,9 @@ struct LubState {
     active_start: Vec<u32>,
     /// One row's pairs within reach: (pair number, x_i − x_j, its squared length).
     near: Vec<(u32, V3, f64)>,
+    /// The explicit pass: the touching ones among them (indices into `near`), and their drags.
+    touching: Vec<u32>,
+    drags: Vec<(V3, f64)>,
     /// Per particle: the wall's law and its coefficient this step.
     wall_law: Vec<lubrication::Law>,
     wall_c: Vec<f64>,
@@ -310,6 +349,15 @@ pub struct Simulation {
     pairs: PairCache,
     wall: WallConst,
     lub: Option<LubState>,
+    /// The explicit drag D of the last force pass (particles and wall; not part of `force`),
+    /// used by the next step if it is explicit; empty when lubrication is off.
+    drag_force: Vec<V3>,
+    /// Per particle: Σ_j c_ij of the explicit pass, then its drag load (scratch).
+    drag_load: Vec<f64>,
+    /// This step's drag is explicit (decided by the last force pass); otherwise it is solved.
+    explicit_drag_step: bool,
+    /// The step of the last solve (its preconditioner is stale after explicit steps).
+    last_solve_step: Option<u64>,
     /// Force the parallel (Some(true)) or serial (Some(false)) passes (`force_parallel`).
     parallel_override: Option<bool>,
     /// Simulated time (s).
@@ -343,6 +391,27 @@ pub struct Observables {
     pub max_overlap_over_radius: f64,
 }
 
+/// v ← v + h f/m with Σ part·(v + v′), chunked as [`sum`] (zipped slices, so that the loop
+/// reads no bounds or captures).
+fn kick_work(par: bool, v: &mut [V3], f: &[V3], part: &[V3], inv_m: &[f64], h: f64) -> f64 {
+    let chunk = |(c, vs): (usize, &mut [V3])| -> f64 {
+        let lo = c * SUM_CHUNK;
+        let mut s = 0.0;
+        for (((v, f), fp), im) in vs.iter_mut().zip(&f[lo..]).zip(&part[lo..]).zip(&inv_m[lo..]) {
+            let before = *v;
+            *v += f * (h * im);
+            s += fp.dot(&(before + *v));
+        }
+        s
+    };
+    let parts: Vec<f64> = if par {
+        v.par_chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect()
+    } else {
+        v.chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect()
+    };
+    parts.iter().fold(0.0, |a, b| a + b)
+}
+
 /// `f(i, &mut out[i])` for every i, in parallel or not.
 #[inline]
 fn each<T: Send>(par: bool, out: &mut [T], f: impl Fn(usize, &mut T) + Sync + Send) {
@@ -369,6 +438,31 @@ fn each2<T: Send, U: Send>(
             .for_each(|(i, (x, y))| f(i, x, y));
     } else {
         a.iter_mut().zip(b.iter_mut()).enumerate().for_each(|(i, (x, y))| f(i, x, y));
+    }
+}
+
+/// [`each`] over three slices of the same length, `f(i, &mut a[i], &mut b[i], &mut c[i])`.
+#[inline]
+fn each3<T: Send, U: Send, W: Send>(
+    par: bool,
+    a: &mut [T],
+    b: &mut [U],
+    c: &mut [W],
+    f: impl Fn(usize, &mut T, &mut U, &mut W) + Sync + Send,
+) {
+    if par {
+        a.par_iter_mut()
+            .zip(b.par_iter_mut())
+            .zip(c.par_iter_mut())
+            .with_min_len(MIN_LEN)
+            .enumerate()
+            .for_each(|(i, ((x, y), z))| f(i, x, y, z));
+    } else {
+        a.iter_mut()
+            .zip(b.iter_mut())
+            .zip(c.iter_mut())
+            .enumerate()
+            .for_each(|(i, ((x, y), z))| f(i, x, y, z));
     }
 }
 
@@ -593,6 +687,8 @@ impl Simulation {
             active: Vec::new(),
             active_start: Vec::new(),
             near: Vec::new(),
+            touching: Vec::new(),
+            drags: Vec::new(),
             wall_law: particles
                 .radius_m
                 .iter()
@@ -625,6 +721,10 @@ impl Simulation {
         };
         let inverse_mass = particles.mass_kg.iter().map(|m| 1.0 / m).collect();
         let damping_force = if model.dry_damping.is_some() { vec![V3::zeros(); n] } else { Vec::new() };
+        let wet = model.lubrication.is_some();
+        let explicit_limit = model.lubrication.as_ref().map_or(0.0, |l| l.explicit_limit);
+        let (drag_force, drag_load) =
+            if wet { (vec![V3::zeros(); n], vec![0.0; n]) } else { (Vec::new(), Vec::new()) };
         let mut sim = Simulation {
             model,
             particles,
@@ -636,6 +736,11 @@ impl Simulation {
             pairs: PairCache::default(),
             wall: WallConst { stiffness, dashpot },
             lub,
+            drag_force,
+            drag_load,
+            // The first force pass may choose explicit drag at the full limit.
+            explicit_drag_step: explicit_limit > 0.0,
+            last_solve_step: None,
             parallel_override: None,
             time_s: 0.0,
             steps: 0,
@@ -645,7 +750,7 @@ impl Simulation {
             solver: SolverStats::default(),
         };
         sim.update_neighbours();
-        sim.compute_forces();
+        sim.explicit_drag_step = sim.compute_forces();
         sim
     }
 
@@ -689,8 +794,14 @@ impl Simulation {
         // Verlet's order. (Between them, the drift moved with the dragged velocity and the
         // scheme gained energy at first order in dt: 2.8e-3 of the wet scene's energy in 6 t₀
         // at the default step, halving with dt; now 5.9e-6, quartering with dt.)
-        if self.lub.is_some() {
+        // The drag over the whole step, before the kick: solved, or (explicit) the drag D the
+        // last force pass found for this step (see `explicit_drag.rs`).
+        let explicit = self.explicit_drag_step;
+        if explicit {
+            self.apply_explicit_drag(par);
+        } else if self.lub.is_some() {
             self.solve_lubrication(par);
+            self.last_solve_step = Some(self.steps);
         }
         let t1 = Instant::now();
         self.timing.lubrication_s += (t1 - t).as_secs_f64();
@@ -701,11 +812,15 @@ impl Simulation {
         self.update_neighbours();
         let t4 = Instant::now();
         self.timing.neighbours_s += (t4 - t3).as_secs_f64();
-        self.compute_forces();
+        let next_explicit = self.compute_forces();
         let t5 = Instant::now();
         self.timing.forces_s += (t5 - t4).as_secs_f64();
         self.kick(0.5 * dt, par);
         self.timing.integration_s += t5.elapsed().as_secs_f64();
+        if explicit {
+            self.solver.explicit_steps += 1;
+        }
+        self.explicit_drag_step = next_explicit;
         self.time_s += dt;
         self.steps += 1;
     }
@@ -725,24 +840,17 @@ impl Simulation {
         if fd.is_empty() {
             each(par, v, |i, v| *v += f[i] * (h * inv_m[i]));
         } else {
-            // Chunked as `sum`; zipped slices, so that the loop reads no bounds or captures.
-            let chunk = |(c, part): (usize, &mut [V3])| -> f64 {
-                let lo = c * SUM_CHUNK;
-                let mut s = 0.0;
-                for (((v, f), fd), im) in part.iter_mut().zip(&f[lo..]).zip(&fd[lo..]).zip(&inv_m[lo..]) {
-                    let before = *v;
-                    *v += f * (h * im);
-                    s += fd.dot(&(before + *v));
-                }
-                s
-            };
-            let parts: Vec<f64> = if par {
-                v.par_chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect()
-            } else {
-                v.chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect()
-            };
-            self.dissipated_dashpot_j -= 0.5 * h * parts.iter().fold(0.0, |a, b| a + b);
+            self.dissipated_dashpot_j -= 0.5 * h * kick_work(par, v, f, fd, inv_m, h);
         }
+    }
+
+    /// v ← v + dt D/m, the explicit drag over the step, its dissipation booked exactly as the
+    /// kick's: −dt D·(v + v′)/2.
+    fn apply_explicit_drag(&mut self, par: bool) {
+        let dt = self.model.dt_s;
+        let (d, inv_m) = (&self.drag_force, &self.inverse_mass);
+        let v = &mut self.particles.velocity_m_s;
+        self.dissipated_lubrication_j -= 0.5 * dt * kick_work(par, v, d, d, inv_m, dt);
     }
 
     fn update_neighbours(&mut self) {
@@ -777,15 +885,15 @@ impl Simulation {
                 let j = nl.half_index[k] as usize;
                 let lim = rad[i] + rad[j];
                 let r_eff = rad[i] * rad[j] / lim;
+                let stiffness = hertz::stiffness(e, r_eff);
+                let dashpot = match model.dry_damping {
+                    Some(gm) => {
+                        let m_star = mass[i] * mass[j] / (mass[i] + mass[j]);
+                        dry_restitution::dashpot_prefactor(gm, m_star, stiffness)
+                    }
+                    None => 0.0,
+                };
                 if (x[i] - x[j]).norm_squared() < (lim + reach) * (lim + reach) {
-                    let stiffness = hertz::stiffness(e, r_eff);
-                    let dashpot = match model.dry_damping {
-                        Some(gm) => {
-                            let m_star = mass[i] * mass[j] / (mass[i] + mass[j]);
-                            dry_restitution::dashpot_prefactor(gm, m_star, stiffness)
-                        }
-                        None => 0.0,
-                    };
                     pairs.contact.push(ContactConst {
                         j: j as u32,
                         k: k as u32,
@@ -803,7 +911,14 @@ impl Simulation {
                         l.cutoff_ratio,
                     );
                     let reach = lim + law.cutoff_gap_m();
-                    pairs.lubrication.push(LubConst { law, sum_radius_m: lim, reach2_m2: reach * reach });
+                    pairs.lubrication.push(LubConst {
+                        law,
+                        sum_radius_m: lim,
+                        reach2_m2: reach * reach,
+                        stiffness,
+                        dashpot,
+                        step_over_reduced_mass: model.dt_s * (mass[i] + mass[j]) / (mass[i] * mass[j]),
+                    });
                 }
             }
             pairs.contact_start.push(pairs.contact.len() as u32);
@@ -815,7 +930,10 @@ impl Simulation {
             pairs.damping_buffer.clear();
             pairs.damping_buffer.resize(np, V3::zeros());
         }
+        pairs.buffers_full = false;
         if let Some(st) = lub.as_mut() {
+            pairs.drag_buffer.resize(np, V3::zeros());
+            pairs.coefficient_buffer.resize(np, 0.0);
             st.w.resize(np, 0.0);
             st.d.resize(np, V3::zeros());
             st.start_term.resize(np, V3::zeros());
@@ -824,18 +942,49 @@ impl Simulation {
     }
 
     /// Explicit forces at the current positions and velocities (and, with the dry limit on,
-    /// their dashpot share in `damping_force`).
-    fn compute_forces(&mut self) {
+    /// their dashpot share in `damping_force`), with the explicit drag when this step is
+    /// explicit or probes whether the next can be. Returns whether the next step's drag is
+    /// explicit: the drag's load is within the limit (within `RETURN_FRACTION` of it after an
+    /// implicit step, so that a load near the limit does not switch every step).
+    fn compute_forces(&mut self) -> bool {
+        let explicit_limit = self.model.lubrication.as_ref().map_or(0.0, |l| l.explicit_limit);
+        let probe = self.explicit_drag_step || (self.steps + 1) % PROBE_INTERVAL_STEPS == 0;
+        let next_explicit = if explicit_limit > 0.0 && probe {
+            let load = self.explicit_pass();
+            self.solver.largest_drag_load = self.solver.largest_drag_load.max(load);
+            let bound =
+                if self.explicit_drag_step { explicit_limit } else { RETURN_FRACTION * explicit_limit };
+            load <= bound
+        } else {
+            self.contact_pass();
+            false
+        };
+        let Simulation { particles, neighbours, force, hooks, steps, .. } = self;
+        for h in hooks.iter_mut() {
+            h.prepare(particles, neighbours, *steps);
+        }
+        for h in hooks.iter() {
+            h.add_forces(particles, neighbours, force);
+        }
+        next_explicit
+    }
+
+    /// The contacts, the wall and gravity (no drag).
+    fn contact_pass(&mut self) {
         let par = self.parallel();
-        let Simulation {
-            model, particles, neighbours, force, damping_force, hooks, steps, pairs, wall, ..
-        } = self;
+        let Simulation { model, particles, neighbours, force, damping_force, pairs, wall, .. } = self;
         let (x, v, rad, mass) =
             (&particles.position_m, &particles.velocity_m_s, &particles.radius_m, &particles.mass_kg);
         let damped = model.dry_damping.is_some();
         let g = model.gravity_m_s2;
         let nl = &*neighbours;
-        let PairCache { contact: consts, contact_start, force_buffer, damping_buffer, .. } = pairs;
+        let PairCache { contact: consts, contact_start, force_buffer, damping_buffer, buffers_full, .. } =
+            pairs;
+        if par && *buffers_full {
+            force_buffer.iter_mut().for_each(|f| *f = V3::zeros());
+            damping_buffer.iter_mut().for_each(|f| *f = V3::zeros());
+            *buffers_full = false;
+        }
         // The wall and gravity (z force, its damping share), added to a particle's pair sum.
         let wall_and_gravity = |i: usize| -> (f64, f64) {
             let eta = if damped { Some(wall.dashpot[i]) } else { None };
@@ -918,12 +1067,6 @@ impl Simulation {
                 });
             }
         }
-        for h in hooks.iter_mut() {
-            h.prepare(particles, neighbours, *steps);
-        }
-        for h in hooks.iter() {
-            h.add_forces(particles, neighbours, force);
-        }
     }
 
     /// Backward-Euler lubrication: solve (M + dt C) v′ = M v by preconditioned conjugate gradients.
@@ -932,6 +1075,8 @@ impl Simulation {
     /// first product A x₀ (it reads every pair once instead of twice), and the passes over
     /// particles are fused (each computes every per-particle value it can from what it reads).
     fn solve_lubrication(&mut self, par: bool) {
+        // After explicit steps the preconditioner belongs to positions long gone.
+        let stale = self.last_solve_step.is_none_or(|s| s + 1 != self.steps);
         let Simulation { model, particles, neighbours, lub, solver, dissipated_lubrication_j, pairs, .. } =
             self;
         let lm = model.lubrication.as_ref().expect("lubrication on");
@@ -948,6 +1093,8 @@ impl Simulation {
             active: act,
             active_start,
             near,
+            touching: _,
+            drags: _,
             wall_law,
             wall_c,
             midpoint: xm,
@@ -1000,7 +1147,7 @@ impl Simulation {
             (w > 0.0).then_some((w, d))
         };
         let diag = |i: usize| -> Sym { [mass[i], mass[i], mass[i], 0.0, 0.0, 0.0] };
-        let refresh = solver.solves % PRECONDITIONER_REFRESH_SOLVES == 0;
+        let refresh = stale || solver.solves % PRECONDITIONER_REFRESH_SOLVES == 0;
         let p0 = &*p;
         // Serially: the lubricated pairs packed in list order (the later passes read only
         // them), each pair's preconditioner block and drag on x₀ added to i and subtracted from
@@ -1310,7 +1457,7 @@ mod tests {
         p
     }
 
-    fn run(parallel: bool, dry: bool) -> (Vec<u64>, SolverStats) {
+    fn run(parallel: bool, dry: bool, explicit_limit: f64) -> (Vec<u64>, SolverStats) {
         let p = block(9, 5);
         let model = Model {
             dimensions: 3,
@@ -1324,6 +1471,7 @@ mod tests {
                 cutoff_ratio: 0.5,
                 tolerance: 1e-10,
                 max_iterations: 100,
+                explicit_limit,
             }),
             gravity_m_s2: Some(9.81),
             dt_s: 5e-8,
@@ -1347,12 +1495,15 @@ mod tests {
     /// The serial scatter and the parallel gather sum every pair in the same order.
     #[test]
     fn serial_and_parallel_passes_give_the_same_bits() {
-        for dry in [true, false] {
-            let (a, sa) = run(false, dry);
-            let (b, _) = run(true, dry);
-            assert!(a == b, "serial and parallel differ (dry: {dry})");
-            if !dry {
-                assert!(sa.iterations > 0, "{sa:?}");
+        for (dry, explicit_limit) in [(true, 1.0), (false, 0.0), (false, 1.0)] {
+            let (a, sa) = run(false, dry, explicit_limit);
+            let (b, _) = run(true, dry, explicit_limit);
+            assert!(a == b, "serial and parallel differ (dry: {dry}, explicit limit {explicit_limit})");
+            if !dry && explicit_limit == 0.0 {
+                assert!(sa.iterations > 0 && sa.explicit_steps == 0, "{sa:?}");
+            }
+            if !dry && explicit_limit > 0.0 {
+                assert!(sa.explicit_steps > 0, "{sa:?}");
             }
         }
     }

@@ -251,6 +251,7 @@ pub fn model_for(scene: &ResolvedScene, particles: &Particles) -> Model {
             cutoff_ratio: scene.numerics.lubrication_cutoff_over_radius,
             tolerance: scene.numerics.solver_tolerance,
             max_iterations: scene.numerics.solver_max_iterations,
+            explicit_limit: scene.numerics.explicit_drag_limit,
         }),
         gravity_m_s2: scene.has(Effect::Gravity).then_some(scene.gravity_m_s2),
         dt_s: scene.dt_s,
@@ -753,6 +754,13 @@ pub fn end_of_run_block(s: &Summary) -> String {
         let _ = writeln!(o, "{name:<11} | {v:>10.4} | {:>5.1}", 100.0 * v / total);
     }
     let _ = writeln!(o, "Neighbour list builds = {}", s.neighbour_builds);
+    if s.solver.explicit_steps > 0 {
+        let _ = writeln!(
+            o,
+            "Explicit lubrication: {} steps (drag load dt·λ at most {:.3})",
+            s.solver.explicit_steps, s.solver.largest_drag_load
+        );
+    }
     if s.solver.solves > 0 {
         let _ = writeln!(
             o,

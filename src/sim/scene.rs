@@ -336,6 +336,8 @@ pub struct NumericsFile {
     pub solver_tolerance: Option<f64>,
     /// See [`NumericsSpec::solver_max_iterations`].
     pub solver_max_iterations: Option<usize>,
+    /// See [`NumericsSpec::explicit_drag_limit`].
+    pub explicit_drag_limit: Option<f64>,
     /// See [`NumericsSpec::packing_overlap_tolerance_over_radius`].
     pub packing_overlap_tolerance_over_radius: Option<f64>,
 }
@@ -360,6 +362,7 @@ impl NumericsFile {
                 .unwrap_or(d.lubrication_cutoff_over_radius),
             solver_tolerance: self.solver_tolerance.or(p.solver_tolerance).unwrap_or(d.solver_tolerance),
             solver_max_iterations: self.solver_max_iterations.unwrap_or(d.solver_max_iterations),
+            explicit_drag_limit: self.explicit_drag_limit.unwrap_or(d.explicit_drag_limit),
             packing_overlap_tolerance_over_radius: self
                 .packing_overlap_tolerance_over_radius
                 .unwrap_or(d.packing_overlap_tolerance_over_radius),
@@ -397,6 +400,12 @@ pub struct NumericsSpec {
     /// Implicit lubrication solve: the most conjugate-gradient iterations per step.
     #[serde(default = "default_iterations")]
     pub solver_max_iterations: usize,
+    /// Lubrication is integrated explicitly (no solve) while its load, the bound dt·λ_max of
+    /// the drag's rate, stays at or below this, and solved implicitly above it; 0 always solves.
+    /// At most 1 (1: the drag may stop a relative velocity within a step, never reverse it).
+    /// P2 in 85 % glycerol at the contact step: about 0.5; at 1 Pa·s: about 5.
+    #[serde(default = "default_explicit_drag_limit")]
+    pub explicit_drag_limit: f64,
     /// Packing: the largest overlap left after relaxation, in r_p.
     #[serde(default = "default_pack_tolerance")]
     pub packing_overlap_tolerance_over_radius: f64,
@@ -420,6 +429,9 @@ fn default_tolerance() -> f64 {
 fn default_iterations() -> usize {
     200
 }
+fn default_explicit_drag_limit() -> f64 {
+    1.0
+}
 fn default_pack_tolerance() -> f64 {
     1e-3
 }
@@ -434,6 +446,7 @@ impl Default for NumericsSpec {
             lubrication_cutoff_over_radius: default_lub_cutoff(),
             solver_tolerance: default_tolerance(),
             solver_max_iterations: default_iterations(),
+            explicit_drag_limit: default_explicit_drag_limit(),
             packing_overlap_tolerance_over_radius: default_pack_tolerance(),
         }
     }
@@ -823,6 +836,7 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
     if n.solver_max_iterations == 0 {
         return Err(c.fail("numerics.solver_max_iterations", "expected at least 1"));
     }
+    c.within("numerics.explicit_drag_limit", n.explicit_drag_limit, 0.0, 1.0)?;
     c.strictly_within(
         "numerics.packing_overlap_tolerance_over_radius",
         n.packing_overlap_tolerance_over_radius,

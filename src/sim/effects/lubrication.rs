@@ -95,6 +95,25 @@ impl Law {
         self.numerator / self.denominator(gap_m)
     }
 
+    /// c′/|d|² with c′ = c/(1 + c τ) at surface gap `gap_m`, τ = dt/m* (dt/m at the wall), for
+    /// centres `d` apart with |d|² = `distance2_m2`, or 0 beyond the cut-off: c′ is the
+    /// coefficient whose explicit impulse over a step dt equals backward Euler's on this drag
+    /// alone (the relative speed u → u/(1 + c τ)), so that an explicit step neither overshoots
+    /// nor loses accuracy where c τ is not small. One division: N/((d(s) + N τ) |d|²).
+    #[inline]
+    pub fn weight_over_step(&self, gap_m: f64, distance2_m2: f64, tau_s_per_kg: f64) -> f64 {
+        if gap_m >= self.cutoff_gap_m {
+            return 0.0;
+        }
+        self.numerator / ((self.denominator(gap_m) + self.numerator * tau_s_per_kg) * distance2_m2)
+    }
+
+    /// c/(1 + c τ) at surface gap `gap_m` ([`Law::weight_over_step`] times |d|²): the wall's.
+    #[inline]
+    pub fn coefficient_over_step(&self, gap_m: f64, tau_s_per_kg: f64) -> f64 {
+        self.weight_over_step(gap_m, 1.0, tau_s_per_kg)
+    }
+
     /// The gap beyond which the drag is off (m).
     pub fn cutoff_gap_m(&self) -> f64 {
         self.cutoff_gap_m

@@ -1,0 +1,318 @@
+//! The explicit lubrication pass: contacts and the drag of every lubricated pair in one walk over
+//! the neighbour list, each pair's distance computed once for both, and the wall's drag beside
+//! its contact.
+//!
+//! Backward Euler makes the drag stable at any stiffness, but a solve costs a pass over the
+//! lubricated pairs per iteration on top of the pass that finds them. Where the drag is soft
+//! enough for the contacts' time step it needs neither: forward in time, as the dry limit's
+//! dashpot, and its dissipation booked exactly per kick. How soft is measured each pass by the
+//! drag's load, the Gershgorin bound of dt·λ_max for the drag rate matrix M⁻¹C,
+//! L = max_i dt (2 Σ_j c_ij + c_wall,i) / m_i: the explicit kicks damp every relative mode by
+//! (1 − dt λ) per step, which is stable below 2 and never reverses a velocity below 1. The step is
+//! explicit while L stays within `LubricationModel::explicit_limit` (at most 1, default 1), and
+//! implicit otherwise: P2 beads in 85 % glycerol (μ = 0.109 Pa·s) at the contact step run at
+//! L ≈ 0.5, at 1 Pa·s ten times that.
+
+use super::{each, each3, row_groups, wall_contact, LubConst, Simulation, SUM_CHUNK, V3};
+use crate::sim::effects::{dry_restitution, gravity, hertz};
+use crate::sim::neighbours::NeighbourList;
+use rayon::prelude::*;
+
+/// One pair's drag D on i for the next step and its coefficient c. `d` = x_i − x_j inside the
+/// pair's reach, `dv` = v_i − v_j, `half_dt` = dt/2.
+///
+/// D is what backward Euler would give the pair alone over the step, at the positions the solve
+/// uses, x + (dt/2) v: c/(1 + dt c/m*) there, along the line of centres there. Applied before the
+/// kick as the solve's velocity change is, its impulse is then the midpoint rule of ∫ c ds over
+/// the drift, and the two schemes agree wherever the pairs do not couple strongly (the load is
+/// small). Like the solve's, as w d dᵀ: one square root and one division.
+#[inline(always)]
+fn drag(d: V3, dv: V3, l: &LubConst, half_dt: f64) -> (V3, f64) {
+    let dm = d + dv * half_dt;
+    let dist2m = dm.norm_squared();
+    if dist2m > 0.0 {
+        let gap = dist2m.sqrt() - l.sum_radius_m;
+        let w = l.law.weight_over_step(gap, dist2m, l.step_over_reduced_mass);
+        (dm * (-w * dm.dot(&dv)), w * dist2m)
+    } else {
+        // Coincident centres have no line of centres: no drag, and an infinite load sends the
+        // step to the solve, which handles them.
+        (V3::zeros(), f64::INFINITY)
+    }
+}
+
+/// The contact force on i of a touching pair (dist2 < (r_i + r_j)²) and its dashpot's share.
+#[inline(always)]
+fn contact<const DAMPED: bool>(d: V3, dist2: f64, dv: V3, l: &LubConst) -> (V3, V3) {
+    let dist = dist2.sqrt();
+    let inv = 1.0 / dist;
+    let overlap = l.sum_radius_m - dist;
+    let fe = hertz::force(l.stiffness, overlap);
+    if DAMPED {
+        let u = dv.dot(&d) * inv;
+        let fnorm = (fe - dry_restitution::dashpot_at(l.dashpot, overlap) * u).max(0.0);
+        (d * (fnorm * inv), d * ((fnorm - fe) * inv))
+    } else {
+        (d * (fe * inv), V3::zeros())
+    }
+}
+
+/// A pair within reach: (pair number, x_i − x_j, its squared length).
+type Near = (u32, V3, f64);
+
+/// The serial pass: each lubricated pair once, added to i and subtracted from j (c added to both)
+/// as it goes. A row's pairs within reach, and among them the touching ones, are found first
+/// without a branch, then the drags, then the contacts: which pairs touch is unpredictable, and
+/// a mispredicted branch among them would serialise the square roots and divisions.
+#[allow(clippy::too_many_arguments)]
+fn serial<const DAMPED: bool>(
+    x: &[V3],
+    v: &[V3],
+    nl: &NeighbourList,
+    laws: &[LubConst],
+    near: &mut Vec<Near>,
+    touching: &mut Vec<u32>,
+    drags: &mut Vec<(V3, f64)>,
+    force: &mut [V3],
+    damping: &mut [V3],
+    drag_out: &mut [V3],
+    coefficient_sum: &mut [f64],
+    half_dt: f64,
+) {
+    force.iter_mut().for_each(|f| *f = V3::zeros());
+    damping.iter_mut().for_each(|f| *f = V3::zeros());
+    drag_out.iter_mut().for_each(|f| *f = V3::zeros());
+    coefficient_sum.iter_mut().for_each(|c| *c = 0.0);
+    for i in 0..x.len() {
+        let (xi, vi) = (x[i], v[i]);
+        let row = nl.half_start[i] as usize..nl.half_start[i + 1] as usize;
+        if near.len() < row.len() {
+            near.resize(row.len(), (0, V3::zeros(), 0.0));
+            touching.resize(row.len(), 0);
+        }
+        let (mut found, mut touch) = (0, 0);
+        for k in row {
+            let d = xi - x[nl.half_index[k] as usize];
+            let dist2 = d.norm_squared();
+            let l = &laws[k];
+            near[found] = (k as u32, d, dist2);
+            touching[touch] = found as u32;
+            let within = dist2 < l.reach2_m2;
+            touch += (within & (dist2 < l.sum_radius_m * l.sum_radius_m)) as usize;
+            found += within as usize;
+        }
+        // The drags first into the row's buffer, then added up: a loop with no stores to the
+        // particles' arrays lets the square roots and divisions of successive pairs overlap.
+        if drags.len() < found {
+            drags.resize(found, (V3::zeros(), 0.0));
+        }
+        for (&(k, d, _), out) in near[..found].iter().zip(drags.iter_mut()) {
+            let j = nl.half_index[k as usize] as usize;
+            *out = drag(d, vi - v[j], &laws[k as usize], half_dt);
+        }
+        let (mut gi, mut ci) = (drag_out[i], coefficient_sum[i]);
+        for (&(k, _, _), &(g, c)) in near[..found].iter().zip(drags.iter()) {
+            let j = nl.half_index[k as usize] as usize;
+            gi += g;
+            drag_out[j] -= g;
+            ci += c;
+            coefficient_sum[j] += c;
+        }
+        drag_out[i] = gi;
+        coefficient_sum[i] = ci;
+        let (mut fi, mut di) = (force[i], if DAMPED { damping[i] } else { V3::zeros() });
+        for &m in &touching[..touch] {
+            let (k, d, dist2) = near[m as usize];
+            let j = nl.half_index[k as usize] as usize;
+            let (f, fd) = contact::<DAMPED>(d, dist2, vi - v[j], &laws[k as usize]);
+            fi += f;
+            force[j] -= f;
+            if DAMPED {
+                di += fd;
+                damping[j] -= fd;
+            }
+        }
+        force[i] = fi;
+        if DAMPED {
+            damping[i] = di;
+        }
+    }
+}
+
+impl Simulation {
+    /// Contacts, drag, the wall and gravity at the current positions and velocities: `force`
+    /// (all of it), `damping_force` (the dashpot's share, with the dry limit on), `drag_force`
+    /// (the drag's share, particles and wall). Returns the drag's load L (module doc).
+    pub(super) fn explicit_pass(&mut self) -> f64 {
+        let par = self.parallel();
+        let Simulation {
+            model,
+            particles,
+            neighbours,
+            force,
+            damping_force,
+            drag_force,
+            drag_load,
+            pairs,
+            wall,
+            lub,
+            inverse_mass,
+            ..
+        } = self;
+        let (x, v, rad, mass) =
+            (&particles.position_m, &particles.velocity_m_s, &particles.radius_m, &particles.mass_kg);
+        let nl = &*neighbours;
+        let damped = model.dry_damping.is_some();
+        let st = lub.as_mut().expect("lubrication state");
+        let laws = &pairs.lubrication;
+        let (dt, inverse_mass) = (model.dt_s, &*inverse_mass);
+        let half_dt = 0.5 * dt;
+        if !par {
+            if damped {
+                serial::<true>(
+                    x,
+                    v,
+                    nl,
+                    laws,
+                    &mut st.near,
+                    &mut st.touching,
+                    &mut st.drags,
+                    force,
+                    damping_force,
+                    drag_force,
+                    drag_load,
+                    half_dt,
+                );
+            } else {
+                serial::<false>(
+                    x,
+                    v,
+                    nl,
+                    laws,
+                    &mut st.near,
+                    &mut st.touching,
+                    &mut st.drags,
+                    force,
+                    damping_force,
+                    drag_force,
+                    drag_load,
+                    half_dt,
+                );
+            }
+        } else {
+            // Every pair's values (zero beyond reach), then each particle's sum over its full row
+            // in the serial pass's order: the same bits.
+            let groups = row_groups(nl, &mut pairs.force_buffer);
+            let drags = row_groups(nl, &mut pairs.drag_buffer);
+            let coefficients = row_groups(nl, &mut pairs.coefficient_buffer);
+            let dampings: Vec<&mut [V3]> = if damped {
+                row_groups(nl, &mut pairs.damping_buffer).into_iter().map(|(_, p)| p).collect()
+            } else {
+                groups.iter().map(|_| <&mut [V3]>::default()).collect()
+            };
+            groups.into_par_iter().zip(drags).zip(coefficients).zip(dampings).for_each(
+                |((((rows, f_part), (_, g_part)), (_, c_part)), d_part)| {
+                    let base = nl.half_start[rows.start] as usize;
+                    for i in rows {
+                        let row = nl.half_start[i] as usize..nl.half_start[i + 1] as usize;
+                        for (k, l) in row.clone().zip(&laws[row]) {
+                            let j = nl.half_index[k] as usize;
+                            let d = x[i] - x[j];
+                            let dist2 = d.norm_squared();
+                            let m = k - base;
+                            let (g, c) = if dist2 < l.reach2_m2 {
+                                drag(d, v[i] - v[j], l, half_dt)
+                            } else {
+                                (V3::zeros(), 0.0)
+                            };
+                            let (f, fd) = if dist2 < l.reach2_m2 && dist2 < l.sum_radius_m * l.sum_radius_m {
+                                if damped {
+                                    contact::<true>(d, dist2, v[i] - v[j], l)
+                                } else {
+                                    contact::<false>(d, dist2, v[i] - v[j], l)
+                                }
+                            } else {
+                                (V3::zeros(), V3::zeros())
+                            };
+                            f_part[m] = f;
+                            g_part[m] = g;
+                            c_part[m] = c;
+                            if damped {
+                                d_part[m] = fd;
+                            }
+                        }
+                    }
+                },
+            );
+            pairs.buffers_full = true;
+            let (fb, gb, cb, db) =
+                (&pairs.force_buffer, &pairs.drag_buffer, &pairs.coefficient_buffer, &pairs.damping_buffer);
+            // The partners below i (their pair values count against i), then its own half row.
+            let gather = |i: usize, buffer: &[V3]| {
+                let (row, own) = (nl.start[i] as usize, nl.start[i + 1] as usize - nl.half_row(i).len());
+                let mut s = V3::zeros();
+                for k in row..own {
+                    s -= buffer[nl.pair[k] as usize];
+                }
+                for b in &buffer[nl.half_start[i] as usize..nl.half_start[i + 1] as usize] {
+                    s += b;
+                }
+                s
+            };
+            let gather_sum = |i: usize| {
+                let (row, own) = (nl.start[i] as usize, nl.start[i + 1] as usize - nl.half_row(i).len());
+                let mut s = 0.0;
+                for k in row..own {
+                    s += cb[nl.pair[k] as usize];
+                }
+                for b in &cb[nl.half_start[i] as usize..nl.half_start[i + 1] as usize] {
+                    s += b;
+                }
+                s
+            };
+            each3(par, force, drag_force, drag_load, |i, f, g, c| {
+                *f = gather(i, fb);
+                *g = gather(i, gb);
+                *c = gather_sum(i);
+            });
+            if damped {
+                each(par, damping_force, |i, fd| *fd = gather(i, db));
+            }
+        }
+        // The wall (contact, drag as for a pair, its mass m_i) and gravity, and each particle's load.
+        let g = model.gravity_m_s2;
+        let wall_law = &st.wall_law;
+        let eta = |i: usize| if damped { Some(wall.dashpot[i]) } else { None };
+        each3(par, force, drag_force, drag_load, |i, f, fg, load| {
+            let (mut fz, _) = wall_contact(wall.stiffness[i], eta(i), rad[i], x[i].z, v[i].z);
+            if let Some(g) = g {
+                fz += gravity::force_z(mass[i], g);
+            }
+            let tau = dt * inverse_mass[i];
+            let cw = wall_law[i].coefficient_over_step(x[i].z - rad[i] + half_dt * v[i].z, tau);
+            let drag_z = -cw * v[i].z;
+            f.z += fz;
+            fg.z += drag_z;
+            *load = tau * (2.0 * *load + cw);
+        });
+        if damped {
+            // The wall dashpot's share (the dry limit and lubrication together are rare).
+            each(par, damping_force, |i, fd| {
+                fd.z += wall_contact(wall.stiffness[i], eta(i), rad[i], x[i].z, v[i].z).1
+            });
+        }
+        // A maximum is exact in any order; in chunks as the sums.
+        let loads = &*drag_load;
+        let chunk_max = |c: usize| {
+            loads[c * SUM_CHUNK..((c + 1) * SUM_CHUNK).min(loads.len())]
+                .iter()
+                .fold(0.0, |a: f64, &b| a.max(b))
+        };
+        let chunks = loads.len().div_ceil(SUM_CHUNK);
+        if par {
+            (0..chunks).into_par_iter().map(chunk_max).reduce(|| 0.0, f64::max)
+        } else {
+            (0..chunks).map(chunk_max).fold(0.0, f64::max)
+        }
+    }
+}

@@ -18,7 +18,15 @@
 //! - dry drop of 300 / 3,000 / 30,000 particles on 1 thread: 26.3e6 / 13.2e6 / 9.09e6;
 //! - capillary cost (1,000 particles, 1 thread): 5.41e6 without bridges, 3.84e6 with.
 //!
-//! Wet per step costs 2.6–3.9× dry on 1 thread (the target is < 2×; it was 4–5×): the implicit
+//! Session 5 (explicit drag where its load dt·λ ≤ 1, fcc5d8b), one `-- --quick` run: dry-3d
+//! 1 thread 10.5e6, 2 threads 9.5e6; wet-3d 1 thread 4.41e6, 2 threads 5.58e6; sizes 300 /
+//! 3,000 / 30,000: 25.5e6 / 9.28e6 / 7.26e6; capillary 4.31e6 / 2.99e6. Criterion's quick runs
+//! moved by up to 2× between identical runs on this VM that day (dry 8.6e6 and 18.9e6), so
+//! the wet/dry ratio comes from `simulate --set run.duration_t0=6 --threads 1`, fastest of
+//! five alternations: dry 0.778 s, wet 1.298 s (1.67×); again later: 0.938 s, 1.916 s (2.04×),
+//! with the solve forced (`numerics.explicit_drag_limit=0`) 3.13 s (3.3×).
+//!
+//! Before that: wet per step cost 2.6–3.9× dry on 1 thread (the target is < 2×; it was 4–5×): the implicit
 //! solve is still about two thirds of a wet step (its pair pass: a square root, a division and
 //! the preconditioner and drag sums per lubricated pair; then about 1.5 applications of A).
 //! Against the previous build with `simulate ... --set run.duration_t0=6 --threads 1`, three

@@ -591,16 +591,30 @@ fn contact<const DAMPED: bool>(xi: &V3, vi: &V3, xj: &V3, vj: &V3, c: &ContactCo
     if dist2 >= sum_radius * sum_radius {
         return None;
     }
+    Some(touching_force::<DAMPED>(d, dist2, vi - vj, sum_radius, c.stiffness, c.dashpot))
+}
+
+/// The normal force on i of a touching pair (`dist2` = |d|² < `sum_radius`², d = x_i − x_j,
+/// `dv` = v_i − v_j, read only when damped) and its dashpot's share.
+#[inline(always)]
+fn touching_force<const DAMPED: bool>(
+    d: V3,
+    dist2: f64,
+    dv: V3,
+    sum_radius: f64,
+    stiffness: f64,
+    dashpot: f64,
+) -> (V3, V3) {
     let dist = dist2.sqrt();
     let overlap = sum_radius - dist;
     let inv = 1.0 / dist;
-    let fe = hertz::force(c.stiffness, overlap);
+    let fe = hertz::force(stiffness, overlap);
     if DAMPED {
-        let u = (vi - vj).dot(&d) * inv;
-        let fnorm = (fe - dry_restitution::dashpot_at(c.dashpot, overlap) * u).max(0.0);
-        Some((d * (fnorm * inv), d * ((fnorm - fe) * inv)))
+        let u = dv.dot(&d) * inv;
+        let fnorm = (fe - dry_restitution::dashpot_at(dashpot, overlap) * u).max(0.0);
+        (d * (fnorm * inv), d * ((fnorm - fe) * inv))
     } else {
-        Some((d * (fe * inv), V3::zeros()))
+        (d * (fe * inv), V3::zeros())
     }
 }
 
@@ -627,6 +641,8 @@ fn wall_contact(k: f64, eta: Option<f64>, radius: f64, z: f64, vz: f64) -> (f64,
 /// once, its force (and if `DAMPED` its dashpot's share, into `damping`) added to i and
 /// subtracted from j as it goes. Zero-force pairs are skipped: adding
 /// them changed nothing (no sum here can be −0), so the bits are those of the full sum.
+/// (Finding a row's touching pairs first without a branch, as the explicit drag's pass does, was
+/// tried: 7 % faster on the falling drop, 20 % slower once it spreads, where most pairs touch.)
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn serial_pair_pass<const DAMPED: bool>(

@@ -308,6 +308,9 @@ pub fn sim_ladder_settings() -> Vec<(String, Vec<String>)> {
         n("lubrication_cutoff_over_radius", "1.0"),
         n("solver_tolerance", "1e-4"),
         n("solver_tolerance", "1e-6"),
+        // The drag solved on every step (0), or explicit only while its load is at most 0.5.
+        n("explicit_drag_limit", "0"),
+        n("explicit_drag_limit", "0.5"),
     ];
     for p in Preset::ALL.into_iter().filter(|&p| p != Preset::Default) {
         out.push(n("preset", p.name()));
@@ -315,11 +318,12 @@ pub fn sim_ladder_settings() -> Vec<(String, Vec<String>)> {
     out
 }
 
-/// The fine reference of the simulator ladder: 160 steps per contact and a 1e-12 solver
-/// tolerance. The lubrication cut-off and the skin stay the scene's, so that each rung's error is
-/// that of its own change (the cut-off rungs then measure how much of the lubrication's reach
-/// the default leaves out).
-pub const SIM_REFERENCE: [&str; 2] = ["numerics.steps_per_contact=160", "numerics.solver_tolerance=1e-12"];
+/// The fine reference of the simulator ladder: 160 steps per contact and the drag solved on every
+/// step to a 1e-12 tolerance. The lubrication cut-off and the skin stay the scene's, so that each
+/// rung's error is that of its own change (the cut-off rungs then measure how much of the
+/// lubrication's reach the default leaves out).
+pub const SIM_REFERENCE: [&str; 3] =
+    ["numerics.steps_per_contact=160", "numerics.solver_tolerance=1e-12", "numerics.explicit_drag_limit=0"];
 
 /// Surface re-flagging of the fine reference with capillary bridges on, in steps: at 160 steps
 /// per contact, 10 steps are 2.5 steps of the default time step (the default re-flags every 50).

@@ -13,8 +13,8 @@
 //! implicit otherwise: P2 beads in 85 % glycerol (μ = 0.109 Pa·s) at the contact step run at
 //! L ≈ 0.5, at 1 Pa·s ten times that.
 
-use super::{each, each3, row_groups, wall_contact, LubConst, Simulation, SUM_CHUNK, V3};
-use crate::sim::effects::{dry_restitution, gravity, hertz};
+use super::{each, each3, row_groups, touching_force, wall_contact, LubConst, Simulation, SUM_CHUNK, V3};
+use crate::sim::effects::gravity;
 use crate::sim::neighbours::NeighbourList;
 use rayon::prelude::*;
 
@@ -38,22 +38,6 @@ fn drag(d: V3, dv: V3, l: &LubConst, half_dt: f64) -> (V3, f64) {
         // Coincident centres have no line of centres: no drag, and an infinite load sends the
         // step to the solve, which handles them.
         (V3::zeros(), f64::INFINITY)
-    }
-}
-
-/// The contact force on i of a touching pair (dist2 < (r_i + r_j)²) and its dashpot's share.
-#[inline(always)]
-fn contact<const DAMPED: bool>(d: V3, dist2: f64, dv: V3, l: &LubConst) -> (V3, V3) {
-    let dist = dist2.sqrt();
-    let inv = 1.0 / dist;
-    let overlap = l.sum_radius_m - dist;
-    let fe = hertz::force(l.stiffness, overlap);
-    if DAMPED {
-        let u = dv.dot(&d) * inv;
-        let fnorm = (fe - dry_restitution::dashpot_at(l.dashpot, overlap) * u).max(0.0);
-        (d * (fnorm * inv), d * ((fnorm - fe) * inv))
-    } else {
-        (d * (fe * inv), V3::zeros())
     }
 }
 
@@ -124,7 +108,9 @@ fn serial<const DAMPED: bool>(
         for &m in &touching[..touch] {
             let (k, d, dist2) = near[m as usize];
             let j = nl.half_index[k as usize] as usize;
-            let (f, fd) = contact::<DAMPED>(d, dist2, vi - v[j], &laws[k as usize]);
+            let l = &laws[k as usize];
+            let (f, fd) =
+                touching_force::<DAMPED>(d, dist2, vi - v[j], l.sum_radius_m, l.stiffness, l.dashpot);
             fi += f;
             force[j] -= f;
             if DAMPED {
@@ -226,10 +212,25 @@ impl Simulation {
                                 (V3::zeros(), 0.0)
                             };
                             let (f, fd) = if dist2 < l.reach2_m2 && dist2 < l.sum_radius_m * l.sum_radius_m {
+                                let dv = v[i] - v[j];
                                 if damped {
-                                    contact::<true>(d, dist2, v[i] - v[j], l)
+                                    touching_force::<true>(
+                                        d,
+                                        dist2,
+                                        dv,
+                                        l.sum_radius_m,
+                                        l.stiffness,
+                                        l.dashpot,
+                                    )
                                 } else {
-                                    contact::<false>(d, dist2, v[i] - v[j], l)
+                                    touching_force::<false>(
+                                        d,
+                                        dist2,
+                                        dv,
+                                        l.sum_radius_m,
+                                        l.stiffness,
+                                        l.dashpot,
+                                    )
                                 }
                             } else {
                                 (V3::zeros(), V3::zeros())

@@ -18,7 +18,9 @@
 //! - dry drop of 300 / 3,000 / 30,000 particles on 1 thread: 26.3e6 / 13.2e6 / 9.09e6;
 //! - capillary cost (1,000 particles, 1 thread): 5.41e6 without bridges, 3.84e6 with.
 //!
-//! Session 5 (explicit drag where its load dt·λ ≤ 1, fcc5d8b), one `-- --quick` run: dry-3d
+//! Session 5, with the drag explicit at `wet-3d`'s load (`explicit_drag_limit` 1, fcc5d8b;
+//! the default became 0.25 after `reports/tradeoff` showed it 23× less accurate there, so
+//! `wet-3d` solves again), one `-- --quick` run: dry-3d
 //! 1 thread 10.5e6, 2 threads 9.5e6; wet-3d 1 thread 4.41e6, 2 threads 5.58e6; sizes 300 /
 //! 3,000 / 30,000: 25.5e6 / 9.28e6 / 7.26e6; capillary 4.31e6 / 2.99e6. Criterion's quick runs
 //! moved by up to 2× between identical runs on this VM that day (dry 8.6e6 and 18.9e6), so

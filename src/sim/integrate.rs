@@ -71,8 +71,9 @@ const PARALLEL_MIN_PARTICLES: usize = 8192;
 /// work. The drag of a pair changes by at most ~20 % a step (its gap against R_l at 1 m/s).
 const PRECONDITIONER_REFRESH_SOLVES: u64 = 8;
 /// After an implicit step the force pass computes the explicit drag, to see whether the next
-/// step may use it, only every this many steps (the pass costs more than the contacts alone).
-const PROBE_INTERVAL_STEPS: u64 = 8;
+/// step may use it, only every this many steps: the pass costs about as much as a solve, so a
+/// stiff run pays about 1/64 of one per step for the chance to turn explicit.
+const PROBE_INTERVAL_STEPS: u64 = 64;
 /// After an implicit step the drag turns explicit only at this fraction of the limit.
 const RETURN_FRACTION: f64 = 0.8;
 

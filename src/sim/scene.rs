@@ -403,7 +403,10 @@ pub struct NumericsSpec {
     /// Lubrication is integrated explicitly (no solve) while its load, the bound dt·λ_max of
     /// the drag's rate, stays at or below this, and solved implicitly above it; 0 always solves.
     /// At most 1 (1: the drag may stop a relative velocity within a step, never reverse it).
-    /// P2 in 85 % glycerol at the contact step: about 0.5; at 1 Pa·s: about 5.
+    /// Default 0.25: below it the explicit drag is as accurate as the solve, above it less so
+    /// (`reports/tradeoff`, the 437-bead `wet-3d` against a fine solved run, centre-of-mass
+    /// RMS explicit / solved: 3.5e-7 / 4.4e-7 m at μ = 0.03 Pa·s, load ≤ 0.26; 1.5e-6 / 1.4e-7
+    /// at 0.05, ≤ 0.42; 6.1e-6 / 2.6e-7 at 0.109, ≤ 0.88). P2 in water: about 0.007.
     #[serde(default = "default_explicit_drag_limit")]
     pub explicit_drag_limit: f64,
     /// Packing: the largest overlap left after relaxation, in r_p.
@@ -430,7 +433,7 @@ fn default_iterations() -> usize {
     200
 }
 fn default_explicit_drag_limit() -> f64 {
-    1.0
+    0.25
 }
 fn default_pack_tolerance() -> f64 {
     1e-3

@@ -308,9 +308,9 @@ pub fn sim_ladder_settings() -> Vec<(String, Vec<String>)> {
         n("lubrication_cutoff_over_radius", "1.0"),
         n("solver_tolerance", "1e-4"),
         n("solver_tolerance", "1e-6"),
-        // The drag solved on every step (0), or explicit only while its load is at most 0.5.
+        // The drag solved on every step (0), or explicit while its load is at most 1.
         n("explicit_drag_limit", "0"),
-        n("explicit_drag_limit", "0.5"),
+        n("explicit_drag_limit", "1"),
     ];
     for p in Preset::ALL.into_iter().filter(|&p| p != Preset::Default) {
         out.push(n("preset", p.name()));

@@ -9,9 +9,11 @@
 //! drag's load, the Gershgorin bound of dt·λ_max for the drag rate matrix M⁻¹C,
 //! L = max_i dt (2 Σ_j c_ij + c_wall,i) / m_i: the explicit kicks damp every relative mode by
 //! (1 − dt λ) per step, which is stable below 2 and never reverses a velocity below 1. The step is
-//! explicit while L stays within `LubricationModel::explicit_limit` (at most 1, default 1), and
-//! implicit otherwise: P2 beads in 85 % glycerol (μ = 0.109 Pa·s) at the contact step run at
-//! L ≈ 0.5, at 1 Pa·s ten times that.
+//! explicit while L stays within `LubricationModel::explicit_limit` (at most 1; the scenes'
+//! default `numerics.explicit_drag_limit` is 0.25), and implicit otherwise. Each pair's own
+//! backward Euler misses the coupling of the pairs, second order in L: it is as accurate as the
+//! solve up to L ≈ 0.25 and an order of magnitude worse at 0.9 (figures in `scene.rs`). P2 beads
+//! in water at the contact step run at L ≈ 0.007, in 85 % glycerol (μ = 0.109 Pa·s) at 0.9.
 
 use super::{each, each3, row_groups, touching_force, wall_contact, LubConst, Simulation, SUM_CHUNK, V3};
 use crate::sim::effects::gravity;

@@ -251,8 +251,9 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
     assert!((0.95..1.05).contains(&r), "E_p/E_k {camera_ratio} vs (v/U)^2 {}", sim.restored_energy_ratio);
 }
 
-/// A small wet drop above its splash onset: P2 in water with capillary bridges at the calibrated
-/// α = 95 (`reports/calibration`: We_p* ≈ 14 on this drop), hit at 2.5 m/s (We_p ≈ 68), 20 t₀ so
+/// A small wet drop above its splash onset: P2 in water with capillary bridges at α = 95, the
+/// 4-seed calibration (`reports/calibration`: We_p* ≈ 14 on this drop; the 8-seed refit gives
+/// 51), hit at 2.5 m/s (We_p ≈ 68), 20 t₀ so
 /// the ejecta fly clear. A few of its ~222 particles leave, as a few blobs in either view.
 const WET_SPLASH: &str = r#"
 dimensions = 3

@@ -60,8 +60,9 @@ pub const DROP_2D_DIAMETER_M: f64 = 2.0e-3;
 pub const STOKES_2D: [f64; 3] = [0.25, 2.0, 20.0];
 pub const BETAS_2D: [f64; 2] = [0.0, 0.1];
 /// The splash: the calibration's drop (`onset-water-3d`, P2 in water with capillary bridges,
-/// 2.0 mm, about 222 particles) at the α the calibration fitted for We_p* = 14 on it
-/// (`reports/calibration`), hit at 2.5 m/s (We_p ≈ 68) and run 20 t₀ so the ejecta fly clear:
+/// 2.0 mm, about 222 particles) at the α its 4-seed calibration fitted for We_p* = 14 on it
+/// (`reports/calibration`; the 8-seed refit gives 51, within the onset's scatter; not re-tuned),
+/// hit at 2.5 m/s (We_p ≈ 68) and run 20 t₀ so the ejecta fly clear:
 /// a few particles leave, a real splash and not the fragmentation of a dry drop.
 pub const SPLASH_ALPHA: f64 = 95.0;
 /// Impact speed of the splash (m/s).

@@ -128,9 +128,10 @@ fn serial<const DAMPED: bool>(
 }
 
 impl Simulation {
-    /// Contacts, drag, the wall and gravity at the current positions and velocities: `force`
-    /// (all of it), `damping_force` (the dashpot's share, with the dry limit on), `drag_force`
-    /// (the drag's share, particles and wall). Returns the drag's load L (module doc).
+    /// Contacts, the wall and gravity at the current positions and velocities into `force`
+    /// (`damping_force` the dashpot's share, with the dry limit on), and the drag of the next
+    /// step into `drag_force` (pairs and wall; not part of `force`, see `step`). Returns the
+    /// drag's load L (module doc).
     pub(super) fn explicit_pass(&mut self) -> f64 {
         let par = self.parallel();
         let Simulation {
@@ -156,37 +157,21 @@ impl Simulation {
         let (dt, inverse_mass) = (model.dt_s, &*inverse_mass);
         let half_dt = 0.5 * dt;
         if !par {
-            if damped {
-                serial::<true>(
-                    x,
-                    v,
-                    nl,
-                    laws,
-                    &mut st.near,
-                    &mut st.touching,
-                    &mut st.drags,
-                    force,
-                    damping_force,
-                    drag_force,
-                    drag_load,
-                    half_dt,
-                );
-            } else {
-                serial::<false>(
-                    x,
-                    v,
-                    nl,
-                    laws,
-                    &mut st.near,
-                    &mut st.touching,
-                    &mut st.drags,
-                    force,
-                    damping_force,
-                    drag_force,
-                    drag_load,
-                    half_dt,
-                );
-            }
+            let pass = if damped { serial::<true> } else { serial::<false> };
+            pass(
+                x,
+                v,
+                nl,
+                laws,
+                &mut st.near,
+                &mut st.touching,
+                &mut st.drags,
+                force,
+                damping_force,
+                drag_force,
+                drag_load,
+                half_dt,
+            );
         } else {
             // Every pair's values (zero beyond reach), then each particle's sum over its full row
             // in the serial pass's order: the same bits.

@@ -1,19 +1,21 @@
 //! The explicit lubrication pass: contacts and the drag of every lubricated pair in one walk over
-//! the neighbour list, each pair's distance computed once for both, and the wall's drag beside
+//! the neighbour list (the pairs within reach found once for both), and the wall's drag beside
 //! its contact.
 //!
 //! Backward Euler makes the drag stable at any stiffness, but a solve costs a pass over the
 //! lubricated pairs per iteration on top of the pass that finds them. Where the drag is soft
-//! enough for the contacts' time step it needs neither: forward in time, as the dry limit's
-//! dashpot, and its dissipation booked exactly per kick. How soft is measured each pass by the
-//! drag's load, the Gershgorin bound of dt·λ_max for the drag rate matrix M⁻¹C,
-//! L = max_i dt (2 Σ_j c_ij + c_wall,i) / m_i: the explicit kicks damp every relative mode by
-//! (1 − dt λ) per step, which is stable below 2 and never reverses a velocity below 1. The step is
-//! explicit while L stays within `LubricationModel::explicit_limit` (at most 1; the scenes'
-//! default `numerics.explicit_drag_limit` is 0.25), and implicit otherwise. Each pair's own
-//! backward Euler misses the coupling of the pairs, second order in L: it is as accurate as the
-//! solve up to L ≈ 0.25 and an order of magnitude worse at 0.9 (figures in `scene.rs`). P2 beads
-//! in water at the contact step run at L ≈ 0.007, in 85 % glycerol (μ = 0.109 Pa·s) at 0.9.
+//! enough for the contacts' time step it needs neither: the pass computes each pair's drag for
+//! the next step (`drag`), and the step applies it as a velocity change where the solve would
+//! act, before the kick, its dissipation booked exactly (see `Simulation::step`). How soft is
+//! measured each pass by the drag's load, the Gershgorin bound of dt·λ_max for the drag rate
+//! matrix M⁻¹C, L = max_i dt (2 Σ_j c_ij + c_wall,i) / m_i: an explicit update damps every
+//! relative mode by (1 − dt λ) per step, which is stable below 2 and never reverses a velocity
+//! below 1. The step is explicit while L stays within `LubricationModel::explicit_limit` (at most
+//! 1; the scenes' default `numerics.explicit_drag_limit` is 0.25), and implicit otherwise. Each
+//! pair's own backward Euler misses the coupling of the pairs, second order in L: it is as
+//! accurate as the solve up to L ≈ 0.25 and an order of magnitude worse at 0.9 (figures in
+//! `scene.rs`). P2 beads in water at the contact step run at L ≈ 0.007, in 85 % glycerol
+//! (μ = 0.109 Pa·s) at 0.9.
 
 use super::{each, each3, row_groups, touching_force, wall_contact, LubConst, Simulation, SUM_CHUNK, V3};
 use crate::sim::effects::gravity;

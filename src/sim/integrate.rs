@@ -232,8 +232,10 @@ struct PairCache {
     /// most of its pairs cannot touch; the force pass skips them.
     contact: Vec<ContactConst>,
     contact_start: Vec<u32>,
-    /// The lubrication constants of each pair (empty when lubrication is off).
+    /// The lubrication constants of each pair (empty when lubrication is off), and the explicit
+    /// pass's other constants.
     lubrication: Vec<LubConst>,
+    explicit: Vec<ExplicitConst>,
     /// Pair values for the parallel force pass (zero for the pairs that cannot touch).
     force_buffer: Vec<V3>,
     /// The dashpot's share of `force_buffer` (empty when the dry limit is off).
@@ -257,8 +259,7 @@ struct WallConst {
     dashpot: Vec<f64>,
 }
 
-/// The lubrication constants of one pair of the list, with its contact constants for the
-/// explicit pass (which computes contact and drag together).
+/// The lubrication constants of one pair of the list.
 #[derive(Debug, Clone, Copy)]
 struct LubConst {
     law: lubrication::Law,
@@ -267,11 +268,17 @@ struct LubConst {
     /// (r_i + r_j + the cut-off gap)²: beyond this squared distance the pair has no drag, found
     /// without a square root (most pairs of the list are).
     reach2_m2: f64,
+}
+
+/// What the explicit pass reads of a pair besides its `LubConst` (apart, so that the solve's
+/// pair pass streams only what it reads).
+#[derive(Debug, Clone, Copy)]
+struct ExplicitConst {
     /// Hertz stiffness K.
     stiffness: f64,
     /// The dry-limit dashpot prefactor γ √(m* K) (0 when the dry limit is off).
     dashpot: f64,
-    /// dt/m*: the explicit pass's step over the pair's reduced mass.
+    /// dt/m*: the step over the pair's reduced mass.
     step_over_reduced_mass: f64,
 }
 
@@ -897,6 +904,7 @@ impl Simulation {
         pairs.contact_start.push(0);
         let lm = model.lubrication.as_ref();
         pairs.lubrication.clear();
+        pairs.explicit.clear();
         for i in 0..particles.len() {
             for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
                 let j = nl.half_index[k] as usize;
@@ -928,10 +936,8 @@ impl Simulation {
                         l.cutoff_ratio,
                     );
                     let reach = lim + law.cutoff_gap_m();
-                    pairs.lubrication.push(LubConst {
-                        law,
-                        sum_radius_m: lim,
-                        reach2_m2: reach * reach,
+                    pairs.lubrication.push(LubConst { law, sum_radius_m: lim, reach2_m2: reach * reach });
+                    pairs.explicit.push(ExplicitConst {
                         stiffness,
                         dashpot,
                         step_over_reduced_mass: model.dt_s * (mass[i] + mass[j]) / (mass[i] * mass[j]),

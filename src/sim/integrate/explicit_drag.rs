@@ -17,7 +17,9 @@
 //! `scene.rs`). P2 beads in water at the contact step run at L ≈ 0.007, in 85 % glycerol
 //! (μ = 0.109 Pa·s) at 0.9.
 
-use super::{each, each3, row_groups, touching_force, wall_contact, LubConst, Simulation, SUM_CHUNK, V3};
+use super::{
+    each, each3, row_groups, touching_force, wall_contact, ExplicitConst, LubConst, Simulation, SUM_CHUNK, V3,
+};
 use crate::sim::effects::gravity;
 use crate::sim::neighbours::NeighbourList;
 use rayon::prelude::*;
@@ -31,12 +33,12 @@ use rayon::prelude::*;
 /// the drift, and the two schemes agree wherever the pairs do not couple strongly (the load is
 /// small). Like the solve's, as w d dᵀ: one square root and one division.
 #[inline(always)]
-fn drag(d: V3, dv: V3, l: &LubConst, half_dt: f64) -> (V3, f64) {
+fn drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> (V3, f64) {
     let dm = d + dv * half_dt;
     let dist2m = dm.norm_squared();
     if dist2m > 0.0 {
         let gap = dist2m.sqrt() - l.sum_radius_m;
-        let w = l.law.weight_over_step(gap, dist2m, l.step_over_reduced_mass);
+        let w = l.law.weight_over_step(gap, dist2m, e.step_over_reduced_mass);
         (dm * (-w * dm.dot(&dv)), w * dist2m)
     } else {
         // Coincident centres have no line of centres: no drag, and an infinite load sends the
@@ -58,6 +60,7 @@ fn serial<const DAMPED: bool>(
     v: &[V3],
     nl: &NeighbourList,
     laws: &[LubConst],
+    extra: &[ExplicitConst],
     near: &mut Vec<Near>,
     touching: &mut Vec<u32>,
     drags: &mut Vec<(V3, f64)>,
@@ -96,7 +99,7 @@ fn serial<const DAMPED: bool>(
         }
         for (&(k, d, _), out) in near[..found].iter().zip(drags.iter_mut()) {
             let j = nl.half_index[k as usize] as usize;
-            *out = drag(d, vi - v[j], &laws[k as usize], half_dt);
+            *out = drag(d, vi - v[j], &laws[k as usize], &extra[k as usize], half_dt);
         }
         let (mut gi, mut ci) = (drag_out[i], coefficient_sum[i]);
         for (&(k, _, _), &(g, c)) in near[..found].iter().zip(drags.iter()) {
@@ -112,9 +115,9 @@ fn serial<const DAMPED: bool>(
         for &m in &touching[..touch] {
             let (k, d, dist2) = near[m as usize];
             let j = nl.half_index[k as usize] as usize;
-            let l = &laws[k as usize];
+            let (l, e) = (&laws[k as usize], &extra[k as usize]);
             let (f, fd) =
-                touching_force::<DAMPED>(d, dist2, vi - v[j], l.sum_radius_m, l.stiffness, l.dashpot);
+                touching_force::<DAMPED>(d, dist2, vi - v[j], l.sum_radius_m, e.stiffness, e.dashpot);
             fi += f;
             force[j] -= f;
             if DAMPED {
@@ -155,7 +158,7 @@ impl Simulation {
         let nl = &*neighbours;
         let damped = model.dry_damping.is_some();
         let st = lub.as_mut().expect("lubrication state");
-        let laws = &pairs.lubrication;
+        let (laws, extra) = (&pairs.lubrication, &pairs.explicit);
         let (dt, inverse_mass) = (model.dt_s, &*inverse_mass);
         let half_dt = 0.5 * dt;
         if !par {
@@ -165,6 +168,7 @@ impl Simulation {
                 v,
                 nl,
                 laws,
+                extra,
                 &mut st.near,
                 &mut st.touching,
                 &mut st.drags,
@@ -190,13 +194,13 @@ impl Simulation {
                     let base = nl.half_start[rows.start] as usize;
                     for i in rows {
                         let row = nl.half_start[i] as usize..nl.half_start[i + 1] as usize;
-                        for (k, l) in row.clone().zip(&laws[row]) {
+                        for ((k, l), e) in row.clone().zip(&laws[row.clone()]).zip(&extra[row]) {
                             let j = nl.half_index[k] as usize;
                             let d = x[i] - x[j];
                             let dist2 = d.norm_squared();
                             let m = k - base;
                             let (g, c) = if dist2 < l.reach2_m2 {
-                                drag(d, v[i] - v[j], l, half_dt)
+                                drag(d, v[i] - v[j], l, e, half_dt)
                             } else {
                                 (V3::zeros(), 0.0)
                             };
@@ -208,8 +212,8 @@ impl Simulation {
                                         dist2,
                                         dv,
                                         l.sum_radius_m,
-                                        l.stiffness,
-                                        l.dashpot,
+                                        e.stiffness,
+                                        e.dashpot,
                                     )
                                 } else {
                                     touching_force::<false>(
@@ -217,8 +221,8 @@ impl Simulation {
                                         dist2,
                                         dv,
                                         l.sum_radius_m,
-                                        l.stiffness,
-                                        l.dashpot,
+                                        e.stiffness,
+                                        e.dashpot,
                                     )
                                 }
                             } else {

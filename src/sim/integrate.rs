@@ -584,6 +584,21 @@ fn row_groups<'a, T>(nl: &NeighbourList, mut buf: &'a mut [T]) -> Vec<(std::ops:
     out
 }
 
+/// Particle i's sum of a per-pair buffer over its full row, in the serial pass's order: the
+/// partners below i (their pair values count against i), then its own half row.
+#[inline(always)]
+fn gather_row(nl: &NeighbourList, i: usize, buffer: &[V3]) -> V3 {
+    let (row, own) = (nl.start[i] as usize, nl.start[i + 1] as usize - nl.half_row(i).len());
+    let mut s = V3::zeros();
+    for k in row..own {
+        s -= buffer[nl.pair[k] as usize];
+    }
+    for b in &buffer[nl.half_start[i] as usize..nl.half_start[i + 1] as usize] {
+        s += b;
+    }
+    s
+}
+
 fn dot(par: bool, a: &[V3], b: &[V3]) -> f64 {
     sum(par, a.len(), |i| a[i].dot(&b[i]))
 }
@@ -1061,18 +1076,7 @@ impl Simulation {
                     }
                 }
             });
-            // Each particle's sum over its full row, in the serial pass's order.
-            let gather = |i: usize, buffer: &[V3]| {
-                let (row, own) = (nl.start[i] as usize, nl.start[i + 1] as usize - nl.half_row(i).len());
-                let mut fi = V3::zeros();
-                for k in row..own {
-                    fi -= buffer[nl.pair[k] as usize];
-                }
-                for b in &buffer[nl.half_start[i] as usize..nl.half_start[i + 1] as usize] {
-                    fi += b;
-                }
-                fi
-            };
+            let gather = |i: usize, buffer: &[V3]| gather_row(nl, i, buffer);
             let (force_buffer, damping_buffer) = (&*force_buffer, &*damping_buffer);
             // One parallel pass (rayon's overhead per pass is felt at a few thousand particles).
             if damped {

@@ -18,7 +18,8 @@
 //! (μ = 0.109 Pa·s) at 0.9.
 
 use super::{
-    each, each3, row_groups, touching_force, wall_contact, ExplicitConst, LubConst, Simulation, SUM_CHUNK, V3,
+    each, each3, gather_row, row_groups, touching_force, wall_contact, ExplicitConst, LubConst, Simulation,
+    SUM_CHUNK, V3,
 };
 use crate::sim::effects::gravity;
 use crate::sim::neighbours::NeighbourList;
@@ -241,18 +242,8 @@ impl Simulation {
             pairs.buffers_full = true;
             let (fb, gb, cb, db) =
                 (&pairs.force_buffer, &pairs.drag_buffer, &pairs.coefficient_buffer, &pairs.damping_buffer);
-            // The partners below i (their pair values count against i), then its own half row.
-            let gather = |i: usize, buffer: &[V3]| {
-                let (row, own) = (nl.start[i] as usize, nl.start[i + 1] as usize - nl.half_row(i).len());
-                let mut s = V3::zeros();
-                for k in row..own {
-                    s -= buffer[nl.pair[k] as usize];
-                }
-                for b in &buffer[nl.half_start[i] as usize..nl.half_start[i + 1] as usize] {
-                    s += b;
-                }
-                s
-            };
+            let gather = |i: usize, buffer: &[V3]| gather_row(nl, i, buffer);
+            // The coefficients count for both particles of a pair.
             let gather_sum = |i: usize| {
                 let (row, own) = (nl.start[i] as usize, nl.start[i + 1] as usize - nl.half_row(i).len());
                 let mut s = 0.0;

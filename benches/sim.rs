@@ -49,11 +49,22 @@ fn scene_path(name: &str) -> PathBuf {
 }
 
 fn prepared(name: &str, count: Option<usize>, threads: usize) -> (Simulation, rayon::ThreadPool) {
+    prepared_with(name, count, threads, &[])
+}
+
+/// `prepared` with `--set`-style overrides of the scene.
+fn prepared_with(
+    name: &str,
+    count: Option<usize>,
+    threads: usize,
+    overrides: &[&str],
+) -> (Simulation, rayon::ThreadPool) {
     let mut text = std::fs::read_to_string(scene_path(name)).unwrap();
     if let Some(n) = count {
         text = text.replace("diameter_m = 4.7e-3", &format!("particle_count = {n}"));
     }
-    let scene = scene_from_toml(&text, &[]).unwrap();
+    let overrides: Vec<Override> = overrides.iter().map(|o| Override::parse(o).unwrap()).collect();
+    let scene = scene_from_toml(&text, &overrides).unwrap();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     let mut sim = pool.install(|| splashlab::sim::run::start(&scene).unwrap().0);
     // On several threads, the threaded passes even below the size where a run would choose them.
@@ -154,8 +165,62 @@ fn print_wet_dt() {
     }
 }
 
+/// Wet against dry per step, measured in one run: the configurations take turns, `RATIO_ROUNDS`
+/// rounds of `RATIO_STEPS` steps each, and the table gives each one's fastest and median round
+/// and the cost of its step over dry's on as many threads (dry's rate over its own). Taking turns is what makes the ratio mean something
+/// on a shared machine: criterion measures one configuration after another, and this VM's speed
+/// drifts by up to 2× within minutes (the same drift hits every configuration of a round).
+fn print_wet_over_dry() {
+    const RATIO_ROUNDS: usize = 7;
+    const RATIO_STEPS: u64 = 200;
+    let configs: [(&str, &str, usize, &[&str]); 5] = [
+        ("dry-3d", "dry-3d.toml", 1, &[]),
+        ("wet-3d", "wet-3d.toml", 1, &[]),
+        ("wet-3d explicit drag", "wet-3d.toml", 1, &["numerics.explicit_drag_limit=1"]),
+        ("dry-3d", "dry-3d.toml", 2, &[]),
+        ("wet-3d", "wet-3d.toml", 2, &[]),
+    ];
+    let mut runs: Vec<_> = configs
+        .iter()
+        .map(|&(_, file, threads, overrides)| prepared_with(file, None, threads, overrides))
+        .collect();
+    let mut rates = vec![Vec::new(); configs.len()];
+    for _ in 0..RATIO_ROUNDS {
+        for ((sim, pool), rate) in runs.iter_mut().zip(rates.iter_mut()) {
+            let t = std::time::Instant::now();
+            pool.install(|| {
+                for _ in 0..RATIO_STEPS {
+                    sim.step();
+                }
+            });
+            rate.push((sim.particles.len() as u64 * RATIO_STEPS) as f64 / t.elapsed().as_secs_f64());
+        }
+    }
+    let summary = |r: &Vec<f64>| {
+        let mut r = r.clone();
+        r.sort_by(f64::total_cmp);
+        (r[r.len() - 1], r[r.len() / 2])
+    };
+    eprintln!("\nparticle-steps/s, {RATIO_ROUNDS} alternating rounds of {RATIO_STEPS} steps (after 400):");
+    eprintln!(
+        "{:<22} {:>7} {:>12} {:>12} {:>20} {:>19}",
+        "scene", "threads", "fastest", "median", "step cost/dry, fastest", "step cost/dry, median"
+    );
+    for (k, &(label, _, threads, _)) in configs.iter().enumerate() {
+        let (best, median) = summary(&rates[k]);
+        let dry = configs.iter().position(|c| c.0 == "dry-3d" && c.2 == threads).unwrap();
+        let (dry_best, dry_median) = summary(&rates[dry]);
+        eprintln!(
+            "{label:<22} {threads:>7} {best:>12.3e} {median:>12.3e} {:>22.2} {:>21.2}",
+            dry_best / best,
+            dry_median / median
+        );
+    }
+}
+
 fn all(c: &mut Criterion) {
     print_wet_dt();
+    print_wet_over_dry();
     bench_scenes(c);
     bench_sizes(c);
     bench_capillary(c);

@@ -1195,7 +1195,10 @@ impl Simulation {
                 // unpredictable, and a mispredicted branch would serialise the square roots and
                 // divisions that follow); then those, whose latencies now overlap.
                 let row = nl.half_start[i] as usize..nl.half_start[i + 1] as usize;
-                near.resize(row.len(), (0, V3::zeros(), 0.0));
+                // Grown only: resizing to each row's length wrote the new slots every row.
+                if near.len() < row.len() {
+                    near.resize(row.len(), (0, V3::zeros(), 0.0));
+                }
                 let mut found = 0;
                 for k in row {
                     let d = xi - xm[nl.half_index[k] as usize];

@@ -26,8 +26,6 @@ pub struct NeighbourList {
     pub start: Vec<u32>,
     /// Full-row neighbour indices (partners j < i ascending, then the half row of i).
     pub index: Vec<u32>,
-    /// The row of each full entry (`owner[k]` is i for k in row i).
-    pub owner: Vec<u32>,
     /// The half-list entry of each full entry (the pair's number).
     pub pair: Vec<u32>,
     /// Half rows: the partners j > i of i are `half_index[half_start[i]..half_start[i + 1]]`.
@@ -106,7 +104,6 @@ impl NeighbourList {
         self.reference_m.extend_from_slice(position_m);
         self.start.clear();
         self.index.clear();
-        self.owner.clear();
         self.pair.clear();
         self.half_start.clear();
         self.half_index.clear();
@@ -198,7 +195,6 @@ impl NeighbourList {
             self.start.push(total);
         }
         self.index.resize(2 * pairs, 0);
-        self.owner.resize(2 * pairs, 0);
         self.pair.resize(2 * pairs, 0);
         let mut fill: Vec<u32> = self.start[..n].to_vec();
         for (i, &b) in below.iter().enumerate() {
@@ -214,8 +210,6 @@ impl NeighbourList {
                 self.index[own + m] = j;
                 self.pair[own + m] = k;
             }
-            let row_end = self.start[i + 1] as usize;
-            self.owner[self.start[i] as usize..row_end].fill(i as u32);
         }
     }
 }
@@ -409,7 +403,6 @@ mod tests {
             assert_eq!(&row[below.len()..], list.half_row(i), "row {i}");
             for (m, &j) in row.iter().enumerate() {
                 let k = list.start[i] as usize + m;
-                assert_eq!(list.owner[k] as usize, i);
                 let p = list.pair[k] as usize;
                 let (lo, hi) = if (j as usize) < i { (j as usize, i as u32) } else { (i, j) };
                 assert!(p >= list.half_start[lo] as usize && p < list.half_start[lo + 1] as usize);

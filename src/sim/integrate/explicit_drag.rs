@@ -16,6 +16,13 @@
 //! accurate as the solve up to L ≈ 0.25 and an order of magnitude worse at 0.9 (figures in
 //! `scene.rs`). P2 beads in water at the contact step run at L ≈ 0.007, in 85 % glycerol
 //! (μ = 0.109 Pa·s) at 0.9.
+//!
+//! That error is the missing coupling, not the time level the drag is taken at (measured with
+//! `reports/tradeoff`'s ladder, 2.5 mm `wet-3d`, all rungs at `explicit_drag_limit=1`): the
+//! explicit run's centre-of-mass RMS is 6.1e-6 m at 40 steps per contact and 3.1e-6 at 80
+//! (first order, against the solve's 2.6e-7 and 8.3e-8), and neither evaluating the drag
+//! afresh at the start of the step, at the solve's exact positions and velocities (5.8e-6), nor
+//! predicting the step-start velocity from the last force (5.8e-6) moved it.
 
 use super::{
     each, each3, gather_row, row_groups, touching_force, wall_contact, ExplicitConst, LubConst, Simulation,

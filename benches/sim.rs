@@ -28,6 +28,18 @@
 //! five alternations: dry 0.778 s, wet 1.298 s (1.67×); again later: 0.938 s, 1.916 s (2.04×),
 //! with the solve forced (`numerics.explicit_drag_limit=0`) 3.13 s (3.3×).
 //!
+//! Session 6 (f5bd1e2, the table `print_wet_over_dry` prints first, 7 rounds taking turns):
+//! dry-3d 1 thread 1.06e7 fastest / 8.6e6 median; wet-3d solved 3.60× / 3.39× dry's step;
+//! wet-3d explicit (`explicit_drag_limit=1`) 2.24× / 1.90×; 2 threads dry 9.5e6 / 8.6e6, wet
+//! 4.3× / 4.2× (the threaded passes forced). Where the solved wet step goes (instrumented,
+//! 6 t₀, 1 thread, 2.06 s of lubrication in a 2.94 s loop): the pair pass 1.09 s (finding the
+//! pairs within reach and their weights 0.54 s, packing them with the preconditioner and A x₀
+//! 0.54 s), the preconditioner and first residual 0.13 s, 1.54 CG iterations a step 0.60 s,
+//! the passes over particles the rest. Tried and measured, same bits, no gain: the weights in
+//! one vectorised loop over a whole pass's pairs (arrays side by side); the pair constants
+//! from the radii instead of a 48-byte record; the particles sorted along a Morton curve; the
+//! skin from 0.22 to 0.5 r_p. The one gain: the solve's row buffer resized only upward (6 %).
+//!
 //! Before that: wet per step cost 2.6–3.9× dry on 1 thread (the target is < 2×; it was 4–5×): the implicit
 //! solve is still about two thirds of a wet step (its pair pass: a square root, a division and
 //! the preconditioner and drag sums per lubricated pair; then about 1.5 applications of A).

@@ -22,7 +22,10 @@
 //! explicit run's centre-of-mass RMS is 6.1e-6 m at 40 steps per contact and 3.1e-6 at 80
 //! (first order, against the solve's 2.6e-7 and 8.3e-8), and neither evaluating the drag
 //! afresh at the start of the step, at the solve's exact positions and velocities (5.8e-6), nor
-//! predicting the step-start velocity from the last force (5.8e-6) moved it.
+//! predicting the step-start velocity from the last force (5.8e-6) moved it. What did: Heun's
+//! method on the drag, a second evaluation at v + dt D/m over the same pairs (one more pass), gave
+//! 4.1e-7 m at 40 steps per contact and 1.7e-7 at 80 in a serial prototype (branch
+//! `prototype/heun-drag`), at about 0.75× the solve's time on `wet-3d`.
 
 use super::{
     each, each3, gather_row, row_groups, touching_force, wall_contact, ExplicitConst, LubConst, Simulation,

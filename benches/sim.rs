@@ -179,9 +179,10 @@ fn print_wet_dt() {
 
 /// Wet against dry per step, measured in one run: the configurations take turns, `RATIO_ROUNDS`
 /// rounds of `RATIO_STEPS` steps each, and the table gives each one's fastest and median round
-/// and the cost of its step over dry's on as many threads (dry's rate over its own). Taking turns is what makes the ratio mean something
-/// on a shared machine: criterion measures one configuration after another, and this VM's speed
-/// drifts by up to 2× within minutes (the same drift hits every configuration of a round).
+/// and the cost of its step over dry's on as many threads (dry's rate over its own). Taking
+/// turns is what makes the ratio mean something on a shared machine: criterion measures one
+/// configuration after another, and this VM's speed drifts by up to 2× within minutes (the same
+/// drift hits every configuration of a round).
 fn print_wet_over_dry() {
     const RATIO_ROUNDS: usize = 7;
     const RATIO_STEPS: u64 = 200;

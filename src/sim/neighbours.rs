@@ -130,40 +130,40 @@ impl NeighbourList {
         // (lower index, higher index) in the order found. Branch-free: every candidate is
         // written at the end, which advances only when it is near (in no pattern a predictor
         // can learn).
-        let forward_pairs = |s: usize, found: &mut Vec<[u32; 2]>| {
+        // `found[..*len]` holds the pairs so far; the slots beyond are scratch, grown only
+        // (resizing to each run's end and truncating wrote every candidate's slot twice).
+        let forward_pairs = |s: usize, found: &mut Vec<[u32; 2]>, len: &mut usize| {
             let i = grid.sorted_index[s];
             let [xi, yi, zi, ri] = packed[s];
             let xi = Vector3::new(xi, yi, zi);
             grid.for_each_forward_run(s, xi, |run| {
-                let mut len = found.len();
-                found.resize(len + run.len(), [0, 0]);
+                if found.len() < *len + run.len() {
+                    found.resize((2 * found.len()).max(*len + run.len()), [0, 0]);
+                }
                 for (&j, &[px, py, pz, rj]) in grid.sorted_index[run.clone()].iter().zip(&packed[run]) {
                     let lim = ri + rj + reach;
                     let near = (xi - Vector3::new(px, py, pz)).norm_squared() < lim * lim;
-                    found[len] = [i.min(j), i.max(j)];
-                    len += near as usize;
+                    found[*len] = [i.min(j), i.max(j)];
+                    *len += near as usize;
                 }
-                found.truncate(len);
             });
+        };
+        let rows_found = |rows: std::ops::Range<usize>| {
+            let (mut found, mut len) = (vec![[0, 0]; 8 * rows.len()], 0);
+            for s in rows {
+                forward_pairs(s, &mut found, &mut len);
+            }
+            found.truncate(len);
+            found
         };
         let found: Vec<[u32; 2]> = if self.parallel && n >= 2 * ROWS_PER_TASK {
             let parts: Vec<Vec<[u32; 2]>> = (0..n.div_ceil(ROWS_PER_TASK))
                 .into_par_iter()
-                .map(|c| {
-                    let mut part = Vec::with_capacity(8 * ROWS_PER_TASK);
-                    for s in c * ROWS_PER_TASK..((c + 1) * ROWS_PER_TASK).min(n) {
-                        forward_pairs(s, &mut part);
-                    }
-                    part
-                })
+                .map(|c| rows_found(c * ROWS_PER_TASK..((c + 1) * ROWS_PER_TASK).min(n)))
                 .collect();
             parts.concat()
         } else {
-            let mut found = Vec::with_capacity(8 * n);
-            for s in 0..n {
-                forward_pairs(s, &mut found);
-            }
-            found
+            rows_found(0..n)
         };
         // Half rows: each pair in the row of its lower index, in the order found.
         self.half_start.resize(n + 1, 0);

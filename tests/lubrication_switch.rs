@@ -1,6 +1,7 @@
-//! A drop whose drag's load crosses the explicit limit during the impact: its steps switch
-//! between the explicit drag and the solve. The run must close its energy balance as tightly as
-//! one that always solves, and differ from it only by a step error that halves with the step.
+//! A drop whose drag's load crosses an explicit limit during the impact: its steps switch
+//! between an explicit drag (each pair's backward Euler, or the corrected scheme) and the solve. The run
+//! must close its energy balance as tightly as one that always solves, and differ from it only by
+//! a step error: one that halves with the step (per pair), or one below the solve's own (corrected).
 
 use splashlab::config::Override;
 use splashlab::sim::scene::scene_from_toml;
@@ -27,27 +28,60 @@ snapshot_interval_t0 = 0
 seed = 7
 "#;
 
+/// A viscosity at which the corrected scheme's load (of the plain coefficients, higher than the per-pair
+/// scheme's) crosses 1 during the impact.
+const MU_CORRECTED: &str = "0.11";
+
+/// The run with the drag's limits (`explicit_drag_limit`, `corrected_drag_limit`) at a step.
+fn run_at(
+    viscosity: &str,
+    (explicit, corrected): (&str, &str),
+    steps_per_contact: f64,
+) -> splashlab::sim::Outcome {
+    let sets = [
+        Override::parse(&format!("liquid.viscosity_pa_s={viscosity}")).unwrap(),
+        Override::parse(&format!("numerics.explicit_drag_limit={explicit}")).unwrap(),
+        Override::parse(&format!("numerics.corrected_drag_limit={corrected}")).unwrap(),
+        Override::parse(&format!("numerics.steps_per_contact={steps_per_contact}")).unwrap(),
+    ];
+    let scene = scene_from_toml(SCENE, &sets).unwrap();
+    simulate(&scene, &RunOptions { quiet: true, threads: Some(1), ..Default::default() }).unwrap()
+}
+
 #[test]
-fn switching_between_explicit_and_solved_drag_agrees_with_always_solving() {
-    let run_at = |limit: &str, steps_per_contact: f64| {
-        let sets = [
-            Override::parse(&format!("numerics.explicit_drag_limit={limit}")).unwrap(),
-            Override::parse(&format!("numerics.steps_per_contact={steps_per_contact}")).unwrap(),
-        ];
-        let scene = scene_from_toml(SCENE, &sets).unwrap();
-        simulate(&scene, &RunOptions { quiet: true, threads: Some(1), ..Default::default() }).unwrap()
-    };
-    let mixed = run_at("1", 40.0);
-    let solved = run_at("0", 40.0);
-    let (mixed_fine, solved_fine) = (run_at("1", 80.0), run_at("0", 80.0));
+fn switching_between_per_pair_explicit_and_solved_drag_agrees_with_always_solving() {
+    // Each pair's own backward Euler is not the coupled solve where loads near 1: first order in
+    // dt, like the solve, with a larger constant (measured: 2.5e-3 against the solve's 2.8e-4).
+    switching_agrees_with_always_solving("0.14", ("1", "0"), 5e-3);
+}
+
+#[test]
+fn switching_between_corrected_and_solved_drag_agrees_with_always_solving() {
+    // The correction couples the pairs: the run differs from the solve's by less than the solve
+    // differs from itself at dt/2 (measured at μ = 0.11 Pa·s, where the corrected scheme's load
+    // peaks at 1.0002 and 576 of 1,639 steps are solved: 3.4e-5 m/s, 3.7e-6 at dt/2, the solve's
+    // own 9.6e-5; the per-pair scheme on the drop above: 2.3e-3 against 2.8e-4).
+    switching_agrees_with_always_solving(MU_CORRECTED, ("0", "1"), 1e-3);
+}
+
+fn switching_agrees_with_always_solving(
+    viscosity: &str,
+    limits: (&str, &str),
+    largest_com_difference_m_s: f64,
+) {
+    let mixed = run_at(viscosity, limits, 40.0);
+    let solved = run_at(viscosity, ("0", "0"), 40.0);
+    let (mixed_fine, solved_fine) = (run_at(viscosity, limits, 80.0), run_at(viscosity, ("0", "0"), 80.0));
     let (sm, ss) = (&mixed.summary, &solved.summary);
     println!(
-        "mixed: {:?}, balance {:.3e}; always solved: {} solves, balance {:.3e}",
+        "mixed {limits:?}: {:?}, balance {:.3e}; always solved: {} solves, balance {:.3e}",
         sm.solver, sm.energy.max_balance_error_ratio, ss.solver.solves, ss.energy.max_balance_error_ratio
     );
     assert!(sm.solver.explicit_steps > 0 && sm.solver.solves > 0, "no switch: {:?}", sm.solver);
     assert!(sm.solver.largest_drag_load > 1.0, "{:?}", sm.solver);
     assert_eq!(ss.solver.explicit_steps, 0);
+    let corrected = limits.1 != "0";
+    assert_eq!(sm.solver.corrected_steps > 0, corrected, "{:?}", sm.solver);
     // Both close their balance to the integrator's O(dt²).
     let (em, es) = (sm.energy.max_balance_error_ratio, ss.energy.max_balance_error_ratio);
     assert!(em < 1.5 * es && em < 1e-4, "balance {em:.3e} against {es:.3e}");
@@ -65,9 +99,17 @@ fn switching_between_explicit_and_solved_drag_agrees_with_always_solving() {
     println!(
         "end: centre-of-mass velocity differs by {dcom:.3e} m/s, {dcom_fine:.3e} at dt/2 (the solved run from itself at dt/2: {own:.3e}); particles by {rms:.3e} m/s RMS (impact 1 m/s)"
     );
-    // Each pair's own backward Euler is not the coupled solve where loads near 1: first order in
-    // dt, like the solve, with a larger constant (measured: 2.5e-3 against the solve's 2.8e-4).
-    assert!(dcom < 5e-3, "centre-of-mass velocities differ by {dcom:.3e} m/s");
-    assert!(dcom > 1.5 * dcom_fine, "the difference does not shrink with dt: {dcom:.3e} → {dcom_fine:.3e}");
+    assert!(dcom < largest_com_difference_m_s, "centre-of-mass velocities differ by {dcom:.3e} m/s");
+    if corrected {
+        assert!(
+            dcom.max(dcom_fine) < own,
+            "beyond the solve's own step error {own:.3e}: {dcom:.3e}, {dcom_fine:.3e} at dt/2"
+        );
+    } else {
+        assert!(
+            dcom > 1.5 * dcom_fine,
+            "the difference does not shrink with dt: {dcom:.3e} → {dcom_fine:.3e}"
+        );
+    }
     assert!(rms < 1e-2, "particle velocities differ by {rms:.3e} m/s RMS");
 }

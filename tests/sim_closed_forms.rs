@@ -142,15 +142,23 @@ fn cylinder_lubrication_approach_law_within_one_percent_from_1_mpa_s_to_1_pa_s()
     approach_law_within_one_percent(Geometry::Cylinder);
 }
 
+/// The drag's schemes: (name, `explicit_limit`, `corrected_limit`).
+const SCHEMES: [(&str, f64, f64); 4] = [
+    // The scenes' default: each pair's backward Euler while the load is small, corrected
+    // to 1, solved above.
+    ("default", 0.25, 1.0),
+    ("per-pair explicit to 1", 1.0, 0.0),
+    ("corrected to 1", 0.0, 1.0),
+    ("always solved", 0.0, 0.0),
+];
+
 fn approach_law_within_one_percent(geometry: Geometry) {
-    for explicit_limit in [1.0, 0.0] {
-        approach_law_with(geometry, explicit_limit);
+    for scheme in SCHEMES {
+        approach_law_with(geometry, scheme);
     }
 }
 
-/// `explicit_limit` 1 (the default: explicit drag while it is soft, solved when stiff) or 0
-/// (always solved).
-fn approach_law_with(geometry: Geometry, explicit_limit: f64) {
+fn approach_law_with(geometry: Geometry, (scheme, explicit_limit, corrected_limit): (&str, f64, f64)) {
     let m_star = 0.5 * sphere_mass_kg(R, RHO);
     let r_eff = R / 2.0;
     let rl = 0.01 * R;
@@ -171,6 +179,7 @@ fn approach_law_with(geometry: Geometry, explicit_limit: f64) {
             tolerance: 1e-12,
             max_iterations: 100,
             explicit_limit,
+            corrected_limit,
         });
         let mut sim = Simulation::new(m, pair(v0, s0), Vec::new());
         let mut checked = 0;
@@ -185,11 +194,14 @@ fn approach_law_with(geometry: Geometry, explicit_limit: f64) {
         }
         let st = &sim.solver;
         println!(
-            "{geometry:?} μ = {mu}, explicit limit {explicit_limit}: {checked} steps checked, {} explicit, {} solved",
-            st.explicit_steps, st.solves
+            "{geometry:?} μ = {mu}, {scheme}: {checked} steps checked, {} explicit ({} corrected), {} solved",
+            st.explicit_steps, st.corrected_steps, st.solves
         );
-        if explicit_limit == 0.0 {
+        if explicit_limit == 0.0 && corrected_limit == 0.0 {
             assert_eq!(st.explicit_steps, 0);
+        }
+        if corrected_limit <= explicit_limit {
+            assert_eq!(st.corrected_steps, 0);
         }
         assert!(checked >= 20, "μ = {mu}: only {checked} steps");
     }
@@ -233,22 +245,23 @@ fn disc_restitution_with_cylinder_lubrication_falls_with_stokes_and_vanishes_bel
     restitution_falls_with_stokes(Geometry::Cylinder, &[3.0, 8.0, 15.0, 25.0, 40.0, 120.0]);
 }
 
-/// With the drag explicit where soft (the default, `explicit_limit` 1) and always solved (0):
-/// the same RK4 reference and the same bounds.
+/// With each of the drag's `SCHEMES`: the same RK4 reference and the same bounds.
 fn restitution_falls_with_stokes(geometry: Geometry, stokes: &[f64]) {
     let u = 1.0;
     let cutoff = 0.5;
     let st_c = lubrication::critical_wall_stokes(geometry, 0.01, cutoff);
     let mass = sphere_mass_kg(R, RHO);
     let dt = hertz_contact_time_s(mass, 2.0 * u, hertz_stiffness(E, R)) / 40.0;
-    let mut results = [Vec::new(), Vec::new()];
+    let mut results = SCHEMES.map(|_| Vec::new());
     for &st in stokes {
         let mu = 2.0 / 9.0 * RHO * R * u / st;
         let reference = reference_restitution(geometry, mu, u, 0.6 * R, cutoff);
         // The log-law estimate: the approach and the rebound each lose U St_c / St (contact damping
         // neglected), so e ≈ 1 − 2 St_c / St.
         let estimate = (1.0 - 2.0 * st_c / st).max(0.0);
-        for (explicit_limit, results) in [1.0, 0.0].into_iter().zip(results.iter_mut()) {
+        for ((scheme, explicit_limit, corrected_limit), results) in
+            SCHEMES.into_iter().zip(results.iter_mut())
+        {
             let mut m = model(dt);
             m.lubrication = Some(LubricationModel {
                 geometry,
@@ -259,6 +272,7 @@ fn restitution_falls_with_stokes(geometry: Geometry, stokes: &[f64]) {
                 tolerance: 1e-12,
                 max_iterations: 100,
                 explicit_limit,
+                corrected_limit,
             });
             let mut p = Particles::default();
             p.push(Vector3::new(0.0, 0.0, R + 0.6 * R), Vector3::new(0.0, 0.0, -u), R, mass);
@@ -272,8 +286,8 @@ fn restitution_falls_with_stokes(geometry: Geometry, stokes: &[f64]) {
             }
             let e = (sim.particles.velocity_m_s[0].z / u).max(0.0);
             println!(
-                "{geometry:?} St = {st:6.2}, explicit limit {explicit_limit}: e = {e:.4} ({} steps explicit, {} solved), RK4 reference {reference:.4}, estimate 1 − 2 St_c/St = {estimate:.4}",
-                sim.solver.explicit_steps, sim.solver.solves
+                "{geometry:?} St = {st:6.2}, {scheme}: e = {e:.4} ({} steps explicit, {} of them corrected, {} solved), RK4 reference {reference:.4}, estimate 1 − 2 St_c/St = {estimate:.4}",
+                sim.solver.explicit_steps, sim.solver.corrected_steps, sim.solver.solves
             );
             assert!((e - reference).abs() < 0.02, "St = {st}: e = {e} vs reference {reference}");
             assert!(e <= estimate + 0.02, "St = {st}: e = {e} above the no-contact-loss estimate {estimate}");

@@ -65,10 +65,22 @@ fn same_seed_same_threads_same_bits_and_across_thread_counts() {
     let (c, _) = bits(1);
     assert_eq!(a, c, "1 and 2 threads differ");
     assert!(sa.impact_time_s.is_some(), "the drop should reach the wall: {sa:?}");
+    // Too stiff for each pair's own backward Euler (the default limit 0.25): the corrected scheme.
+    assert!(sa.solver.corrected_steps > 0, "{:?}", sa.solver);
+}
+
+/// The same with the drag solved on every step.
+#[test]
+fn solved_drag_gives_the_same_bits_on_every_run() {
+    let text = SCENE.replace("[run]", "[numerics]\nexplicit_drag_limit = 0\ncorrected_drag_limit = 0\n[run]");
+    let (a, sa) = bits_of(&text, 2);
+    let (b, _) = bits_of(&text, 2);
+    let (c, _) = bits_of(&text, 1);
+    assert!(a == b && a == c, "runs differ");
     assert!(sa.solver.solves > 0 && sa.solver.explicit_steps == 0, "{:?}", sa.solver);
 }
 
-/// The same with the drag explicit (the scene above is too stiff for the default limit).
+/// The same with each pair's explicit backward Euler to a load of 1 (the corrected scheme then off).
 #[test]
 fn explicit_drag_gives_the_same_bits_on_every_run() {
     let text = SCENE.replace("[run]", "[numerics]\nexplicit_drag_limit = 1\n[run]");
@@ -76,7 +88,7 @@ fn explicit_drag_gives_the_same_bits_on_every_run() {
     let (b, _) = bits_of(&text, 2);
     let (c, _) = bits_of(&text, 1);
     assert!(a == b && a == c, "runs differ");
-    assert!(sa.solver.explicit_steps > 0, "{:?}", sa.solver);
+    assert!(sa.solver.explicit_steps > 0 && sa.solver.corrected_steps == 0, "{:?}", sa.solver);
 }
 
 #[test]

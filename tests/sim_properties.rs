@@ -61,7 +61,19 @@ fn cluster(n: usize, seed: u64, speed: f64, z0: f64) -> Particles {
     p
 }
 
-fn model(e: f64, mu: f64, speed: f64, dry: bool, gravity: bool, explicit_limit: f64) -> Model {
+/// The drag's schemes as (`explicit_limit`, `corrected_limit`): the scenes' default (each pair's
+/// backward Euler while soft, corrected to 1, solved above), the per-pair scheme to 1, the
+/// corrected scheme alone to 1, always solved.
+const SCHEMES: [(f64, f64); 4] = [(0.25, 1.0), (1.0, 0.0), (0.0, 1.0), (0.0, 0.0)];
+
+fn model(
+    e: f64,
+    mu: f64,
+    speed: f64,
+    dry: bool,
+    gravity: bool,
+    (explicit_limit, corrected_limit): (f64, f64),
+) -> Model {
     let r = 0.9 * R;
     let m = sphere_mass_kg(r, RHO);
     // Closing speeds up to 2√3 · speed between two particles of random velocities.
@@ -80,6 +92,7 @@ fn model(e: f64, mu: f64, speed: f64, dry: bool, gravity: bool, explicit_limit: 
             tolerance: 1e-12,
             max_iterations: 500,
             explicit_limit,
+            corrected_limit,
         }),
         gravity_m_s2: gravity.then_some(9.81),
         dt_s: dt,
@@ -111,7 +124,7 @@ proptest! {
         dry in any::<bool>(),
         gravity in any::<bool>(),
         on_wall in any::<bool>(),
-        explicit in any::<bool>(),
+        scheme in 0usize..SCHEMES.len(),
     ) {
         let mu = if wet { 10f64.powf(log_mu) } else { 0.0 };
         let e = 10f64.powf(log_e);
@@ -121,8 +134,7 @@ proptest! {
         if on_wall {
             p.velocity_m_s.iter_mut().for_each(|v| v.z = -v.z.abs());
         }
-        // The drag explicit where soft (the default) or always solved.
-        let m = model(e, mu, speed, dry, gravity, if explicit { 1.0 } else { 0.0 });
+        let m = model(e, mu, speed, dry, gravity, SCHEMES[scheme]);
         let mut sim = Simulation::new(m, p, Vec::new());
         let mass = sim.particles.total_mass_kg();
         let z_start = sim.particles.centre_of_mass_m().z;
@@ -152,10 +164,10 @@ proptest! {
         log_e in 7.0f64..9.0,
         speed in 0.01f64..10.0,
         dry in any::<bool>(),
-        explicit in any::<bool>(),
+        scheme in 0usize..SCHEMES.len(),
     ) {
         let p = cluster(n, seed, speed, 100.0 * R);
-        let m = model(10f64.powf(log_e), 10f64.powf(log_mu), speed, dry, false, if explicit { 1.0 } else { 0.0 });
+        let m = model(10f64.powf(log_e), 10f64.powf(log_mu), speed, dry, false, SCHEMES[scheme]);
         let mut sim = Simulation::new(m, p, Vec::new());
         let p0 = sim.particles.momentum_kg_m_s();
         let scale: f64 = sim.particles.velocity_m_s.iter().zip(&sim.particles.mass_kg).map(|(v, m)| m * v.norm()).sum();
@@ -170,9 +182,9 @@ proptest! {
 /// The largest excess of kinetic + elastic + dissipated energy over its start, relative to it, for
 /// a cluster of 12 particles at 10 m/s (E = 1 GPa, viscosity `mu`, no dashpot, no gravity) over
 /// the same simulated time at `steps_per_contact`.
-fn largest_energy_excess(mu: f64, steps_per_contact: f64, explicit_limit: f64) -> f64 {
+fn largest_energy_excess(mu: f64, steps_per_contact: f64, limits: (f64, f64)) -> f64 {
     let speed = 10.0;
-    let mut m = model(1e9, mu, speed, false, false, explicit_limit);
+    let mut m = model(1e9, mu, speed, false, false, limits);
     m.dt_s *= 40.0 / steps_per_contact;
     let mut sim = Simulation::new(m, cluster(12, 7, speed, 100.0 * R), Vec::new());
     let e0 = energy(&sim);
@@ -191,8 +203,8 @@ fn largest_energy_excess(mu: f64, steps_per_contact: f64, explicit_limit: f64) -
 /// wrong force would not scale so.
 #[test]
 fn energy_excess_is_second_order_in_the_time_step() {
-    let coarse = largest_energy_excess(0.0, 40.0, 1.0);
-    let fine = largest_energy_excess(0.0, 80.0, 1.0);
+    let coarse = largest_energy_excess(0.0, 40.0, SCHEMES[0]);
+    let fine = largest_energy_excess(0.0, 80.0, SCHEMES[0]);
     println!(
         "largest energy excess / initial energy: {coarse:.3e} at 40 steps per contact, {fine:.3e} at 80"
     );
@@ -207,15 +219,20 @@ fn energy_excess_is_second_order_in_the_time_step() {
 /// did when it was applied inside the kick, through the cross term of the kick's work).
 #[test]
 fn energy_excess_with_lubrication_is_second_order_in_the_time_step() {
-    for (mu, explicit_limit) in [(0.01, 0.0), (0.1, 0.0), (0.01, 1.0), (0.1, 1.0)] {
-        let coarse = largest_energy_excess(mu, 40.0, explicit_limit);
-        let fine = largest_energy_excess(mu, 80.0, explicit_limit);
-        println!(
-            "μ = {mu} Pa·s, explicit limit {explicit_limit}: largest energy excess {coarse:.3e} at 40 steps per contact, {fine:.3e} at 80"
+    for mu in [0.01, 0.1] {
+        for limits in SCHEMES {
+            let coarse = largest_energy_excess(mu, 40.0, limits);
+            let fine = largest_energy_excess(mu, 80.0, limits);
+            println!(
+            "μ = {mu} Pa·s, explicit limits {limits:?}: largest energy excess {coarse:.3e} at 40 steps per contact, {fine:.3e} at 80"
         );
-        assert!(coarse > 0.0 && coarse < 2e-3, "μ = {mu}: {coarse}");
-        let order = (coarse / fine).log2();
-        assert!((1.6..2.6).contains(&order), "μ = {mu}: order {order:.2} (excess {coarse:.3e} → {fine:.3e})");
+            assert!(coarse > 0.0 && coarse < 2e-3, "μ = {mu}: {coarse}");
+            let order = (coarse / fine).log2();
+            assert!(
+                (1.6..2.6).contains(&order),
+                "μ = {mu}: order {order:.2} (excess {coarse:.3e} → {fine:.3e})"
+            );
+        }
     }
 }
 
@@ -226,7 +243,7 @@ fn regression_case_error(dry: bool) -> f64 {
     let speed = 8.358930877736418;
     let mut p = cluster(2, 592, speed, 1e-4 * R);
     p.velocity_m_s.iter_mut().for_each(|v| v.z = -v.z.abs());
-    let mut sim = Simulation::new(model(1e7, 0.0, speed, dry, false, 1.0), p, Vec::new());
+    let mut sim = Simulation::new(model(1e7, 0.0, speed, dry, false, SCHEMES[0]), p, Vec::new());
     let e0 = energy(&sim);
     let scale = e0 + 0.5 * sim.particles.total_mass_kg() * speed * speed;
     let mut worst = 0.0_f64;
@@ -255,9 +272,9 @@ fn dashpot_dissipation_is_booked_exactly() {
 #[test]
 fn slow_viscous_cluster_gains_no_energy() {
     let speed = 0.022;
-    for explicit_limit in [1.0, 0.0] {
+    for limits in SCHEMES {
         let mut sim = Simulation::new(
-            model(6.64e8, 0.82, speed, false, false, explicit_limit),
+            model(6.64e8, 0.82, speed, false, false, limits),
             cluster(4, 736, speed, 100.0 * R),
             Vec::new(),
         );
@@ -269,9 +286,10 @@ fn slow_viscous_cluster_gains_no_energy() {
             worst = worst.max(energy(&sim) - e0);
         }
         println!(
-            "explicit limit {explicit_limit}: largest energy excess / scale {:.3e} ({} steps explicit, {} solved)",
+            "explicit limits {limits:?}: largest energy excess / scale {:.3e} ({} steps explicit, {} corrected, {} solved)",
             worst / scale,
             sim.solver.explicit_steps,
+            sim.solver.corrected_steps,
             sim.solver.solves
         );
         assert!(worst <= ENERGY_ALLOWANCE * scale, "excess {:.3e} of the scale", worst / scale);

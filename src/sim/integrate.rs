@@ -19,7 +19,9 @@
 //!    Or, when the last force pass found the drag soft (its load within
 //!    `LubricationModel::explicit_limit`), v ← v + dt D/m with D the drag that pass computed:
 //!    each pair's backward Euler as if the pair were alone, at the same midpoint, booked the same
-//!    way, with no solve (see `explicit_drag.rs`).
+//!    way, with no solve (see `explicit_drag.rs`). Or, up to `LubricationModel::corrected_limit`,
+//!    that v + dt D/m as a predictor v₁ and then v′ = v − dt M⁻¹C v₁ (one fixed-point step of
+//!    the coupled backward Euler, one more pass over the lubricated pairs; the corrected scheme).
 //! 2. half kick   v ← v + (dt/2) F(x, v)/m
 //! 3. drift       x ← x + dt v
 //! 4. neighbours  rebuild the Verlet list if a particle moved more than skin/2
@@ -99,6 +101,23 @@ pub struct LubricationModel {
     /// always when 0, it is solved implicitly. At most 1: the drag may then stop a relative
     /// velocity within a step but never reverse it.
     pub explicit_limit: f64,
+    /// Above `explicit_limit` and up to this load the drag is still explicit, by the corrected
+    /// scheme (each pair's drag as a predictor, then one fixed-point step of the coupled backward
+    /// Euler over the same pairs; see `explicit_drag.rs`), and solved only above it. At most 1
+    /// (the load bounds the fixed-point step's contraction); at or below `explicit_limit` it is off.
+    pub corrected_limit: f64,
+}
+
+/// How a step integrates the lubrication drag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum DragScheme {
+    /// Backward Euler, solved over all pairs (or no lubrication at all).
+    Solved,
+    /// The explicit drag of the last force pass, each pair's backward Euler as if alone.
+    PerPair,
+    /// The explicit drag of the last force pass as a predictor, corrected by one fixed-point
+    /// step of the coupled backward Euler.
+    Corrected,
 }
 
 /// The force model and numerics of a simulation; an effect that is off is `None` here.
@@ -153,8 +172,11 @@ pub struct SolverStats {
     pub max_iterations: u64,
     /// Steps that stopped at the iteration limit before the tolerance.
     pub unconverged: u64,
-    /// Steps whose drag was explicit (no solve).
+    /// Steps whose drag was explicit (no solve), by either scheme.
     pub explicit_steps: u64,
+    /// Of those, the steps by the corrected scheme.
+    #[serde(default)]
+    pub corrected_steps: u64,
     /// The largest drag load dt·λ_max bound met by a force pass that computed it.
     pub largest_drag_load: f64,
 }
@@ -325,6 +347,9 @@ struct LubState {
     /// The explicit pass: the touching ones among them (indices into `near`), and their drags.
     touching: Vec<u32>,
     drags: Vec<(V3, f64)>,
+    /// The last corrected pass ran in parallel: its pairs are in `w` and `d`, not `active` (the
+    /// passes may switch between a pass and the next step, as after `Simulation::new`).
+    corrected_pairs_by_number: bool,
     /// Per particle: the wall's law and its coefficient this step.
     wall_law: Vec<lubrication::Law>,
     wall_c: Vec<f64>,
@@ -362,8 +387,14 @@ pub struct Simulation {
     drag_force: Vec<V3>,
     /// Per particle: Σ_j c_ij of the explicit pass, then its drag load (scratch).
     drag_load: Vec<f64>,
-    /// This step's drag is explicit (decided by the last force pass); otherwise it is solved.
-    explicit_drag_step: bool,
+    /// How this step integrates the drag (decided by the last force pass).
+    drag_step: DragScheme,
+    /// The next explicit force pass computes the drag for the corrected scheme (the load of the
+    /// plain coefficients, the pairs kept for the correction) instead of each pair's alone.
+    corrected_pass: bool,
+    /// The next force pass computes the explicit drag even after an implicit step (the last
+    /// pass's per-pair drag was too stiff; the corrected one may not be).
+    probe_next: bool,
     /// The step of the last solve (its preconditioner is stale after explicit steps).
     last_solve_step: Option<u64>,
     /// Force the parallel (Some(true)) or serial (Some(false)) passes (`force_parallel`).
@@ -706,6 +737,81 @@ fn drag_term(c: f64, n: &V3, dp: V3) -> V3 {
     n * (c * n.dot(&dp))
 }
 
+/// out_i = finish(i, p_i, Σ_j c_ij n nᵀ (p_i − p_j)) over particle i's lubricated pairs (the
+/// pair part of C p), and Σ p·out chunked as [`sum`]. Serially over the packed rows (`active`:
+/// the pairs and their row starts), in parallel from the pair-indexed weights and separations
+/// (`pairs`: w, 0 where unlubricated, and d) through `buffer`, each particle's sum gathered in
+/// the serial order: the same bits.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn pair_product(
+    par: bool,
+    nl: &NeighbourList,
+    (act, active_start): (&[LubPair], &[u32]),
+    (ws, ds): (&[f64], &[V3]),
+    p: &[V3],
+    out: &mut [V3],
+    buffer: &mut [V3],
+    finish: impl Fn(usize, &V3, V3) -> V3 + Sync + Send,
+) -> f64 {
+    let n = p.len();
+    if !par {
+        out.iter_mut().for_each(|o| *o = V3::zeros());
+        // Row i's value is final once its row is done (later rows touch only j > i), so p·out
+        // is summed as it goes, in `sum`'s chunks.
+        let (mut total, mut chunk) = (0.0, 0.0);
+        for i in 0..n {
+            let pi = p[i];
+            let mut acc = out[i];
+            for a in &act[active_start[i] as usize..active_start[i + 1] as usize] {
+                let j = a.j as usize;
+                let t = drag_term(a.w, &a.d, pi - p[j]);
+                acc += t;
+                out[j] -= t;
+            }
+            let qi = finish(i, &pi, acc);
+            out[i] = qi;
+            chunk += pi.dot(&qi);
+            if (i + 1) % SUM_CHUNK == 0 || i + 1 == n {
+                total += chunk;
+                chunk = 0.0;
+            }
+        }
+        total
+    } else {
+        row_groups(nl, buffer).into_par_iter().for_each(|(rows, part)| {
+            let base = nl.half_start[rows.start] as usize;
+            for i in rows {
+                let pi = p[i];
+                for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
+                    let w = ws[k];
+                    if w > 0.0 {
+                        part[k - base] = drag_term(w, &ds[k], pi - p[nl.half_index[k] as usize]);
+                    }
+                }
+            }
+        });
+        let buffer = &*buffer;
+        out.par_iter_mut().with_min_len(MIN_LEN).enumerate().for_each(|(i, o)| {
+            let own = nl.start[i + 1] as usize - nl.half_row(i).len();
+            let mut acc = V3::zeros();
+            for k in nl.start[i] as usize..own {
+                let pk = nl.pair[k] as usize;
+                if ws[pk] > 0.0 {
+                    acc -= buffer[pk];
+                }
+            }
+            for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
+                if ws[k] > 0.0 {
+                    acc += buffer[k];
+                }
+            }
+            *o = finish(i, &p[i], acc);
+        });
+        dot(par, p, out)
+    }
+}
+
 impl Simulation {
     /// Start a simulation: the neighbour list is built and the first forces computed.
     pub fn new(model: Model, particles: Particles, hooks: Vec<Box<dyn ForceHook>>) -> Self {
@@ -728,6 +834,7 @@ impl Simulation {
             near: Vec::new(),
             touching: Vec::new(),
             drags: Vec::new(),
+            corrected_pairs_by_number: false,
             wall_law: particles
                 .radius_m
                 .iter()
@@ -761,7 +868,8 @@ impl Simulation {
         let inverse_mass = particles.mass_kg.iter().map(|m| 1.0 / m).collect();
         let damping_force = if model.dry_damping.is_some() { vec![V3::zeros(); n] } else { Vec::new() };
         let wet = model.lubrication.is_some();
-        let explicit_limit = model.lubrication.as_ref().map_or(0.0, |l| l.explicit_limit);
+        let (explicit_limit, corrected_limit) =
+            model.lubrication.as_ref().map_or((0.0, 0.0), |l| (l.explicit_limit, l.corrected_limit));
         let (drag_force, drag_load) =
             if wet { (vec![V3::zeros(); n], vec![0.0; n]) } else { (Vec::new(), Vec::new()) };
         let mut sim = Simulation {
@@ -777,8 +885,15 @@ impl Simulation {
             lub,
             drag_force,
             drag_load,
-            // The first force pass may choose explicit drag at the full limit.
-            explicit_drag_step: explicit_limit > 0.0,
+            // The first force pass may choose explicit drag at the full limit (each pair's
+            // backward Euler first, unless only the corrected scheme is on).
+            drag_step: if explicit_limit > 0.0 || corrected_limit > 0.0 {
+                DragScheme::PerPair
+            } else {
+                DragScheme::Solved
+            },
+            corrected_pass: explicit_limit <= 0.0 && corrected_limit > 0.0,
+            probe_next: false,
             last_solve_step: None,
             parallel_override: None,
             time_s: 0.0,
@@ -789,7 +904,7 @@ impl Simulation {
             solver: SolverStats::default(),
         };
         sim.update_neighbours();
-        sim.explicit_drag_step = sim.compute_forces();
+        sim.drag_step = sim.compute_forces();
         sim
     }
 
@@ -835,12 +950,15 @@ impl Simulation {
         // at the default step, halving with dt; now 5.9e-6, quartering with dt.)
         // The drag over the whole step, before the kick: solved, or (explicit) the drag D the
         // last force pass found for this step (see `explicit_drag.rs`).
-        let explicit = self.explicit_drag_step;
-        if explicit {
-            self.apply_explicit_drag(par);
-        } else if self.lub.is_some() {
-            self.solve_lubrication(par);
-            self.last_solve_step = Some(self.steps);
+        let scheme = self.drag_step;
+        match scheme {
+            DragScheme::PerPair => self.apply_explicit_drag(par),
+            DragScheme::Corrected => self.apply_corrected_drag(par),
+            DragScheme::Solved if self.lub.is_some() => {
+                self.solve_lubrication(par);
+                self.last_solve_step = Some(self.steps);
+            }
+            DragScheme::Solved => {}
         }
         let t1 = Instant::now();
         self.timing.lubrication_s += (t1 - t).as_secs_f64();
@@ -851,15 +969,16 @@ impl Simulation {
         self.update_neighbours();
         let t4 = Instant::now();
         self.timing.neighbours_s += (t4 - t3).as_secs_f64();
-        let next_explicit = self.compute_forces();
+        let next_scheme = self.compute_forces();
         let t5 = Instant::now();
         self.timing.forces_s += (t5 - t4).as_secs_f64();
         self.kick(0.5 * dt, par);
         self.timing.integration_s += t5.elapsed().as_secs_f64();
-        if explicit {
+        if scheme != DragScheme::Solved && self.lub.is_some() {
             self.solver.explicit_steps += 1;
+            self.solver.corrected_steps += (scheme == DragScheme::Corrected) as u64;
         }
-        self.explicit_drag_step = next_explicit;
+        self.drag_step = next_scheme;
         self.time_s += dt;
         self.steps += 1;
     }
@@ -981,21 +1100,54 @@ impl Simulation {
 
     /// Explicit forces at the current positions and velocities (and, with the dry limit on,
     /// their dashpot share in `damping_force`), with the explicit drag when this step is
-    /// explicit or probes whether the next can be. Returns whether the next step's drag is
-    /// explicit: the drag's load is within the limit (within `RETURN_FRACTION` of it after an
-    /// implicit step, so that a load near the limit does not switch every step).
-    fn compute_forces(&mut self) -> bool {
-        let explicit_limit = self.model.lubrication.as_ref().map_or(0.0, |l| l.explicit_limit);
-        let probe = self.explicit_drag_step || (self.steps + 1) % PROBE_INTERVAL_STEPS == 0;
-        let next_explicit = if explicit_limit > 0.0 && probe {
-            let load = self.explicit_pass();
+    /// explicit or probes whether the next can be. Returns how the next step integrates the
+    /// drag: explicitly while the drag's load is within a limit (within `RETURN_FRACTION` of it
+    /// after an implicit step, so that a load near a limit does not switch every step), each
+    /// pair's backward Euler up to `explicit_limit` and the corrected scheme up to `corrected_limit`;
+    /// solved above. The pass computes the drag for one scheme (the corrected one needs the plain
+    /// coefficients): a per-pair pass over the limit hands one step to the solve and has the
+    /// next pass compute the corrected drag; a corrected pass well within the per-pair limit has the next
+    /// pass compute that.
+    fn compute_forces(&mut self) -> DragScheme {
+        let (single, corrected) =
+            self.model.lubrication.as_ref().map_or((0.0, 0.0), |l| (l.explicit_limit, l.corrected_limit));
+        let corrected_on = corrected > single;
+        let from_solve = self.drag_step == DragScheme::Solved;
+        let probe = !from_solve || self.probe_next || (self.steps + 1) % PROBE_INTERVAL_STEPS == 0;
+        let next = if (single > 0.0 || corrected_on) && probe {
+            // Handed over from the per-pair scheme, not returning from a stiff stretch.
+            let handoff = std::mem::take(&mut self.probe_next);
+            let corrected_pass = self.corrected_pass;
+            let load = self.explicit_pass(corrected_pass);
             self.solver.largest_drag_load = self.solver.largest_drag_load.max(load);
-            let bound =
-                if self.explicit_drag_step { explicit_limit } else { RETURN_FRACTION * explicit_limit };
-            load <= bound
+            let margin = if from_solve && !handoff { RETURN_FRACTION } else { 1.0 };
+            if !corrected_pass {
+                if load <= margin * single {
+                    DragScheme::PerPair
+                } else if corrected_on {
+                    // The next pass computes the corrected drag; this one's serves one more step if
+                    // within the per-pair scheme's own bound (module doc of `explicit_drag.rs`).
+                    self.corrected_pass = true;
+                    if load <= 1.0 {
+                        DragScheme::PerPair
+                    } else {
+                        self.probe_next = true;
+                        DragScheme::Solved
+                    }
+                } else {
+                    DragScheme::Solved
+                }
+            } else if load <= margin * corrected {
+                if load <= RETURN_FRACTION * single {
+                    self.corrected_pass = false;
+                }
+                DragScheme::Corrected
+            } else {
+                DragScheme::Solved
+            }
         } else {
             self.contact_pass();
-            false
+            DragScheme::Solved
         };
         let Simulation { particles, neighbours, force, hooks, steps, .. } = self;
         for h in hooks.iter_mut() {
@@ -1004,7 +1156,7 @@ impl Simulation {
         for h in hooks.iter() {
             h.add_forces(particles, neighbours, force);
         }
-        next_explicit
+        next
     }
 
     /// The contacts, the wall and gravity (no drag).
@@ -1122,6 +1274,7 @@ impl Simulation {
             near,
             touching: _,
             drags: _,
+            corrected_pairs_by_number: _,
             wall_law,
             wall_c,
             midpoint: xm,
@@ -1310,61 +1463,7 @@ impl Simulation {
         let pc = &*precond;
         // q = A p with Σ p·q (chunked as `sum`).
         let apply = |p: &[V3], out: &mut [V3], buffer: &mut Vec<V3>| -> f64 {
-            if !par {
-                out.iter_mut().for_each(|o| *o = V3::zeros());
-                // Row i's value is final once its row is done (later rows touch only j > i), so
-                // p·q is summed as it goes, in `sum`'s chunks.
-                let (mut total, mut chunk) = (0.0, 0.0);
-                for i in 0..n {
-                    let pi = p[i];
-                    let mut acc = out[i];
-                    for a in &act[active_start[i] as usize..active_start[i + 1] as usize] {
-                        let j = a.j as usize;
-                        let t = drag_term(a.w, &a.d, pi - p[j]);
-                        acc += t;
-                        out[j] -= t;
-                    }
-                    let qi = finish(i, &pi, acc);
-                    out[i] = qi;
-                    chunk += pi.dot(&qi);
-                    if (i + 1) % SUM_CHUNK == 0 || i + 1 == n {
-                        total += chunk;
-                        chunk = 0.0;
-                    }
-                }
-                total
-            } else {
-                row_groups(nl, buffer).into_par_iter().for_each(|(rows, part)| {
-                    let base = nl.half_start[rows.start] as usize;
-                    for i in rows {
-                        let pi = p[i];
-                        for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                            let w = ws[k];
-                            if w > 0.0 {
-                                part[k - base] = drag_term(w, &ds[k], pi - p[nl.half_index[k] as usize]);
-                            }
-                        }
-                    }
-                });
-                let buffer = &*buffer;
-                out.par_iter_mut().with_min_len(MIN_LEN).enumerate().for_each(|(i, o)| {
-                    let own = nl.start[i + 1] as usize - nl.half_row(i).len();
-                    let mut acc = V3::zeros();
-                    for k in nl.start[i] as usize..own {
-                        let pk = nl.pair[k] as usize;
-                        if ws[pk] > 0.0 {
-                            acc -= buffer[pk];
-                        }
-                    }
-                    for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                        if ws[k] > 0.0 {
-                            acc += buffer[k];
-                        }
-                    }
-                    *o = finish(i, &p[i], acc);
-                });
-                dot(par, p, out)
-            }
+            pair_product(par, nl, (act, active_start), (ws, ds), p, out, buffer, finish)
         };
         let b_norm = b_norm2.sqrt();
         let tol = lm.tolerance * b_norm;
@@ -1487,7 +1586,12 @@ mod tests {
         p
     }
 
-    fn run(parallel: bool, dry: bool, explicit_limit: f64) -> (Vec<u64>, SolverStats) {
+    /// `limits`: the per-pair and corrected limits of the explicit drag.
+    fn run(
+        parallel: bool,
+        dry: bool,
+        (explicit_limit, corrected_limit): (f64, f64),
+    ) -> (Vec<u64>, SolverStats) {
         let p = block(9, 5);
         let model = Model {
             dimensions: 3,
@@ -1502,6 +1606,7 @@ mod tests {
                 tolerance: 1e-10,
                 max_iterations: 100,
                 explicit_limit,
+                corrected_limit,
             }),
             gravity_m_s2: Some(9.81),
             dt_s: 5e-8,
@@ -1525,15 +1630,28 @@ mod tests {
     /// The serial scatter and the parallel gather sum every pair in the same order.
     #[test]
     fn serial_and_parallel_passes_give_the_same_bits() {
-        for (dry, explicit_limit) in [(true, 1.0), (false, 0.0), (false, 1.0)] {
-            let (a, sa) = run(false, dry, explicit_limit);
-            let (b, _) = run(true, dry, explicit_limit);
-            assert!(a == b, "serial and parallel differ (dry: {dry}, explicit limit {explicit_limit})");
-            if !dry && explicit_limit == 0.0 {
+        let cases = [
+            (true, (1.0, 0.0)),
+            (false, (0.0, 0.0)),
+            (false, (1.0, 0.0)),
+            (false, (0.0, 1.0)),
+            (false, (0.05, 1.0)),
+        ];
+        for (dry, limits) in cases {
+            let (a, sa) = run(false, dry, limits);
+            let (b, _) = run(true, dry, limits);
+            assert!(a == b, "serial and parallel differ (dry: {dry}, explicit limits {limits:?})");
+            if !dry && limits == (0.0, 0.0) {
                 assert!(sa.iterations > 0 && sa.explicit_steps == 0, "{sa:?}");
             }
-            if !dry && explicit_limit > 0.0 {
+            if !dry && limits.0 > 0.0 {
                 assert!(sa.explicit_steps > 0, "{sa:?}");
+            }
+            if !dry && limits.1 > limits.0 {
+                assert!(sa.corrected_steps > 0, "{sa:?}");
+            }
+            if !dry && limits.1 <= limits.0 {
+                assert_eq!(sa.corrected_steps, 0, "{sa:?}");
             }
         }
     }

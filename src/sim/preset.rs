@@ -13,13 +13,17 @@
 //!
 //! | preset | what it sets | wall time | COM RMS | energy balance error |
 //! |---|---|---|---|---|
-//! | `fast` | 20 steps per contact | 1.0 s (0.6× default) | 6.1e-7 m (2.3× default) | 5.2e-5 |
-//! | `default` | the defaults (40 steps per contact, tolerance 1e-6) | 1.6 s | 2.6e-7 m | 1.3e-5 |
-//! | `precise` | 80 steps per contact | 3.0 s (1.8× default) | 8.3e-8 m (0.32× default) | 3.2e-6 |
+//! | `fast` | 20 steps per contact | 1.30 s (0.58× default) | 6.1e-7 m (3.4× default) | 5.2e-5 |
+//! | `default` | the defaults (40 steps per contact, tolerance 1e-6) | 2.26 s | 1.8e-7 m | 1.3e-5 |
+//! | `precise` | 80 steps per contact | 4.36 s (1.9× default) | 6.3e-8 m (0.35× default) | 3.2e-6 |
+//!
+//! (At 40 and 80 steps per contact this drop's drag is explicit, corrected for the pairs'
+//! coupling; at 20 its load passes 1 and it is solved. The wall times are of a day this VM ran
+//! about 1.4× slower than when the presets were chosen: 1.0 / 1.6 / 3.0 s then.)
 //!
 //! The time step sets the energy balance (its error goes as the square of the step) and the
 //! trajectory error (about as the step). The solver tolerance does not matter at the default step
-//! (1e-4 gives 2.1e-7 m against 2.6e-7 m: the step's error dominates), but the stiff cases need
+//! (with the drag solved, 1e-4 gave 2.1e-7 m against 2.6e-7 m: the step's error dominates), but the stiff cases need
 //! the iterations, so no preset loosens it; tightening it below 1e-6 buys nothing on top of the
 //! step, so `precise` leaves it. No preset changes the lubrication cut-off: it moves the
 //! trajectory 240× more than the default's numerical error (6e-5 m), so it is a modelling choice,

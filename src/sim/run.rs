@@ -252,6 +252,7 @@ pub fn model_for(scene: &ResolvedScene, particles: &Particles) -> Model {
             tolerance: scene.numerics.solver_tolerance,
             max_iterations: scene.numerics.solver_max_iterations,
             explicit_limit: scene.numerics.explicit_drag_limit,
+            corrected_limit: scene.numerics.corrected_drag_limit,
         }),
         gravity_m_s2: scene.has(Effect::Gravity).then_some(scene.gravity_m_s2),
         dt_s: scene.dt_s,
@@ -757,8 +758,8 @@ pub fn end_of_run_block(s: &Summary) -> String {
     if s.solver.explicit_steps > 0 {
         let _ = writeln!(
             o,
-            "Explicit lubrication: {} steps (drag load dt·λ at most {:.3})",
-            s.solver.explicit_steps, s.solver.largest_drag_load
+            "Explicit lubrication: {} steps, {} of them corrected for coupling (drag load dt·λ at most {:.3})",
+            s.solver.explicit_steps, s.solver.corrected_steps, s.solver.largest_drag_load
         );
     }
     if s.solver.solves > 0 {

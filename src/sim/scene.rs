@@ -338,6 +338,8 @@ pub struct NumericsFile {
     pub solver_max_iterations: Option<usize>,
     /// See [`NumericsSpec::explicit_drag_limit`].
     pub explicit_drag_limit: Option<f64>,
+    /// See [`NumericsSpec::corrected_drag_limit`].
+    pub corrected_drag_limit: Option<f64>,
     /// See [`NumericsSpec::packing_overlap_tolerance_over_radius`].
     pub packing_overlap_tolerance_over_radius: Option<f64>,
 }
@@ -363,6 +365,7 @@ impl NumericsFile {
             solver_tolerance: self.solver_tolerance.or(p.solver_tolerance).unwrap_or(d.solver_tolerance),
             solver_max_iterations: self.solver_max_iterations.unwrap_or(d.solver_max_iterations),
             explicit_drag_limit: self.explicit_drag_limit.unwrap_or(d.explicit_drag_limit),
+            corrected_drag_limit: self.corrected_drag_limit.unwrap_or(d.corrected_drag_limit),
             packing_overlap_tolerance_over_radius: self
                 .packing_overlap_tolerance_over_radius
                 .unwrap_or(d.packing_overlap_tolerance_over_radius),
@@ -409,6 +412,17 @@ pub struct NumericsSpec {
     /// at 0.05, ≤ 0.42; 6.1e-6 / 2.6e-7 at 0.109, ≤ 0.88). P2 in water: about 0.007.
     #[serde(default = "default_explicit_drag_limit")]
     pub explicit_drag_limit: f64,
+    /// Above `explicit_drag_limit` and up to this load the drag stays explicit, corrected for the
+    /// coupling of the pairs (one more pass over the lubricated pairs a step: each pair's drag
+    /// as a predictor, then one fixed-point step of the coupled backward Euler), and is solved
+    /// only above it; at or below `explicit_drag_limit` it is off. At most 1: the load, here of
+    /// the plain coefficients, bounds the fixed-point step's contraction. Default 1: as accurate
+    /// as the solve and cheaper where the solve needs more than about one iteration a step
+    /// (`reports/tradeoff`, the 437-bead `wet-3d` at load ≤ 0.96: centre-of-mass RMS 1.75e-7 m
+    /// against the solve's 2.6e-7 at the same cost, the solve there needing 0.85 iterations a
+    /// step; the 2,873-bead `wet-3d`, 6 t₀: 0.85× the solve's loop time, 1.54 iterations).
+    #[serde(default = "default_corrected_drag_limit")]
+    pub corrected_drag_limit: f64,
     /// Packing: the largest overlap left after relaxation, in r_p.
     #[serde(default = "default_pack_tolerance")]
     pub packing_overlap_tolerance_over_radius: f64,
@@ -435,6 +449,9 @@ fn default_iterations() -> usize {
 fn default_explicit_drag_limit() -> f64 {
     0.25
 }
+fn default_corrected_drag_limit() -> f64 {
+    1.0
+}
 fn default_pack_tolerance() -> f64 {
     1e-3
 }
@@ -450,6 +467,7 @@ impl Default for NumericsSpec {
             solver_tolerance: default_tolerance(),
             solver_max_iterations: default_iterations(),
             explicit_drag_limit: default_explicit_drag_limit(),
+            corrected_drag_limit: default_corrected_drag_limit(),
             packing_overlap_tolerance_over_radius: default_pack_tolerance(),
         }
     }
@@ -840,6 +858,7 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
         return Err(c.fail("numerics.solver_max_iterations", "expected at least 1"));
     }
     c.within("numerics.explicit_drag_limit", n.explicit_drag_limit, 0.0, 1.0)?;
+    c.within("numerics.corrected_drag_limit", n.corrected_drag_limit, 0.0, 1.0)?;
     c.strictly_within(
         "numerics.packing_overlap_tolerance_over_radius",
         n.packing_overlap_tolerance_over_radius,

@@ -308,9 +308,18 @@ pub fn sim_ladder_settings() -> Vec<(String, Vec<String>)> {
         n("lubrication_cutoff_over_radius", "1.0"),
         n("solver_tolerance", "1e-4"),
         n("solver_tolerance", "1e-6"),
-        // The drag solved on every step (0), or explicit while its load is at most 1.
+        // The drag solved on every step (at wet-3d's loads the same as without the corrected
+        // scheme: the per-pair drag's limit 0.25 is never met); the corrected scheme alone (to
+        // the default 1); the per-pair explicit drag to 1.
+        (
+            "solved".to_string(),
+            vec!["numerics.explicit_drag_limit=0".into(), "numerics.corrected_drag_limit=0".into()],
+        ),
         n("explicit_drag_limit", "0"),
-        n("explicit_drag_limit", "1"),
+        (
+            "explicit_drag_limit=1".to_string(),
+            vec!["numerics.explicit_drag_limit=1".into(), "numerics.corrected_drag_limit=0".into()],
+        ),
     ];
     for p in Preset::ALL.into_iter().filter(|&p| p != Preset::Default) {
         out.push(n("preset", p.name()));
@@ -319,11 +328,15 @@ pub fn sim_ladder_settings() -> Vec<(String, Vec<String>)> {
 }
 
 /// The fine reference of the simulator ladder: 160 steps per contact and the drag solved on every
-/// step to a 1e-12 tolerance. The lubrication cut-off and the skin stay the scene's, so that each
+/// step to a 1e-12 tolerance (neither explicit scheme). The lubrication cut-off and the skin stay the scene's, so that each
 /// rung's error is that of its own change (the cut-off rungs then measure how much of the
 /// lubrication's reach the default leaves out).
-pub const SIM_REFERENCE: [&str; 3] =
-    ["numerics.steps_per_contact=160", "numerics.solver_tolerance=1e-12", "numerics.explicit_drag_limit=0"];
+pub const SIM_REFERENCE: [&str; 4] = [
+    "numerics.steps_per_contact=160",
+    "numerics.solver_tolerance=1e-12",
+    "numerics.explicit_drag_limit=0",
+    "numerics.corrected_drag_limit=0",
+];
 
 /// Surface re-flagging of the fine reference with capillary bridges on, in steps: at 160 steps
 /// per contact, 10 steps are 2.5 steps of the default time step (the default re-flags every 50).

@@ -10,8 +10,9 @@
 //! measured each pass by the drag's load, the Gershgorin bound of dt·λ_max for the drag rate
 //! matrix M⁻¹C, L = max_i dt (2 Σ_j c_ij + c_wall,i) / m_i: an explicit update damps every
 //! relative mode by (1 − dt λ) per step, which is stable below 2 and never reverses a velocity
-//! below 1. The step is explicit while L stays within `LubricationModel::explicit_limit` (at most
-//! 1; the scenes' default `numerics.explicit_drag_limit` is 0.25), and implicit otherwise. Each
+//! below 1. The step uses each pair's drag while L stays within `LubricationModel::explicit_limit`
+//! (at most 1; the scenes' default `numerics.explicit_drag_limit` is 0.25), the corrected scheme
+//! below up to `corrected_limit` (default 1), and is implicit otherwise. Each
 //! pair's own backward Euler misses the coupling of the pairs, second order in L: it is as
 //! accurate as the solve up to L ≈ 0.25 and an order of magnitude worse at 0.9 (figures in
 //! `scene.rs`). P2 beads in water at the contact step run at L ≈ 0.007, in 85 % glycerol
@@ -19,17 +20,28 @@
 //!
 //! That error is the missing coupling, not the time level the drag is taken at (measured with
 //! `reports/tradeoff`'s ladder, 2.5 mm `wet-3d`, all rungs at `explicit_drag_limit=1`): the
-//! explicit run's centre-of-mass RMS is 6.1e-6 m at 40 steps per contact and 3.1e-6 at 80
+//! explicit run's centre-of-mass RMS is 6.0e-6 m at 40 steps per contact and 3.1e-6 at 80
 //! (first order, against the solve's 2.6e-7 and 8.3e-8), and neither evaluating the drag
 //! afresh at the start of the step, at the solve's exact positions and velocities (5.8e-6), nor
-//! predicting the step-start velocity from the last force (5.8e-6) moved it. What did: Heun's
-//! method on the drag, a second evaluation at v + dt D/m over the same pairs (one more pass), gave
-//! 4.1e-7 m at 40 steps per contact and 1.7e-7 at 80 in a serial prototype (branch
-//! `prototype/heun-drag`), at about 0.75× the solve's time on `wet-3d`.
+//! predicting the step-start velocity from the last force (5.8e-6) moved it.
+//!
+//! **The corrected scheme** restores the coupling with one more pass over the lubricated pairs
+//! and no solve, up to `LubricationModel::corrected_limit` (default 1). Its pass keeps each
+//! lubricated pair's weight and line of centres; the step predicts v₁ = v + dt D/m with the
+//! per-pair drag D, then takes one fixed-point step of the coupled backward Euler
+//! v′ = v − dt M⁻¹C v′ from it: v′ = v − dt M⁻¹C v₁. For a pair alone v₁ is that backward Euler
+//! already, and v′ = v₁: the approach law stays the solve's (the impulse is c at mid-step times
+//! the distance the drift then covers, at any dt c/m*). Where pairs couple, the predictor's error
+//! is multiplied by dt M⁻¹C, whose spectral radius the load bounds (the load of the plain
+//! coefficients: at most 1, so the step contracts). Measured with the ladder's drop (2.5 mm
+//! `wet-3d`, load up to 0.96): centre-of-mass RMS 1.75e-7 m at 40 steps per contact and 6.3e-8 at
+//! 80, against the solve's 2.6e-7 and 8.3e-8 (both from the 160-step reference). Heun's method
+//! on the drag (the average of D and −C v₁) was as costly and worse: 4.1e-7 and 1.7e-7, and 3 %
+//! off the approach law at 1 Pa·s, since its impulse no longer matches the drift's distance.
 
 use super::{
-    each, each3, gather_row, row_groups, touching_force, wall_contact, ExplicitConst, LubConst, Simulation,
-    SUM_CHUNK, V3,
+    each, each3, gather_row, pair_product, row_groups, sum, sum2_each, touching_force, wall_contact,
+    ExplicitConst, LubConst, LubPair, Simulation, SUM_CHUNK, V3,
 };
 use crate::sim::effects::gravity;
 use crate::sim::neighbours::NeighbourList;
@@ -58,6 +70,27 @@ fn drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> (V3, f6
     }
 }
 
+/// One pair's drag for the corrected scheme: [`drag`]'s D (each pair's backward Euler, the
+/// predictor), with the plain coefficient c in place of c/(1 + dt c/m*) (the load of the
+/// correction, whose contraction it bounds), and the pair's weight w = c/|d|² (0 beyond the
+/// cut-off) and line of centres at mid-step `dm`, kept for the correction.
+#[inline(always)]
+fn corrected_drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> ((V3, f64), f64, V3) {
+    let dm = d + dv * half_dt;
+    let dist2m = dm.norm_squared();
+    if dist2m > 0.0 {
+        let gap = dist2m.sqrt() - l.sum_radius_m;
+        if gap >= l.law.cutoff_gap_m() {
+            return ((V3::zeros(), 0.0), 0.0, dm);
+        }
+        let w = l.law.weight_over_distance2(gap, dist2m);
+        let w_step = l.law.weight_over_step(gap, dist2m, e.step_over_reduced_mass);
+        ((dm * (-w_step * dm.dot(&dv)), w * dist2m), w, dm)
+    } else {
+        ((V3::zeros(), f64::INFINITY), 0.0, dm)
+    }
+}
+
 /// A pair within reach: (pair number, x_i − x_j, its squared length).
 type Near = (u32, V3, f64);
 
@@ -65,8 +98,10 @@ type Near = (u32, V3, f64);
 /// as it goes. A row's pairs within reach, and among them the touching ones, are found first
 /// without a branch, then the drags, then the contacts: which pairs touch is unpredictable, and
 /// a mispredicted branch among them would serialise the square roots and divisions.
+/// With `CORRECTED`, the drag is [`corrected_drag`]'s and the lubricated pairs are packed into `active`
+/// by rows (`active_start`) for the second stage.
 #[allow(clippy::too_many_arguments)]
-fn serial<const DAMPED: bool>(
+fn serial<const DAMPED: bool, const CORRECTED: bool>(
     x: &[V3],
     v: &[V3],
     nl: &NeighbourList,
@@ -80,7 +115,13 @@ fn serial<const DAMPED: bool>(
     drag_out: &mut [V3],
     coefficient_sum: &mut [f64],
     half_dt: f64,
+    (active, active_start): (&mut Vec<LubPair>, &mut Vec<u32>),
 ) {
+    if CORRECTED {
+        active.clear();
+        active_start.clear();
+        active_start.push(0);
+    }
     force.iter_mut().for_each(|f| *f = V3::zeros());
     damping.iter_mut().for_each(|f| *f = V3::zeros());
     drag_out.iter_mut().for_each(|f| *f = V3::zeros());
@@ -110,7 +151,18 @@ fn serial<const DAMPED: bool>(
         }
         for (&(k, d, _), out) in near[..found].iter().zip(drags.iter_mut()) {
             let j = nl.half_index[k as usize] as usize;
-            *out = drag(d, vi - v[j], &laws[k as usize], &extra[k as usize], half_dt);
+            if CORRECTED {
+                let (g, w, dm) = corrected_drag(d, vi - v[j], &laws[k as usize], &extra[k as usize], half_dt);
+                *out = g;
+                if w > 0.0 {
+                    active.push(LubPair { j: j as u32, w, d: dm });
+                }
+            } else {
+                *out = drag(d, vi - v[j], &laws[k as usize], &extra[k as usize], half_dt);
+            }
+        }
+        if CORRECTED {
+            active_start.push(active.len() as u32);
         }
         let (mut gi, mut ci) = (drag_out[i], coefficient_sum[i]);
         for (&(k, _, _), &(g, c)) in near[..found].iter().zip(drags.iter()) {
@@ -147,8 +199,9 @@ impl Simulation {
     /// Contacts, the wall and gravity at the current positions and velocities into `force`
     /// (`damping_force` the dashpot's share, with the dry limit on), and the drag of the next
     /// step into `drag_force` (pairs and wall; not part of `force`, see `step`). Returns the
-    /// drag's load L (module doc).
-    pub(super) fn explicit_pass(&mut self) -> f64 {
+    /// drag's load L (module doc). With `corrected`, the drag is [`corrected_drag`]'s (the predictor), and the
+    /// lubricated pairs and the wall's coefficients are kept for its second (`apply_corrected_drag`).
+    pub(super) fn explicit_pass(&mut self, corrected: bool) -> f64 {
         let par = self.parallel();
         let Simulation {
             model,
@@ -173,7 +226,12 @@ impl Simulation {
         let (dt, inverse_mass) = (model.dt_s, &*inverse_mass);
         let half_dt = 0.5 * dt;
         if !par {
-            let pass = if damped { serial::<true> } else { serial::<false> };
+            let pass = match (damped, corrected) {
+                (true, false) => serial::<true, false>,
+                (false, false) => serial::<false, false>,
+                (true, true) => serial::<true, true>,
+                (false, true) => serial::<false, true>,
+            };
             pass(
                 x,
                 v,
@@ -188,6 +246,7 @@ impl Simulation {
                 drag_force,
                 drag_load,
                 half_dt,
+                (&mut st.active, &mut st.active_start),
             );
         } else {
             // Every pair's values (zero beyond reach), then each particle's sum over its full row
@@ -200,55 +259,74 @@ impl Simulation {
             } else {
                 groups.iter().map(|_| <&mut [V3]>::default()).collect()
             };
-            groups.into_par_iter().zip(drags).zip(coefficients).zip(dampings).for_each(
-                |((((rows, f_part), (_, g_part)), (_, c_part)), d_part)| {
-                    let base = nl.half_start[rows.start] as usize;
-                    for i in rows {
-                        let row = nl.half_start[i] as usize..nl.half_start[i + 1] as usize;
-                        for ((k, l), e) in row.clone().zip(&laws[row.clone()]).zip(&extra[row]) {
-                            let j = nl.half_index[k] as usize;
-                            let d = x[i] - x[j];
-                            let dist2 = d.norm_squared();
-                            let m = k - base;
-                            let (g, c) = if dist2 < l.reach2_m2 {
-                                drag(d, v[i] - v[j], l, e, half_dt)
-                            } else {
-                                (V3::zeros(), 0.0)
-                            };
-                            let (f, fd) = if dist2 < l.reach2_m2 && dist2 < l.sum_radius_m * l.sum_radius_m {
-                                let dv = v[i] - v[j];
-                                if damped {
-                                    touching_force::<true>(
-                                        d,
-                                        dist2,
-                                        dv,
-                                        l.sum_radius_m,
-                                        e.stiffness,
-                                        e.dashpot,
-                                    )
+            let weights = row_groups(nl, &mut st.w).into_iter().zip(row_groups(nl, &mut st.d));
+            groups
+                .into_par_iter()
+                .zip(drags)
+                .zip(coefficients)
+                .zip(dampings)
+                .zip(weights.collect::<Vec<_>>())
+                .for_each(
+                    |(
+                        ((((rows, f_part), (_, g_part)), (_, c_part)), d_part),
+                        ((_, w_part), (_, dm_part)),
+                    )| {
+                        let base = nl.half_start[rows.start] as usize;
+                        for i in rows {
+                            let row = nl.half_start[i] as usize..nl.half_start[i + 1] as usize;
+                            for ((k, l), e) in row.clone().zip(&laws[row.clone()]).zip(&extra[row]) {
+                                let j = nl.half_index[k] as usize;
+                                let d = x[i] - x[j];
+                                let dist2 = d.norm_squared();
+                                let m = k - base;
+                                let (g, c) = if dist2 >= l.reach2_m2 {
+                                    if corrected {
+                                        w_part[m] = 0.0;
+                                    }
+                                    (V3::zeros(), 0.0)
+                                } else if corrected {
+                                    let (g, w, dm) = corrected_drag(d, v[i] - v[j], l, e, half_dt);
+                                    w_part[m] = w;
+                                    dm_part[m] = dm;
+                                    g
                                 } else {
-                                    touching_force::<false>(
-                                        d,
-                                        dist2,
-                                        dv,
-                                        l.sum_radius_m,
-                                        e.stiffness,
-                                        e.dashpot,
-                                    )
+                                    drag(d, v[i] - v[j], l, e, half_dt)
+                                };
+                                let (f, fd) =
+                                    if dist2 < l.reach2_m2 && dist2 < l.sum_radius_m * l.sum_radius_m {
+                                        let dv = v[i] - v[j];
+                                        if damped {
+                                            touching_force::<true>(
+                                                d,
+                                                dist2,
+                                                dv,
+                                                l.sum_radius_m,
+                                                e.stiffness,
+                                                e.dashpot,
+                                            )
+                                        } else {
+                                            touching_force::<false>(
+                                                d,
+                                                dist2,
+                                                dv,
+                                                l.sum_radius_m,
+                                                e.stiffness,
+                                                e.dashpot,
+                                            )
+                                        }
+                                    } else {
+                                        (V3::zeros(), V3::zeros())
+                                    };
+                                f_part[m] = f;
+                                g_part[m] = g;
+                                c_part[m] = c;
+                                if damped {
+                                    d_part[m] = fd;
                                 }
-                            } else {
-                                (V3::zeros(), V3::zeros())
-                            };
-                            f_part[m] = f;
-                            g_part[m] = g;
-                            c_part[m] = c;
-                            if damped {
-                                d_part[m] = fd;
                             }
                         }
-                    }
-                },
-            );
+                    },
+                );
             pairs.buffers_full = true;
             let (fb, gb, cb, db) =
                 (&pairs.force_buffer, &pairs.drag_buffer, &pairs.coefficient_buffer, &pairs.damping_buffer);
@@ -276,7 +354,15 @@ impl Simulation {
         }
         // The wall (contact, drag as for a pair, its mass m_i) and gravity, and each particle's load.
         let g = model.gravity_m_s2;
-        let wall_law = &st.wall_law;
+        if corrected {
+            st.corrected_pairs_by_number = par;
+        }
+        let half_step_gap = |i: usize| x[i].z - rad[i] + half_dt * v[i].z;
+        if corrected {
+            let wall_law = &st.wall_law;
+            each(par, &mut st.wall_c, |i, c| *c = wall_law[i].coefficient(half_step_gap(i)));
+        }
+        let (wall_law, wall_c) = (&st.wall_law, &st.wall_c);
         let eta = |i: usize| if damped { Some(wall.dashpot[i]) } else { None };
         each3(par, force, drag_force, drag_load, |i, f, fg, load| {
             let (mut fz, _) = wall_contact(wall.stiffness[i], eta(i), rad[i], x[i].z, v[i].z);
@@ -284,11 +370,11 @@ impl Simulation {
                 fz += gravity::force_z(mass[i], g);
             }
             let tau = dt * inverse_mass[i];
-            let cw = wall_law[i].coefficient_over_step(x[i].z - rad[i] + half_dt * v[i].z, tau);
+            let cw = wall_law[i].coefficient_over_step(half_step_gap(i), tau);
             let drag_z = -cw * v[i].z;
             f.z += fz;
             fg.z += drag_z;
-            *load = tau * (2.0 * *load + cw);
+            *load = tau * (2.0 * *load + if corrected { wall_c[i] } else { cw });
         });
         if damped {
             // The wall dashpot's share (the dry limit and lubrication together are rare).
@@ -309,5 +395,58 @@ impl Simulation {
         } else {
             (0..chunks).map(chunk_max).fold(0.0, f64::max)
         }
+    }
+
+    /// The corrected scheme's drag over the step, before the kick as the solve: the predictor
+    /// v₁ = v + dt D₁/m with D₁ the last force pass's per-pair drag (`explicit_pass` with
+    /// `corrected`), then one fixed-point step of the coupled backward Euler v′ = v − dt M⁻¹C v′
+    /// from it, v′ = v + dt D₂/m with D₂ = −C v₁ the drag of the same pairs and wall at v₁; the
+    /// kinetic energy this removes is booked as dissipated (as the solve's).
+    pub(super) fn apply_corrected_drag(&mut self, par: bool) {
+        let dt = self.model.dt_s;
+        let Simulation {
+            particles,
+            neighbours,
+            lub,
+            pairs,
+            drag_force,
+            inverse_mass,
+            dissipated_lubrication_j,
+            ..
+        } = self;
+        let st = lub.as_mut().expect("lubrication state");
+        let (mass, d1, inv_m) = (&particles.mass_kg, &*drag_force, &*inverse_mass);
+        let v = &mut particles.velocity_m_s;
+        let ke_before = {
+            let v = &*v;
+            sum(par, v.len(), |i| 0.5 * mass[i] * v[i].norm_squared())
+        };
+        {
+            let v = &*v;
+            each(par, &mut st.p, |i, v1| *v1 = v[i] + d1[i] * (dt * inv_m[i]));
+        }
+        let wall_c = &st.wall_c;
+        // D₂ = −C v₁, the wall's −c_w v₁,z included, over the pairs as the pass left them (both
+        // ways give the same bits).
+        pair_product(
+            st.corrected_pairs_by_number,
+            neighbours,
+            (&st.active, &st.active_start),
+            (&st.w, &st.d),
+            &st.p,
+            &mut st.q,
+            &mut pairs.buffer,
+            |i, v1, pair_part| {
+                let mut d2 = -pair_part;
+                d2.z -= wall_c[i] * v1.z;
+                d2
+            },
+        );
+        let d2 = &st.q;
+        let (ke_after, _) = sum2_each(par, v, |i, vi| {
+            *vi += d2[i] * (dt * inv_m[i]);
+            (0.5 * mass[i] * vi.norm_squared(), 0.0)
+        });
+        *dissipated_lubrication_j += ke_before - ke_after;
     }
 }

@@ -40,6 +40,20 @@
 //! from the radii instead of a 48-byte record; the particles sorted along a Morton curve; the
 //! skin from 0.22 to 0.5 r_p. The one gain: the solve's row buffer resized only upward (6 %).
 //!
+//! Session 7 (the corrected drag: each pair's explicit drag as a predictor, then one
+//! fixed-point step of the coupled backward Euler; `wet-3d`'s default up to a load of 1), one
+//! `-- --quick nomatch` run (the tables only), 7 rounds taking turns: dry-3d 1 thread 1.10e7
+//! fastest / 8.7e6 median; wet-3d (corrected) 3.45× / 2.80× dry's step; solved
+//! (`corrected_drag_limit=0`) 4.11× / 3.59×; each pair's drag alone 2.21× / 2.03×; 2 threads
+//! wet 3.11× / 3.18×. `simulate wet-3d --set run.duration_t0=6 --threads 1`, three
+//! alternations: corrected 2.88–2.96 s, solved 3.39–3.43 s (0.85×). Where the corrected step
+//! goes (`perf`, 6 t₀): the explicit pass (`explicit_drag::serial`) about 1.7 s of a 3.0 s loop,
+//! latency-bound on its square root and two divisions per pair within reach; the correction's
+//! pass over the kept pairs and the passes over particles about 0.3 s. Tried, no gain: both
+//! weights from one division (three more multiplications; within noise). Build flags, same
+//! bits: `-C target-cpu=native` dry 0.68–0.85 s against 0.73–0.84 s, wet within noise; fat LTO
+//! with one codegen unit the same: neither kept.
+//!
 //! Before that: wet per step cost 2.6–3.9× dry on 1 thread (the target is < 2×; it was 4–5×): the implicit
 //! solve is still about two thirds of a wet step (its pair pass: a square root, a division and
 //! the preconditioner and drag sums per lubricated pair; then about 1.5 applications of A).
@@ -186,10 +200,18 @@ fn print_wet_dt() {
 fn print_wet_over_dry() {
     const RATIO_ROUNDS: usize = 7;
     const RATIO_STEPS: u64 = 200;
-    let configs: [(&str, &str, usize, &[&str]); 5] = [
+    // wet-3d's default drag is the corrected scheme (its load ~0.9); the solve and each pair's
+    // explicit drag alone for comparison.
+    let configs: [(&str, &str, usize, &[&str]); 6] = [
         ("dry-3d", "dry-3d.toml", 1, &[]),
         ("wet-3d", "wet-3d.toml", 1, &[]),
-        ("wet-3d explicit drag", "wet-3d.toml", 1, &["numerics.explicit_drag_limit=1"]),
+        ("wet-3d solved", "wet-3d.toml", 1, &["numerics.corrected_drag_limit=0"]),
+        (
+            "wet-3d per-pair drag",
+            "wet-3d.toml",
+            1,
+            &["numerics.explicit_drag_limit=1", "numerics.corrected_drag_limit=0"],
+        ),
         ("dry-3d", "dry-3d.toml", 2, &[]),
         ("wet-3d", "wet-3d.toml", 2, &[]),
     ];

@@ -69,26 +69,28 @@ fn same_seed_same_threads_same_bits_and_across_thread_counts() {
     assert!(sa.solver.corrected_steps > 0, "{:?}", sa.solver);
 }
 
-/// The same with the drag solved on every step.
-#[test]
-fn solved_drag_gives_the_same_bits_on_every_run() {
-    let text = SCENE.replace("[run]", "[numerics]\nexplicit_drag_limit = 0\ncorrected_drag_limit = 0\n[run]");
+/// The scene with `numerics` lines added: two runs on 2 threads and one on 1 give the same bits.
+fn same_bits_with(numerics: &str) -> splashlab::sim::Summary {
+    let text = SCENE.replace("[run]", &format!("[numerics]\n{numerics}\n[run]"));
     let (a, sa) = bits_of(&text, 2);
     let (b, _) = bits_of(&text, 2);
     let (c, _) = bits_of(&text, 1);
-    assert!(a == b && a == c, "runs differ");
-    assert!(sa.solver.solves > 0 && sa.solver.explicit_steps == 0, "{:?}", sa.solver);
+    assert!(a == b && a == c, "runs differ ({numerics})");
+    sa
+}
+
+/// The same with the drag solved on every step.
+#[test]
+fn solved_drag_gives_the_same_bits_on_every_run() {
+    let s = same_bits_with("explicit_drag_limit = 0\ncorrected_drag_limit = 0");
+    assert!(s.solver.solves > 0 && s.solver.explicit_steps == 0, "{:?}", s.solver);
 }
 
 /// The same with each pair's explicit backward Euler to a load of 1 (the corrected scheme then off).
 #[test]
 fn explicit_drag_gives_the_same_bits_on_every_run() {
-    let text = SCENE.replace("[run]", "[numerics]\nexplicit_drag_limit = 1\n[run]");
-    let (a, sa) = bits_of(&text, 2);
-    let (b, _) = bits_of(&text, 2);
-    let (c, _) = bits_of(&text, 1);
-    assert!(a == b && a == c, "runs differ");
-    assert!(sa.solver.explicit_steps > 0 && sa.solver.corrected_steps == 0, "{:?}", sa.solver);
+    let s = same_bits_with("explicit_drag_limit = 1");
+    assert!(s.solver.explicit_steps > 0 && s.solver.corrected_steps == 0, "{:?}", s.solver);
 }
 
 #[test]

@@ -294,25 +294,11 @@ impl Simulation {
                                 };
                                 let (f, fd) =
                                     if dist2 < l.reach2_m2 && dist2 < l.sum_radius_m * l.sum_radius_m {
-                                        let dv = v[i] - v[j];
+                                        let (dv, r, k) = (v[i] - v[j], l.sum_radius_m, e.stiffness);
                                         if damped {
-                                            touching_force::<true>(
-                                                d,
-                                                dist2,
-                                                dv,
-                                                l.sum_radius_m,
-                                                e.stiffness,
-                                                e.dashpot,
-                                            )
+                                            touching_force::<true>(d, dist2, dv, r, k, e.dashpot)
                                         } else {
-                                            touching_force::<false>(
-                                                d,
-                                                dist2,
-                                                dv,
-                                                l.sum_radius_m,
-                                                e.stiffness,
-                                                e.dashpot,
-                                            )
+                                            touching_force::<false>(d, dist2, dv, r, k, e.dashpot)
                                         }
                                     } else {
                                         (V3::zeros(), V3::zeros())

@@ -403,10 +403,12 @@ pub struct NumericsSpec {
     /// Implicit lubrication solve: the most conjugate-gradient iterations per step.
     #[serde(default = "default_iterations")]
     pub solver_max_iterations: usize,
-    /// Lubrication is integrated explicitly (no solve) while its load, the bound dt·λ_max of
-    /// the drag's rate, stays at or below this, and solved implicitly above it; 0 always solves.
-    /// At most 1 (1: the drag may stop a relative velocity within a step, never reverse it).
-    /// Default 0.25: below it the explicit drag is as accurate as the solve, above it less so
+    /// Lubrication is integrated explicitly by each pair's own backward Euler (no solve, no
+    /// correction) while its load, the bound dt·λ_max of the drag's rate, stays at or below
+    /// this; above it the corrected scheme takes over up to `corrected_drag_limit`, then the
+    /// solve; 0 with `corrected_drag_limit` 0 always solves. At most 1 (1: the drag may stop a
+    /// relative velocity within a step, never reverse it). Default 0.25: below it each pair's
+    /// drag alone is as accurate as the solve, above it less so
     /// (`reports/tradeoff`, the 437-bead `wet-3d` against a fine solved run, centre-of-mass
     /// RMS explicit / solved: 3.5e-7 / 4.4e-7 m at μ = 0.03 Pa·s, load ≤ 0.26; 1.5e-6 / 1.4e-7
     /// at 0.05, ≤ 0.42; 6.1e-6 / 2.6e-7 at 0.109, ≤ 0.88). P2 in water: about 0.007.
@@ -418,9 +420,10 @@ pub struct NumericsSpec {
     /// only above it; at or below `explicit_drag_limit` it is off. At most 1: the load, here of
     /// the plain coefficients, bounds the fixed-point step's contraction. Default 1: as accurate
     /// as the solve and cheaper where the solve needs more than about one iteration a step
-    /// (`reports/tradeoff`, the 437-bead `wet-3d` at load ≤ 0.96: centre-of-mass RMS 1.75e-7 m
-    /// against the solve's 2.6e-7 at the same cost, the solve there needing 0.85 iterations a
-    /// step; the 2,873-bead `wet-3d`, 6 t₀: 0.85× the solve's loop time, 1.54 iterations).
+    /// (`reports/tradeoff`, the 437-bead `wet-3d` at load ≤ 0.96: centre-of-mass RMS 1.8e-7 m
+    /// against the solve's 2.6e-7 at about the same cost, the solve there needing 0.85
+    /// iterations a step; the 2,873-bead `wet-3d`, 6 t₀: 4.55e-8 m against 4.70e-8 at 0.85× the
+    /// solve's loop time, which needs 1.54 iterations a step there).
     #[serde(default = "default_corrected_drag_limit")]
     pub corrected_drag_limit: f64,
     /// Packing: the largest overlap left after relaxation, in r_p.

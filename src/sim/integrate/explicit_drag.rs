@@ -129,8 +129,11 @@ fn serial<const DAMPED: bool, const CORRECTED: bool>(
     for i in 0..x.len() {
         let (xi, vi) = (x[i], v[i]);
         let row = nl.half_start[i] as usize..nl.half_start[i + 1] as usize;
+        // Grown only, each on its own: the solve grows `near` alone.
         if near.len() < row.len() {
             near.resize(row.len(), (0, V3::zeros(), 0.0));
+        }
+        if touching.len() < row.len() {
             touching.resize(row.len(), 0);
         }
         let (mut found, mut touch) = (0, 0);

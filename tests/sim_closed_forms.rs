@@ -146,9 +146,9 @@ fn cylinder_lubrication_approach_law_within_one_percent_from_1_mpa_s_to_1_pa_s()
 const SCHEMES: [(&str, f64, f64); 4] = [
     // The scenes' default: each pair's backward Euler while the load is small, corrected
     // to 1, solved above.
-    ("default", 0.25, 1.0),
+    ("default", 0.25, 2.0),
     ("per-pair explicit to 1", 1.0, 0.0),
-    ("corrected to 1", 0.0, 1.0),
+    ("corrected to 2", 0.0, 2.0),
     ("always solved", 0.0, 0.0),
 ];
 

@@ -62,9 +62,9 @@ fn cluster(n: usize, seed: u64, speed: f64, z0: f64) -> Particles {
 }
 
 /// The drag's schemes as (`explicit_limit`, `corrected_limit`): the scenes' default (each pair's
-/// backward Euler while soft, corrected to 1, solved above), the per-pair scheme to 1, the
-/// corrected scheme alone to 1, always solved.
-const SCHEMES: [(f64, f64); 4] = [(0.25, 1.0), (1.0, 0.0), (0.0, 1.0), (0.0, 0.0)];
+/// backward Euler while soft, corrected to 2, solved above), the per-pair scheme to 1, the
+/// corrected scheme alone to 2, always solved.
+const SCHEMES: [(f64, f64); 4] = [(0.25, 2.0), (1.0, 0.0), (0.0, 2.0), (0.0, 0.0)];
 
 fn model(
     e: f64,

@@ -153,7 +153,7 @@ const RULES: &[(&str, &str, &str)] = &[
     ("[run]", "[numerics]\nsolver_tolerance = 0\n[run]", "numerics.solver_tolerance"),
     ("[run]", "[numerics]\nsolver_max_iterations = 0\n[run]", "numerics.solver_max_iterations"),
     ("[run]", "[numerics]\nexplicit_drag_limit = 2\n[run]", "numerics.explicit_drag_limit"),
-    ("[run]", "[numerics]\ncorrected_drag_limit = 1.5\n[run]", "numerics.corrected_drag_limit"),
+    ("[run]", "[numerics]\ncorrected_drag_limit = 2.5\n[run]", "numerics.corrected_drag_limit"),
     (
         "[run]",
         "[numerics]\nclosing_speed_over_impact_speed = 0.5\n[run]",

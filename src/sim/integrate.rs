@@ -103,8 +103,8 @@ pub struct LubricationModel {
     pub explicit_limit: f64,
     /// Above `explicit_limit` and up to this load the drag is still explicit, by the corrected
     /// scheme (each pair's drag as a predictor, then one fixed-point step of the coupled backward
-    /// Euler over the same pairs; see `explicit_drag.rs`), and solved only above it. At most 1
-    /// (the load bounds the fixed-point step's contraction); at or below `explicit_limit` it is off.
+    /// Euler over the same pairs; see `explicit_drag.rs`), and solved only above it. At most 2
+    /// (the load bounds the spectral radius of dt M⁻¹C); at or below `explicit_limit` it is off.
     pub corrected_limit: f64,
 }
 
@@ -1634,7 +1634,7 @@ mod tests {
             (true, (1.0, 0.0)),
             (false, (0.0, 0.0)),
             (false, (1.0, 0.0)),
-            (false, (0.0, 1.0)),
+            (false, (0.0, 2.0)),
             (false, (0.05, 1.0)),
         ];
         for (dry, limits) in cases {

@@ -417,13 +417,16 @@ pub struct NumericsSpec {
     /// Above `explicit_drag_limit` and up to this load the drag stays explicit, corrected for the
     /// coupling of the pairs (one more pass over the lubricated pairs a step: each pair's drag
     /// as a predictor, then one fixed-point step of the coupled backward Euler), and is solved
-    /// only above it; at or below `explicit_drag_limit` it is off. At most 1: the load, here of
-    /// the plain coefficients, bounds the fixed-point step's contraction. Default 1: as accurate
-    /// as the solve and cheaper where the solve needs more than about one iteration a step
-    /// (`reports/tradeoff`, the 437-bead `wet-3d` at load ≤ 0.96: centre-of-mass RMS 1.8e-7 m
-    /// against the solve's 2.6e-7 at about the same cost, the solve there needing 0.85
-    /// iterations a step; the 2,873-bead `wet-3d`, 6 t₀: 4.55e-8 m against 4.70e-8 at 0.85× the
-    /// solve's loop time, which needs 1.54 iterations a step there).
+    /// only above it; at or below `explicit_drag_limit` it is off. At most 2 (the load, here of
+    /// the plain coefficients, bounds the spectral radius of dt M⁻¹C: the correction contracts
+    /// the predictor's error below 1, and its explicit part alone is stable to 2; see
+    /// `explicit_drag.rs`). Default 2: measured as accurate as the solve at every step tried,
+    /// and cheaper where the solve needs more than about one iteration a step (centre-of-mass
+    /// RMS against a 160-step solved reference, corrected / solved: the 437-bead `wet-3d` of
+    /// `reports/tradeoff`, 40 t₀, 1.8e-7 / 2.6e-7 m at 40 steps per contact (load ≤ 0.96), 2.3e-7
+    /// / 3.9e-7 at 30 (≤ 1.28), 2.7e-7 / 6.1e-7 at 20 (≤ 1.92); the 2,873-bead `wet-3d`, 6 t₀,
+    /// 4.55e-8 / 4.70e-8 at 40 (≤ 0.997; 0.85× the solve's loop time, which needs 1.54
+    /// iterations a step there), 5.7e-8 / 5.9e-8 at 30, 9.0e-8 / 9.6e-8 at 20 (≤ 1.995)).
     #[serde(default = "default_corrected_drag_limit")]
     pub corrected_drag_limit: f64,
     /// Packing: the largest overlap left after relaxation, in r_p.
@@ -453,7 +456,7 @@ fn default_explicit_drag_limit() -> f64 {
     0.25
 }
 fn default_corrected_drag_limit() -> f64 {
-    1.0
+    2.0
 }
 fn default_pack_tolerance() -> f64 {
     1e-3
@@ -861,7 +864,7 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
         return Err(c.fail("numerics.solver_max_iterations", "expected at least 1"));
     }
     c.within("numerics.explicit_drag_limit", n.explicit_drag_limit, 0.0, 1.0)?;
-    c.within("numerics.corrected_drag_limit", n.corrected_drag_limit, 0.0, 1.0)?;
+    c.within("numerics.corrected_drag_limit", n.corrected_drag_limit, 0.0, 2.0)?;
     c.strictly_within(
         "numerics.packing_overlap_tolerance_over_radius",
         n.packing_overlap_tolerance_over_radius,

@@ -26,16 +26,19 @@
 //! predicting the step-start velocity from the last force (5.8e-6) moved it.
 //!
 //! **The corrected scheme** restores the coupling with one more pass over the lubricated pairs
-//! and no solve, up to `LubricationModel::corrected_limit` (default 1). Its pass keeps each
+//! and no solve, up to `LubricationModel::corrected_limit` (default 2). Its pass keeps each
 //! lubricated pair's weight and line of centres; the step predicts v₁ = v + dt D/m with the
 //! per-pair drag D, then takes one fixed-point step of the coupled backward Euler
 //! v′ = v − dt M⁻¹C v′ from it: v′ = v − dt M⁻¹C v₁. For a pair alone v₁ is that backward Euler
 //! already, and v′ = v₁: the approach law stays the solve's (the impulse is c at mid-step times
 //! the distance the drift then covers, at any dt c/m*). Where pairs couple, the predictor's error
 //! is multiplied by dt M⁻¹C, whose spectral radius the load bounds (the load of the plain
-//! coefficients: at most 1, so the step contracts). Measured with the ladder's drop (2.5 mm
-//! `wet-3d`, load up to 0.96): centre-of-mass RMS 1.75e-7 m at 40 steps per contact and 6.3e-8 at
-//! 80, against the solve's 2.6e-7 and 8.3e-8 (both from the 160-step reference). Heun's method
+//! coefficients): below 1 the step contracts it; up to 2 the step's explicit part alone, were
+//! the predictor to do nothing, would still be stable (|1 − dt λ| ≤ 1). Beyond 1 this is
+//! measured, not proven: with the ladder's drop (2.5 mm `wet-3d`) the centre-of-mass RMS against
+//! the 160-step solved reference is 1.75e-7 m at 40 steps per contact (load ≤ 0.96), 2.3e-7 at
+//! 30 (≤ 1.28) and 2.7e-7 at 20 (≤ 1.92), against the solve's 2.6e-7, 3.9e-7 and 6.1e-7 at the
+//! same steps, and 6.3e-8 against 8.3e-8 at 80; the property tests draw it up to 2. Heun's method
 //! on the drag (the average of D and −C v₁) was as costly and worse: 4.1e-7 and 1.7e-7, and 3 %
 //! off the approach law at 1 Pa·s, since its impulse no longer matches the drift's distance.
 

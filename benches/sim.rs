@@ -41,7 +41,7 @@
 //! skin from 0.22 to 0.5 r_p. The one gain: the solve's row buffer resized only upward (6 %).
 //!
 //! Session 7 (the corrected drag: each pair's explicit drag as a predictor, then one
-//! fixed-point step of the coupled backward Euler; `wet-3d`'s default up to a load of 1), one
+//! fixed-point step of the coupled backward Euler; the default up to a load of 2), one
 //! `-- --quick nomatch` run (the tables only), 7 rounds taking turns: dry-3d 1 thread 1.10e7
 //! fastest / 8.7e6 median; wet-3d (corrected) 3.45× / 2.80× dry's step; solved
 //! (`corrected_drag_limit=0`) 4.11× / 3.59×; each pair's drag alone 2.21× / 2.03×; 2 threads

@@ -310,7 +310,7 @@ pub fn sim_ladder_settings() -> Vec<(String, Vec<String>)> {
         n("solver_tolerance", "1e-6"),
         // The drag solved on every step (at wet-3d's loads the same as without the corrected
         // scheme: the per-pair drag's limit 0.25 is never met); the corrected scheme alone (to
-        // the default 1); the per-pair explicit drag to 1.
+        // the default 2); the per-pair explicit drag to 1.
         (
             "solved".to_string(),
             vec!["numerics.explicit_drag_limit=0".into(), "numerics.corrected_drag_limit=0".into()],

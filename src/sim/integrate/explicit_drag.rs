@@ -12,7 +12,7 @@
 //! relative mode by (1 − dt λ) per step, which is stable below 2 and never reverses a velocity
 //! below 1. The step uses each pair's drag while L stays within `LubricationModel::explicit_limit`
 //! (at most 1; the scenes' default `numerics.explicit_drag_limit` is 0.25), the corrected scheme
-//! below up to `corrected_limit` (default 1), and is implicit otherwise. Each
+//! below up to `corrected_limit` (default 2), and is implicit otherwise. Each
 //! pair's own backward Euler misses the coupling of the pairs, second order in L: it is as
 //! accurate as the solve up to L ≈ 0.25 and an order of magnitude worse at 0.9 (figures in
 //! `scene.rs`). P2 beads in water at the contact step run at L ≈ 0.007, in 85 % glycerol

@@ -43,7 +43,7 @@
 //! off the approach law at 1 Pa·s, since its impulse no longer matches the drift's distance.
 
 use super::{
-    each, each3, gather_row, pair_product, row_groups, sum, sum2_each, touching_force, wall_contact,
+    each, each3, gather_row, pair_product, row_groups, sum2_each, touching_force, wall_contact,
     ExplicitConst, LubConst, LubPair, Simulation, SUM_CHUNK, V3,
 };
 use crate::sim::effects::gravity;
@@ -409,14 +409,14 @@ impl Simulation {
         let st = lub.as_mut().expect("lubrication state");
         let (mass, d1, inv_m) = (&particles.mass_kg, &*drag_force, &*inverse_mass);
         let v = &mut particles.velocity_m_s;
-        let ke_before = {
+        // The predictor and the kinetic energy before, in one pass.
+        let (ke_before, _) = {
             let v = &*v;
-            sum(par, v.len(), |i| 0.5 * mass[i] * v[i].norm_squared())
+            sum2_each(par, &mut st.p, |i, v1| {
+                *v1 = v[i] + d1[i] * (dt * inv_m[i]);
+                (0.5 * mass[i] * v[i].norm_squared(), 0.0)
+            })
         };
-        {
-            let v = &*v;
-            each(par, &mut st.p, |i, v1| *v1 = v[i] + d1[i] * (dt * inv_m[i]));
-        }
         let wall_c = &st.wall_c;
         // D₂ = −C v₁, the wall's −c_w v₁,z included, over the pairs as the pass left them (both
         // ways give the same bits).

@@ -40,6 +40,8 @@ pub struct NeighbourList {
     reference_m: Vec<Vector3<f64>>,
     /// Number of builds so far.
     pub builds: u64,
+    /// The cell grid of the last build, kept for its memory.
+    grid: Grid,
     /// Whether builds and checks may run in parallel on the current rayon pool (the simulator
     /// sets it per step; off by default).
     pub parallel: bool,
@@ -114,7 +116,8 @@ impl NeighbourList {
         }
         let r_max = radius_m.iter().cloned().fold(0.0, f64::max);
         let reach = self.range_m + self.skin_m;
-        let grid = Grid::new(position_m, 2.0 * r_max + reach, two_d);
+        let mut grid = std::mem::take(&mut self.grid);
+        grid.rebuild(position_m, 2.0 * r_max + reach, two_d);
         // The candidates' centres and radii in cell order, so that the distance checks read
         // memory in sequence (the grid's runs index this copy directly).
         let packed: Vec<[f64; 4]> = grid
@@ -211,18 +214,28 @@ impl NeighbourList {
                 self.pair[own + m] = k;
             }
         }
+        self.grid = grid;
     }
 }
 
-/// A uniform grid of cells at least `cell_m` wide, stored as the particles sorted by cell key
-/// (no memory for empty cells, so a drop that has fragmented far apart costs nothing extra).
+/// The cell table's largest size, in entries per particle: a drop that has splashed spans many
+/// empty cells, and up to this the table (4 bytes a cell) is cheaper than the binary searches
+/// that replace it (at 8 per particle the splashed `dry-3d` drop went over, and its list builds
+/// took 2.6 times as long; at 64, 0.1 ms a build for the table against 1 ms saved).
+const TABLE_CELLS_PER_PARTICLE: u64 = 64;
+
+/// A uniform grid of cells at least `cell_m` wide, stored as the particles sorted by cell key,
+/// with a table of where each cell starts while there are at most `TABLE_CELLS_PER_PARTICLE`
+/// cells a particle (beyond, as when a drop has fragmented far apart, binary searches in the
+/// sorted keys find the cells and empty cells cost nothing).
+#[derive(Debug, Clone, Default)]
 pub struct Grid {
     origin: Vector3<f64>,
     cell_m: f64,
     dims: [u64; 3],
     /// The particles sorted by cell key, then by index.
     sorted_index: Vec<u32>,
-    /// The cell key of each entry of `sorted_index` (kept only when `cell_start` is empty).
+    /// The cell key of each entry of `sorted_index` (read only when `cell_start` is empty).
     sorted_key: Vec<u64>,
     /// Where each cell's run starts in `sorted_index` (length cells + 1) when the grid has few
     /// enough cells to hold one entry per cell; empty otherwise (then runs are found by binary
@@ -238,6 +251,19 @@ impl Grid {
 
     /// [`Grid::new`], with the table of cell starts only if `table` (tests check both ways).
     fn with_table(position_m: &[Vector3<f64>], cell_m: f64, two_d: bool, table: bool) -> Self {
+        let mut grid = Grid::default();
+        grid.sort(position_m, cell_m, two_d, table);
+        grid
+    }
+
+    /// Sort the particles into cells again, reusing this grid's memory (a list build every
+    /// few steps allocated, faulted in and freed a table of up to `TABLE_CELLS_PER_PARTICLE` n
+    /// entries each time).
+    pub fn rebuild(&mut self, position_m: &[Vector3<f64>], cell_m: f64, two_d: bool) {
+        self.sort(position_m, cell_m, two_d, true);
+    }
+
+    fn sort(&mut self, position_m: &[Vector3<f64>], cell_m: f64, two_d: bool, table: bool) {
         let mut lo = Vector3::repeat(f64::INFINITY);
         let mut hi = Vector3::repeat(f64::NEG_INFINITY);
         for x in position_m {
@@ -253,43 +279,50 @@ impl Grid {
         let extent = (hi - lo).max();
         let cell = cell.max(extent / 2_000_000.0);
         let d = |k: usize| ((hi[k] - lo[k]) / cell).floor() as u64 + 1;
-        let dims = [d(0), if two_d { 1 } else { d(1) }, d(2)];
-        let mut grid = Grid {
-            origin: lo,
-            cell_m: cell,
-            dims,
-            sorted_index: Vec::new(),
-            sorted_key: Vec::new(),
-            cell_start: Vec::new(),
-        };
-        let keys: Vec<u64> = position_m.iter().map(|x| grid.key(grid.cell_of(x))).collect();
-        let cells = dims.iter().try_fold(1u64, |a, &d| a.checked_mul(d));
-        if let Some(cells) = cells.filter(|&c| table && c <= 8 * position_m.len() as u64 + 1024) {
-            // A counting sort: scattering in index order keeps each cell's run ascending, the
-            // order a sort by (key, index) gives.
-            let mut start = vec![0u32; cells as usize + 1];
+        self.origin = lo;
+        self.cell_m = cell;
+        self.dims = [d(0), if two_d { 1 } else { d(1) }, d(2)];
+        let mut keys = std::mem::take(&mut self.sorted_key);
+        keys.clear();
+        keys.extend(position_m.iter().map(|x| self.key(self.cell_of(x))));
+        let n = position_m.len();
+        self.sorted_index.clear();
+        self.sorted_index.resize(n, 0);
+        let cells = self.dims.iter().try_fold(1u64, |a, &d| a.checked_mul(d));
+        let limit = TABLE_CELLS_PER_PARTICLE * n as u64 + 4096;
+        if let Some(cells) = cells.filter(|&c| table && c <= limit) {
+            // A counting sort in one table t of cells + 2 entries: the counts go to t[k + 2],
+            // the running sum makes t[k + 1] the start of cell k, and scattering advances
+            // t[k + 1] to the start of cell k + 1, which leaves t[..=cells] the cell starts.
+            // Scattering in index order keeps each cell's run ascending, the order a sort by
+            // (key, index) gives.
+            let cells = cells as usize;
+            let t = &mut self.cell_start;
+            t.clear();
+            t.resize(cells + 2, 0);
             for &k in &keys {
-                start[k as usize + 1] += 1;
+                t[k as usize + 2] += 1;
             }
-            for c in 0..cells as usize {
-                start[c + 1] += start[c];
+            for c in 2..cells + 2 {
+                t[c] += t[c - 1];
             }
-            let mut fill = start[..cells as usize].to_vec();
-            let mut sorted = vec![0u32; keys.len()];
             for (i, &k) in keys.iter().enumerate() {
-                let f = &mut fill[k as usize];
-                sorted[*f as usize] = i as u32;
+                let f = &mut t[k as usize + 1];
+                self.sorted_index[*f as usize] = i as u32;
                 *f += 1;
             }
-            grid.sorted_index = sorted;
-            grid.cell_start = start;
+            t.truncate(cells + 1);
+            self.sorted_key = keys;
         } else {
+            self.cell_start.clear();
             let mut sorted: Vec<(u64, u32)> = keys.iter().enumerate().map(|(i, &k)| (k, i as u32)).collect();
             sorted.sort_unstable();
-            grid.sorted_key = sorted.iter().map(|e| e.0).collect();
-            grid.sorted_index = sorted.iter().map(|e| e.1).collect();
+            keys.clear();
+            keys.extend(sorted.iter().map(|e| e.0));
+            self.sorted_key = keys;
+            self.sorted_index.clear();
+            self.sorted_index.extend(sorted.iter().map(|e| e.1));
         }
-        grid
     }
 
     #[inline]

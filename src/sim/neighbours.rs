@@ -303,8 +303,11 @@ impl Grid {
             for &k in &keys {
                 t[k as usize + 2] += 1;
             }
-            for c in 2..cells + 2 {
-                t[c] += t[c - 1];
+            // The running sum in a register: `t[c] += t[c - 1]` waited on each store.
+            let mut sum = 0;
+            for count in &mut t[2..] {
+                sum += *count;
+                *count = sum;
             }
             for (i, &k) in keys.iter().enumerate() {
                 let f = &mut t[k as usize + 1];
@@ -382,6 +385,19 @@ impl Grid {
             for y in cy.saturating_sub(1)..=(cy + 1).min(self.dims[1] - 1) {
                 f(self.row_run(x0, x1, y, cz + 1));
             }
+        }
+    }
+
+    /// Call `f(i, j)` once for every two particles in the same or neighbouring cells (of the
+    /// grid sorted from `position_m`), i before j in cell order: the candidates for every pair
+    /// closer than the cell size, each once.
+    pub fn for_each_candidate_pair(&self, position_m: &[Vector3<f64>], mut f: impl FnMut(usize, usize)) {
+        for (s, &i) in self.sorted_index.iter().enumerate() {
+            self.for_each_forward_run(s, position_m[i as usize], |run| {
+                for &j in &self.sorted_index[run] {
+                    f(i as usize, j as usize);
+                }
+            });
         }
     }
 

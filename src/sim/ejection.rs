@@ -34,10 +34,11 @@
 //! `ejected_clusters` of a projected tracker is the number of such blobs, the figure the video
 //! analysis's ejected-track count (`analysis::ejecta`) can be held to.
 
+use crate::sim::neighbours::Grid;
 use crate::sim::render::VERTICAL_AXIS;
-use crate::sim::surface::CellGrid;
 use crate::union_find::UnionFind;
 use crate::video::synth::View;
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 
@@ -67,9 +68,13 @@ pub fn cluster_labels(positions: &[[f64; 3]], radii: &[f64], contact_gap_over_r:
     let mut sets = UnionFind::new(n);
     let rmax = radii.iter().cloned().fold(0.0, f64::max);
     let range = 2.0 * rmax * (1.0 + contact_gap_over_r);
-    CellGrid::new(positions, range).for_each_pair(positions, range, |i, j, _, dist| {
+    // The simulator's neighbour grid: each candidate pair once, and a table of cells however
+    // far the drop has flown apart (`CellGrid` coarsens its cells then, and with them the
+    // candidates multiplied: 2.9 ms an observation of the splashed `dry-3d` drop).
+    let x: Vec<Vector3<f64>> = positions.iter().map(|&p| Vector3::from(p)).collect();
+    Grid::new(&x, range, false).for_each_candidate_pair(&x, |i, j| {
         let mean_r = 0.5 * (radii[i] + radii[j]);
-        if dist - radii[i] - radii[j] < contact_gap_over_r * mean_r {
+        if (x[i] - x[j]).norm() - radii[i] - radii[j] < contact_gap_over_r * mean_r {
             sets.union(i, j);
         }
     });
@@ -264,6 +269,43 @@ impl EjectionTracker {
             ejected_clusters: self.leaving_clusters,
             splashed: !ejected.is_empty(),
             first_ejection_time_s: first,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The slow, obviously right clusters: every pair checked.
+    fn brute_force_labels(x: &[[f64; 3]], r: &[f64], gap: f64) -> Vec<usize> {
+        let mut sets = UnionFind::new(x.len());
+        for i in 0..x.len() {
+            for j in i + 1..x.len() {
+                let d = (Vector3::from(x[i]) - Vector3::from(x[j])).norm();
+                if d - r[i] - r[j] < gap * 0.5 * (r[i] + r[j]) {
+                    sets.union(i, j);
+                }
+            }
+        }
+        sets.labels()
+    }
+
+    /// A dense clump and a sparse spray far from it (so that the grid has many empty cells),
+    /// in 3D and projected: the labels are those of checking every pair.
+    #[test]
+    fn cluster_labels_match_every_pair_checked() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut x: Vec<[f64; 3]> = (0..600).map(|_| [rng.random(), rng.random(), rng.random()]).collect();
+        x.extend((0..200).map(|_| [40.0 * rng.random::<f64>(), 40.0 * rng.random::<f64>(), rng.random()]));
+        let r: Vec<f64> = x.iter().map(|_| 0.03 + 0.02 * rng.random::<f64>()).collect();
+        for depth in [None, Some(1)] {
+            let x = in_view(&x, depth);
+            let got = cluster_labels(&x, &r, 0.3);
+            assert_eq!(got, brute_force_labels(&x, &r, 0.3), "depth axis {depth:?}");
+            let clusters = got.iter().enumerate().filter(|(i, l)| i == *l).count();
+            assert!(clusters > 10 && clusters < 790, "{clusters} clusters: a test that can tell");
         }
     }
 }

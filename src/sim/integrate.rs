@@ -431,22 +431,50 @@ pub struct Observables {
 }
 
 /// v ← v + h f/m with Σ part·(v + v′), chunked as [`sum`] (zipped slices, so that the loop
-/// reads no bounds or captures).
-fn kick_work(par: bool, v: &mut [V3], f: &[V3], part: &[V3], inv_m: &[f64], h: f64) -> f64 {
-    let chunk = |(c, vs): (usize, &mut [V3])| -> f64 {
+/// reads no bounds or captures); with `drift` = (x, dt), also x ← x + dt v′ in the same pass
+/// (the kick before the drift: one pass over the velocities instead of two).
+fn kick_work(
+    par: bool,
+    v: &mut [V3],
+    drift: Option<(&mut [V3], f64)>,
+    f: &[V3],
+    part: &[V3],
+    inv_m: &[f64],
+    h: f64,
+) -> f64 {
+    let chunk = |c: usize, vs: &mut [V3], xs: Option<(&mut [V3], f64)>| -> f64 {
         let lo = c * SUM_CHUNK;
         let mut s = 0.0;
-        for (((v, f), fp), im) in vs.iter_mut().zip(&f[lo..]).zip(&part[lo..]).zip(&inv_m[lo..]) {
+        let kicks = vs.iter_mut().zip(&f[lo..]).zip(&part[lo..]).zip(&inv_m[lo..]);
+        let mut kick = |v: &mut V3, f: &V3, fp: &V3, im: f64| {
             let before = *v;
             *v += f * (h * im);
             s += fp.dot(&(before + *v));
+        };
+        match xs {
+            None => kicks.for_each(|(((v, f), fp), im)| kick(v, f, fp, *im)),
+            Some((xs, dt)) => kicks.zip(xs).for_each(|((((v, f), fp), im), x)| {
+                kick(v, f, fp, *im);
+                *x += *v * dt;
+            }),
         }
         s
     };
-    let parts: Vec<f64> = if par {
-        v.par_chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect()
-    } else {
-        v.chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect()
+    let parts: Vec<f64> = match (par, drift) {
+        (true, None) => v.par_chunks_mut(SUM_CHUNK).enumerate().map(|(c, vs)| chunk(c, vs, None)).collect(),
+        (true, Some((x, dt))) => v
+            .par_chunks_mut(SUM_CHUNK)
+            .zip(x.par_chunks_mut(SUM_CHUNK))
+            .enumerate()
+            .map(|(c, (vs, xs))| chunk(c, vs, Some((xs, dt))))
+            .collect(),
+        (false, None) => v.chunks_mut(SUM_CHUNK).enumerate().map(|(c, vs)| chunk(c, vs, None)).collect(),
+        (false, Some((x, dt))) => v
+            .chunks_mut(SUM_CHUNK)
+            .zip(x.chunks_mut(SUM_CHUNK))
+            .enumerate()
+            .map(|(c, (vs, xs))| chunk(c, vs, Some((xs, dt))))
+            .collect(),
     };
     parts.iter().fold(0.0, |a, b| a + b)
 }
@@ -962,8 +990,7 @@ impl Simulation {
         }
         let t1 = Instant::now();
         self.timing.lubrication_s += (t1 - t).as_secs_f64();
-        self.kick(0.5 * dt, par);
-        self.drift(dt, par);
+        self.kick(0.5 * dt, Some(dt), par);
         let t3 = Instant::now();
         self.timing.integration_s += (t3 - t1).as_secs_f64();
         self.update_neighbours();
@@ -972,7 +999,7 @@ impl Simulation {
         let next_scheme = self.compute_forces();
         let t5 = Instant::now();
         self.timing.forces_s += (t5 - t4).as_secs_f64();
-        self.kick(0.5 * dt, par);
+        self.kick(0.5 * dt, None, par);
         self.timing.integration_s += t5.elapsed().as_secs_f64();
         if scheme != DragScheme::Solved && self.lub.is_some() {
             self.solver.explicit_steps += 1;
@@ -983,22 +1010,24 @@ impl Simulation {
         self.steps += 1;
     }
 
-    fn drift(&mut self, h: f64, par: bool) {
-        let v = &self.particles.velocity_m_s;
-        each(par, &mut self.particles.position_m, |i, x| *x += v[i] * h);
-    }
-
-    /// v ← v + h F/m. With the dry limit on, also the energy the kick removes through the
+    /// v ← v + h F/m, and then x ← x + dt v if `drift_dt` = Some(dt), in the same pass. With
+    /// the dry limit on, also the energy the kick removes through the
     /// dashpot: the kinetic energy changes by exactly h F·(v + v′)/2, which splits linearly over
     /// the parts of F, so the damping share removes −h F_damp·(v + v′)/2 (exact for the scheme,
     /// unlike the power at one velocity times dt).
-    fn kick(&mut self, h: f64, par: bool) {
+    fn kick(&mut self, h: f64, drift_dt: Option<f64>, par: bool) {
         let (f, fd, inv_m) = (&self.force, &self.damping_force, &self.inverse_mass);
-        let v = &mut self.particles.velocity_m_s;
-        if fd.is_empty() {
-            each(par, v, |i, v| *v += f[i] * (h * inv_m[i]));
+        let Particles { velocity_m_s: v, position_m: x, .. } = &mut self.particles;
+        if !fd.is_empty() {
+            let drift = drift_dt.map(|dt| (x.as_mut_slice(), dt));
+            self.dissipated_dashpot_j -= 0.5 * h * kick_work(par, v, drift, f, fd, inv_m, h);
+        } else if let Some(dt) = drift_dt {
+            each2(par, v, x, |i, v, x| {
+                *v += f[i] * (h * inv_m[i]);
+                *x += *v * dt;
+            });
         } else {
-            self.dissipated_dashpot_j -= 0.5 * h * kick_work(par, v, f, fd, inv_m, h);
+            each(par, v, |i, v| *v += f[i] * (h * inv_m[i]));
         }
     }
 
@@ -1008,7 +1037,7 @@ impl Simulation {
         let dt = self.model.dt_s;
         let (d, inv_m) = (&self.drag_force, &self.inverse_mass);
         let v = &mut self.particles.velocity_m_s;
-        self.dissipated_lubrication_j -= 0.5 * dt * kick_work(par, v, d, d, inv_m, dt);
+        self.dissipated_lubrication_j -= 0.5 * dt * kick_work(par, v, None, d, d, inv_m, dt);
     }
 
     fn update_neighbours(&mut self) {

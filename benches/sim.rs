@@ -54,6 +54,27 @@
 //! bits: `-C target-cpu=native` dry 0.68–0.85 s against 0.73–0.84 s, wet within noise; fat LTO
 //! with one codegen unit the same: neither kept.
 //!
+//! Session 8 (the neighbour grid: its cell table up to 64 entries a particle, kept across
+//! builds; clusters for the splash rule on the same grid; the first half kick fused with the
+//! drift; same bits throughout), one `-- --quick nomatch` run: dry-3d 1 thread 1.17e7 fastest /
+//! 9.2e6 median; wet-3d (corrected) 3.00× / 2.98× dry's step; solved 3.38× / 3.70×; each pair's
+//! drag alone 2.21× / 2.32×; 2 threads dry 1.00e7 / 8.2e6, wet 3.03× / 3.35×. These rounds step
+//! the drop just after impact; the gain is in the splash, when the drop has flown apart: the
+//! whole 40 t₀ `simulate data/scenes/dry-3d.toml --set run.snapshot_interval_t0=0 --threads 1`,
+//! three alternations, 1.05–1.07e7 → 1.35–1.37e7 particle-steps/s (Neighbours 2.20–2.25 s →
+//! 1.36–1.37 s: with the cell table limited to 8 entries a particle, the spread drop's builds
+//! binary-searched every cell; Output 0.48 s → 0.26 s; Forces 2.14–2.25 s unchanged). On the
+//! whole 40 t₀ `wet-3d` run, two alternations, 3.08–3.20e6 → 3.19–3.22e6: there the explicit
+//! pass is 14.5 s of a 19.5 s loop, and wet costs 4.3× dry per step over the whole run (the
+//! spread drop keeps its lubricated pairs; the splashed dry one loses its contacts).
+//! Tried, measured, not kept: the dry contact pass in 8-lane batches (AVX-512 by runtime
+//! detection; same bits, but the lanes' loads and the in-order sums cost more than the
+//! branches saved: forces 0.86 s flat over structure-of-arrays pairs, 1.31–1.40 s per row,
+//! against 0.61–0.67 s pair by pair on 6 t₀; branch `prototype/contact-lanes`); rebuilding when
+//! the two largest displacements sum to the skin instead of one exceeding half of it (1,240
+//! builds against 1,244: most of the splashed drop moves fast, not a few particles); the build's
+//! count kept in a register and its forward runs found once per cell (no change).
+//!
 //! Before that: wet per step cost 2.6–3.9× dry on 1 thread (the target is < 2×; it was 4–5×): the implicit
 //! solve is still about two thirds of a wet step (its pair pass: a square root, a division and
 //! the preconditioner and drag sums per lubricated pair; then about 1.5 applications of A).

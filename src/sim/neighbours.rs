@@ -235,8 +235,10 @@ pub struct Grid {
     dims: [u64; 3],
     /// The particles sorted by cell key, then by index.
     sorted_index: Vec<u32>,
-    /// The cell key of each entry of `sorted_index` (read only when `cell_start` is empty).
+    /// The cell key of each entry of `sorted_index` (kept only when `cell_start` is empty).
     sorted_key: Vec<u64>,
+    /// Each particle's cell key, by index (scratch, kept for its memory).
+    keys: Vec<u64>,
     /// Where each cell's run starts in `sorted_index` (length cells + 1) when the grid has few
     /// enough cells to hold one entry per cell; empty otherwise (then runs are found by binary
     /// search in `sorted_key`).
@@ -282,9 +284,10 @@ impl Grid {
         self.origin = lo;
         self.cell_m = cell;
         self.dims = [d(0), if two_d { 1 } else { d(1) }, d(2)];
-        let mut keys = std::mem::take(&mut self.sorted_key);
+        let mut keys = std::mem::take(&mut self.keys);
         keys.clear();
         keys.extend(position_m.iter().map(|x| self.key(self.cell_of(x))));
+        self.sorted_key.clear();
         let n = position_m.len();
         self.sorted_index.clear();
         self.sorted_index.resize(n, 0);
@@ -315,17 +318,15 @@ impl Grid {
                 *f += 1;
             }
             t.truncate(cells + 1);
-            self.sorted_key = keys;
         } else {
             self.cell_start.clear();
             let mut sorted: Vec<(u64, u32)> = keys.iter().enumerate().map(|(i, &k)| (k, i as u32)).collect();
             sorted.sort_unstable();
-            keys.clear();
-            keys.extend(sorted.iter().map(|e| e.0));
-            self.sorted_key = keys;
+            self.sorted_key.extend(sorted.iter().map(|e| e.0));
             self.sorted_index.clear();
             self.sorted_index.extend(sorted.iter().map(|e| e.1));
         }
+        self.keys = keys;
     }
 
     #[inline]

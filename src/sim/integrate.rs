@@ -759,6 +759,40 @@ fn serial_pair_pass<const DAMPED: bool>(
     }
 }
 
+/// The serial pass of the wall and gravity: each particle's z force (and if `DAMPED` its wall
+/// dashpot's share) added to its pair sum, with gravity `g` if `GRAVITY`, as
+/// `contact_pass`'s `wall_and_gravity` adds them (the same operations in the same order). A loop
+/// over zipped slices of its own: that closure, called per particle, was not inlined and checked
+/// bounds and options for each (0.49 s of `dry-3d`'s 40 t₀).
+fn serial_wall_pass<const DAMPED: bool, const GRAVITY: bool>(
+    (x, v, rad, mass): (&[V3], &[V3], &[f64], &[f64]),
+    g: f64,
+    wall: &WallConst,
+    force: &mut [V3],
+    damping: &mut [V3],
+) {
+    let z_force = |k: f64, eta: Option<f64>, (x, v, r, m): (&V3, &V3, &f64, &f64)| {
+        let (mut fz, fdz) = wall_contact(k, eta, *r, x.z, v.z);
+        if GRAVITY {
+            fz += gravity::force_z(*m, g);
+        }
+        (fz, fdz)
+    };
+    let particles = x.iter().zip(v).zip(rad).zip(mass).map(|(((x, v), r), m)| (x, v, r, m));
+    if DAMPED {
+        let walls = wall.stiffness.iter().zip(&wall.dashpot);
+        for ((p, (&k, &eta)), (f, fd)) in particles.zip(walls).zip(force.iter_mut().zip(damping.iter_mut())) {
+            let (fz, fdz) = z_force(k, Some(eta), p);
+            f.z += fz;
+            fd.z += fdz;
+        }
+    } else {
+        for ((p, &k), f) in particles.zip(&wall.stiffness).zip(force.iter_mut()) {
+            f.z += z_force(k, None, p).0;
+        }
+    }
+}
+
 /// The lubrication term of one pair in A p: c n (n · (p_i − p_j)).
 #[inline(always)]
 fn drag_term(c: f64, n: &V3, dp: V3) -> V3 {
@@ -1220,15 +1254,13 @@ impl Simulation {
                 serial_pair_pass::<false>(x, v, contact_start, consts, force, damping_force);
             }
             // In a pass of their own: called per particle inside the pair pass, it cost more.
-            if damped {
-                each2(false, force, damping_force, |i, f, fd| {
-                    let (fz, fdz) = wall_and_gravity(i);
-                    f.z += fz;
-                    fd.z += fdz;
-                });
-            } else {
-                each(false, force, |i, f| f.z += wall_and_gravity(i).0);
-            }
+            let pass = match (damped, g.is_some()) {
+                (true, true) => serial_wall_pass::<true, true>,
+                (true, false) => serial_wall_pass::<true, false>,
+                (false, true) => serial_wall_pass::<false, true>,
+                (false, false) => serial_wall_pass::<false, false>,
+            };
+            pass((x, v, rad, mass), g.unwrap_or(0.0), wall, force, damping_force);
         } else {
             let pair = |c: &ContactConst, i: usize| {
                 let (j, zero) = (c.j as usize, (V3::zeros(), V3::zeros()));

@@ -15,6 +15,7 @@ use crate::sim::render;
 use crate::sim::scene::{self, ResolvedScene};
 use crate::sim::vtp;
 use crate::video::synth::{SynthCamera, View};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -293,6 +294,18 @@ pub fn start(scene: &ResolvedScene) -> Result<(Simulation, PackingReport)> {
     Ok((Simulation::new(model, particles, hooks), packing))
 }
 
+/// Σ m v_z (kg·m/s, summed in index order) and whether every velocity component is finite, in
+/// one pass without a branch per particle (two passes, the second branching per component, were
+/// 1.5 % of the whole `dry-3d` run): 0·c is ±0 for a finite c and NaN otherwise, so the sum of
+/// those is 0 exactly when all are finite.
+fn vertical_momentum_and_finite(velocity_m_s: &[Vector3<f64>], mass_kg: &[f64]) -> (f64, bool) {
+    let (momentum_z, zero) = velocity_m_s
+        .iter()
+        .zip(mass_kg)
+        .fold((0.0, 0.0), |(s, z), (v, m)| (s + v.z * m, z + (0.0 * v.x + 0.0 * v.y + 0.0 * v.z)));
+    (momentum_z, zero == 0.0)
+}
+
 fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) -> Result<Outcome> {
     let (mut sim, packing) = start(scene)?;
     let steps = scene.steps();
@@ -420,12 +433,11 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
         if impact_time.is_none() && p.position_m.iter().zip(&p.radius_m).any(|(x, r)| x.z < *r) {
             impact_time = Some(sim.time_s);
         }
+        let (momentum_z, finite) = vertical_momentum_and_finite(&p.velocity_m_s, &p.mass_kg);
         if impact_time.is_some() {
-            let vz: f64 =
-                p.velocity_m_s.iter().zip(&p.mass_kg).map(|(v, m)| v.z * m).sum::<f64>() / total_mass;
-            max_up = max_up.max(vz);
+            max_up = max_up.max(momentum_z / total_mass);
         }
-        if !sim.particles.velocity_m_s.iter().all(|v| v.iter().all(|c| c.is_finite())) {
+        if !finite {
             return Err(Error::Failed(format!("the simulation went non-finite at step {}", sim.steps)));
         }
         let t = Instant::now();
@@ -779,4 +791,27 @@ pub fn end_of_run_block(s: &Summary) -> String {
         s.effects.join(", ")
     );
     o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vertical_momentum_sums_in_order_and_flags_any_nonfinite_component() {
+        let v =
+            vec![Vector3::new(1.0, -2.0, 0.5), Vector3::new(0.0, 3.0, -1.25), Vector3::new(1e300, 0.0, 2.0)];
+        let m = [2.0, 4.0, 0.5];
+        let (p, finite) = vertical_momentum_and_finite(&v, &m);
+        assert!(finite);
+        assert_eq!(p, 2.0 * 0.5 + 4.0 * -1.25 + 0.5 * 2.0);
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for k in 0..3 {
+                let mut w = v.clone();
+                w[1][k] = bad;
+                assert!(!vertical_momentum_and_finite(&w, &m).1, "{bad} in component {k}");
+            }
+        }
+        assert_eq!(vertical_momentum_and_finite(&[], &[]), (0.0, true));
+    }
 }

@@ -44,9 +44,10 @@
 
 use super::{
     each, each3, gather_row, pair_product, row_groups, sum2_each, touching_force, wall_contact,
-    ExplicitConst, LubConst, LubPair, Simulation, SUM_CHUNK, V3,
+    ExplicitConst, LubConst, LubPair, Simulation, WallConst, SUM_CHUNK, V3,
 };
 use crate::sim::effects::gravity;
+use crate::sim::effects::lubrication::Law;
 use crate::sim::neighbours::NeighbourList;
 use rayon::prelude::*;
 
@@ -201,6 +202,62 @@ fn serial<const DAMPED: bool, const CORRECTED: bool>(
     }
 }
 
+/// What the explicit pass adds per particle after the pairs: the wall's contact and drag, and
+/// gravity (the `Simulation`'s fields it reads).
+struct WallPass<'a> {
+    x: &'a [V3],
+    v: &'a [V3],
+    rad: &'a [f64],
+    mass: &'a [f64],
+    inverse_mass: &'a [f64],
+    wall: &'a WallConst,
+    wall_law: &'a [Law],
+    /// The wall's plain coefficients at mid-step (the corrected scheme's; empty otherwise).
+    wall_c: &'a [f64],
+    damped: bool,
+    corrected: bool,
+    g: Option<f64>,
+    dt: f64,
+    half_dt: f64,
+}
+
+impl WallPass<'_> {
+    /// Particle i's gap to the wall at mid-step, where the drag is taken.
+    #[inline(always)]
+    fn half_step_gap(&self, i: usize) -> f64 {
+        self.x[i].z - self.rad[i] + self.half_dt * self.v[i].z
+    }
+
+    /// The wall's plain drag coefficient on particle i at mid-step.
+    #[inline(always)]
+    fn wall_coefficient(&self, i: usize) -> f64 {
+        self.wall_law[i].coefficient(self.half_step_gap(i))
+    }
+
+    /// The wall's normal force on particle i and its dashpot's share.
+    #[inline(always)]
+    fn wall_contact(&self, i: usize) -> (f64, f64) {
+        let eta = if self.damped { Some(self.wall.dashpot[i]) } else { None };
+        wall_contact(self.wall.stiffness[i], eta, self.rad[i], self.x[i].z, self.v[i].z)
+    }
+
+    /// The wall's contact and gravity added to particle i's force `f`, the wall's drag to its
+    /// drag `fg`, and its load from its pairs' coefficient sum `load` (module doc).
+    #[inline(always)]
+    fn add(&self, i: usize, f: &mut V3, fg: &mut V3, load: &mut f64) {
+        let (mut fz, _) = self.wall_contact(i);
+        if let Some(g) = self.g {
+            fz += gravity::force_z(self.mass[i], g);
+        }
+        let tau = self.dt * self.inverse_mass[i];
+        let cw = self.wall_law[i].coefficient_over_step(self.half_step_gap(i), tau);
+        let drag_z = -cw * self.v[i].z;
+        f.z += fz;
+        fg.z += drag_z;
+        *load = tau * (2.0 * *load + if self.corrected { self.wall_c[i] } else { cw });
+    }
+}
+
 impl Simulation {
     /// Contacts, the wall and gravity at the current positions and velocities into `force`
     /// (`damping_force` the dashpot's share, with the dry limit on), and the drag of the next
@@ -349,30 +406,41 @@ impl Simulation {
         if corrected {
             st.corrected_pairs_by_number = par;
         }
-        let half_step_gap = |i: usize| x[i].z - rad[i] + half_dt * v[i].z;
+        let mut pass = WallPass {
+            x,
+            v,
+            rad,
+            mass,
+            inverse_mass,
+            wall,
+            wall_law: &st.wall_law,
+            wall_c: &[],
+            damped,
+            corrected,
+            g,
+            dt,
+            half_dt,
+        };
+        // Serially in plain loops: as closures called from `each`/`each3`, which call them from
+        // two places, these were not inlined (4 % of the samples of a serial 6 t₀ `wet-3d` run,
+        // packing included; 2.5 % inlined).
         if corrected {
-            let wall_law = &st.wall_law;
-            each(par, &mut st.wall_c, |i, c| *c = wall_law[i].coefficient(half_step_gap(i)));
-        }
-        let (wall_law, wall_c) = (&st.wall_law, &st.wall_c);
-        let eta = |i: usize| if damped { Some(wall.dashpot[i]) } else { None };
-        each3(par, force, drag_force, drag_load, |i, f, fg, load| {
-            let (mut fz, _) = wall_contact(wall.stiffness[i], eta(i), rad[i], x[i].z, v[i].z);
-            if let Some(g) = g {
-                fz += gravity::force_z(mass[i], g);
+            if par {
+                each(par, &mut st.wall_c, |i, c| *c = pass.wall_coefficient(i));
+            } else {
+                st.wall_c.iter_mut().enumerate().for_each(|(i, c)| *c = pass.wall_coefficient(i));
             }
-            let tau = dt * inverse_mass[i];
-            let cw = wall_law[i].coefficient_over_step(half_step_gap(i), tau);
-            let drag_z = -cw * v[i].z;
-            f.z += fz;
-            fg.z += drag_z;
-            *load = tau * (2.0 * *load + if corrected { wall_c[i] } else { cw });
-        });
+        }
+        pass.wall_c = &st.wall_c;
+        if par {
+            each3(par, force, drag_force, drag_load, |i, f, fg, load| pass.add(i, f, fg, load));
+        } else {
+            let outs = force.iter_mut().zip(drag_force.iter_mut()).zip(drag_load.iter_mut());
+            outs.enumerate().for_each(|(i, ((f, fg), load))| pass.add(i, f, fg, load));
+        }
         if damped {
             // The wall dashpot's share (the dry limit and lubrication together are rare).
-            each(par, damping_force, |i, fd| {
-                fd.z += wall_contact(wall.stiffness[i], eta(i), rad[i], x[i].z, v[i].z).1
-            });
+            each(par, damping_force, |i, fd| fd.z += pass.wall_contact(i).1);
         }
         // A maximum is exact in any order; in chunks as the sums.
         let loads = &*drag_load;

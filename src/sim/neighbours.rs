@@ -412,6 +412,20 @@ impl Grid {
         });
     }
 
+    /// The particle at each position of the cell order (what [`Grid::for_each_near_sorted`]
+    /// counts in).
+    pub fn sorted_indices(&self) -> &[u32] {
+        &self.sorted_index
+    }
+
+    /// [`Grid::for_each_near`]'s particles in its order, as positions s in the cell order (the
+    /// particle is `sorted_indices()[s]`): callers that copy their data into that order read it
+    /// in sequence.
+    #[inline]
+    pub fn for_each_near_sorted(&self, x: Vector3<f64>, mut f: impl FnMut(usize)) {
+        self.for_each_run(x, |run| run.for_each(&mut f));
+    }
+
     /// Particle order by cell (a space-filling order that keeps neighbours close in memory).
     pub fn order(&self) -> Vec<u32> {
         self.sorted_index.clone()

@@ -434,6 +434,16 @@ fn separate_once(
     let n = pos.len();
     let r_max = radii.iter().cloned().fold(0.0, f64::max);
     let grid = Grid::new(pos, 2.0 * r_max * scale, two_d);
+    // The candidates' centres and radii in cell order, read in sequence (gathered by index, each
+    // candidate was a cache miss: the particles are in random order until the end of `pack`).
+    let sorted = grid.sorted_indices();
+    let packed: Vec<[f64; 4]> = sorted
+        .iter()
+        .map(|&j| {
+            let x = pos[j as usize];
+            [x.x, x.y, x.z, radii[j as usize]]
+        })
+        .collect();
     let snapshot: &[Vector3<f64>] = pos;
     let moves: Vec<(Vector3<f64>, f64)> = (0..n)
         .into_par_iter()
@@ -443,13 +453,15 @@ fn separate_once(
             let ri = radii[i] * scale;
             let mut push = Vector3::zeros();
             let mut worst = 0.0_f64;
-            grid.for_each_near(xi, |j| {
+            grid.for_each_near_sorted(xi, |s| {
+                let j = sorted[s] as usize;
                 if j == i {
                     return;
                 }
-                let d = xi - snapshot[j];
+                let [px, py, pz, rj] = packed[s];
+                let d = xi - Vector3::new(px, py, pz);
                 let dist2 = d.norm_squared();
-                let lim = ri + radii[j] * scale;
+                let lim = ri + rj * scale;
                 if dist2 < lim * lim {
                     let dist = dist2.sqrt();
                     let ov = lim - dist;

@@ -75,6 +75,21 @@
 //! builds against 1,244: most of the splashed drop moves fast, not a few particles); the build's
 //! count kept in a register and its forward runs found once per cell (no change).
 //!
+//! Session 9 (the serial wall-and-gravity passes inlined, dry and wet; the per-step momentum and
+//! finiteness check in one pass; same bits throughout), one `-- --quick nomatch` run: dry-3d
+//! 1 thread 1.51e7 fastest / 1.20e7 median; wet-3d (corrected) 2.49× / 2.61× dry's step; solved
+//! 3.08× / 4.38×; each pair's drag alone 1.55× / 1.77×; 2 threads dry 1.49e7 / 1.13e7, wet
+//! 2.78× / 2.37×. The VM ran faster that day than in session 8 (the same binary's whole dry run:
+//! 1.9–2.4e7 against 1.35e7), so compare the ratios. LAMMPS itself is measured beside the dry
+//! drop by `benches/lammps.rs`: 1.65–2.08× (two runs of 3 rounds). Where the wet step goes: its
+//! drags loop alone (each lubricated pair's square root and two divisions) is about 30 % of the
+//! 6 t₀ loop (run twice per pass, the loop took 0.49–0.54 s longer out of 1.65–1.79 s), so even
+//! a drag three times cheaper would leave wet about 2.4× dry. Tried, not kept: the dry contact
+//! pass without a branch (every pair of the contact rows through the square roots and the
+//! division, the force masked to zero when apart; same bits, Forces 2.12–2.24 s against
+//! 1.30–1.33 s over 40 t₀: 60 % of those pairs are apart); the list build's candidate count and
+//! slots in locals (same bits, Neighbours/Forces 0.76–0.80 against 0.79–0.82: within noise).
+//!
 //! Before that: wet per step cost 2.6–3.9× dry on 1 thread (the target is < 2×; it was 4–5×): the implicit
 //! solve is still about two thirds of a wet step (its pair pass: a square root, a division and
 //! the preconditioner and drag sums per lubricated pair; then about 1.5 applications of A).

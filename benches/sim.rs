@@ -88,7 +88,11 @@
 //! pass without a branch (every pair of the contact rows through the square roots and the
 //! division, the force masked to zero when apart; same bits, Forces 2.12–2.24 s against
 //! 1.30–1.33 s over 40 t₀: 60 % of those pairs are apart); the list build's candidate count and
-//! slots in locals (same bits, Neighbours/Forces 0.76–0.80 against 0.79–0.82: within noise).
+//! slots in locals (same bits, Neighbours/Forces 0.76–0.80 against 0.79–0.82: within noise); a
+//! second Verlet level inside the contact rows for the serial pass (the pairs within a quarter
+//! of the skin, filtered again whenever a particle had moved half of that: same bits, but the
+//! filter ran every 4.5 steps and kept 70 % of the dense drop's pairs, whose gaps sit close to
+//! contact; Forces/Neighbours 1.36–1.42 against 1.21–1.29).
 //!
 //! Before that: wet per step cost 2.6–3.9× dry on 1 thread (the target is < 2×; it was 4–5×): the implicit
 //! solve is still about two thirds of a wet step (its pair pass: a square root, a division and

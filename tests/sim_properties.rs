@@ -1,4 +1,4 @@
-//! Hard cases as property tests (few cases, small N): viscosities up to 10 Pa·s, moduli up to
+//! Hard cases as property tests (small N): viscosities up to 10 Pa·s, moduli up to
 //! 1 GPa, speeds up to 10 m/s, gaps down to 1e-6 r_p and slight initial overlaps. Never NaN or
 //! infinite; the energy never rises above the initial energy plus gravity's work beyond the
 //! integrator's error; momentum is conserved when only pair forces act.
@@ -111,7 +111,9 @@ fn energy(sim: &Simulation) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+    // 256 cases each (about 5 s): 12 let through a bug that 400 found (session 7). Both
+    // properties held over 1,000 cases each in session 9 (18 s).
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
     #[test]
     fn stays_finite_and_never_gains_energy(

@@ -434,8 +434,8 @@ fn separate_once(
     let n = pos.len();
     let r_max = radii.iter().cloned().fold(0.0, f64::max);
     let grid = Grid::new(pos, 2.0 * r_max * scale, two_d);
-    // The candidates' centres and radii in cell order, read in sequence (gathered by index, each
-    // candidate was a cache miss: the particles are in random order until the end of `pack`).
+    // The candidates' centres and radii in cell order, read in sequence (gathered by index they
+    // were scattered: the particles are in random order until the end of `pack`).
     let sorted = grid.sorted_indices();
     let packed: Vec<[f64; 4]> = sorted
         .iter()

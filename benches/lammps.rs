@@ -25,6 +25,7 @@
 //! without it the comparison is skipped, saying so.
 
 use splashlab::config::Override;
+use splashlab::sim::effects::dry_restitution;
 use splashlab::sim::integrate::Simulation;
 use splashlab::sim::scene::{scene_from_toml, ResolvedScene};
 use std::fmt::Write as _;
@@ -130,49 +131,25 @@ fn classic_input_file(scene: &ResolvedScene, sim: &Simulation, steps: u64) -> St
 }
 
 /// γ_n of `gran/hertz/history` that gives the dry limit's restitution for a particle of the mean
-/// radius and mass hitting the wall (R_eff = r, m* = m) at the impact speed: bisection on a fine
-/// RK4 integration of m ẍ = −max(0, k_n √r x^{3/2} + m γ_n √(r x) ẋ).
+/// radius and mass hitting the wall (R_eff = r, m* = m) at the impact speed v₀. In the units
+/// δ₀ = (m v₀²/K)^{2/5}, T = δ₀/v₀ (K = k_n √r) its collision m ẍ = −max(0, K x^{3/2} +
+/// m γ_n √(r x) ẋ) is x'' = −max(0, x^{3/2} + b x^{1/2} x') with b = γ_n √(r δ₀) T, solved and
+/// bisected as splashlab's own dashpot is (`dry_restitution`).
 fn classic_damping(scene: &ResolvedScene, sim: &Simulation, kn: f64) -> f64 {
     let p = &sim.particles;
     let r = p.radius_m.iter().sum::<f64>() / p.len() as f64;
     let m = p.mass_kg.iter().sum::<f64>() / p.len() as f64;
     let v0 = scene.drop.speed_m_s;
-    let k = kn * r.sqrt();
-    let restitution = |gamma: f64| {
-        let accel = |x: f64, v: f64| -> f64 {
+    let delta0 = (m * v0 * v0 / (kn * r.sqrt())).powf(0.4);
+    let restitution = |b: f64| {
+        let accel = |x: f64, v: f64| {
             let x = x.max(0.0);
-            -(k * x * x.sqrt() / m + gamma * (r * x).sqrt() * v).max(0.0)
+            -(x * x.sqrt() + b * x.sqrt() * v).max(0.0)
         };
-        // Steps of 1/4000 of the elastic contact time scale (δ₀/v₀, δ₀ = (m v₀²/k)^{2/5}).
-        let h = (m * v0 * v0 / k).powf(0.4) / v0 / 4000.0;
-        let (mut x, mut v) = (0.0_f64, v0);
-        for _ in 0..4_000_000 {
-            let (k1x, k1v) = (v, accel(x, v));
-            let (k2x, k2v) = (v + 0.5 * h * k1v, accel(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
-            let (k3x, k3v) = (v + 0.5 * h * k2v, accel(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
-            let (k4x, k4v) = (v + h * k3v, accel(x + h * k3x, v + h * k3v));
-            x += h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
-            v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
-            if x <= 0.0 {
-                break;
-            }
-        }
-        -v / v0
+        dry_restitution::rebound_speed(accel, 2e-4)
     };
-    let target = scene.dry_limit.restitution;
-    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-    while restitution(hi) > target {
-        hi *= 2.0;
-    }
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if restitution(mid) > target {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
+    let b = dry_restitution::damping_giving(scene.dry_limit.restitution, restitution);
+    b / ((r * delta0).sqrt() * delta0 / v0)
 }
 
 fn splashlab_round(scene: &ResolvedScene, steps: u64) -> Round {

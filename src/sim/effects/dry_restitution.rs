@@ -11,13 +11,21 @@
 
 /// Restitution of the dimensionless collision with damping `gamma`.
 pub fn restitution_of(gamma: f64) -> f64 {
-    // x(0) = 0, x'(0) = 1; the contact ends when x returns to 0 (after the clamp, the particle
-    // coasts at constant speed, so the final speed is the speed at the clamp).
-    let h = 2e-4;
-    let accel = |x: f64, v: f64| -> f64 {
-        let x = x.max(0.0);
-        -(x * x.sqrt() + gamma * x.sqrt().sqrt() * v).max(0.0)
-    };
+    rebound_speed(
+        |x, v| {
+            let x = x.max(0.0);
+            -(x * x.sqrt() + gamma * x.sqrt().sqrt() * v).max(0.0)
+        },
+        2e-4,
+    )
+}
+
+/// The rebound speed of a dimensionless collision x'' = `accel`(x, x') from x(0) = 0,
+/// x'(0) = 1, by RK4 at step `h`, for any force that pushes only while x > 0: the contact ends
+/// when x returns to 0, or when the force has vanished while x decreases (after a clamp the
+/// particle coasts at constant speed, so its final speed is the speed there); 0 if it has not
+/// ended by t = 100.
+pub fn rebound_speed(accel: impl Fn(f64, f64) -> f64, h: f64) -> f64 {
     let (mut x, mut v) = (0.0_f64, 1.0_f64);
     let mut t = 0.0;
     loop {
@@ -47,13 +55,19 @@ pub fn damping_for(e: f64) -> f64 {
     if e >= 1.0 {
         return 0.0;
     }
+    damping_giving(e, restitution_of)
+}
+
+/// The damping at which `restitution`, falling from 1 at no damping, reaches `e` < 1: bisection
+/// to 1e-9 from a bracket doubled until it holds `e`.
+pub fn damping_giving(e: f64, restitution: impl Fn(f64) -> f64) -> f64 {
     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-    while restitution_of(hi) > e {
+    while restitution(hi) > e {
         hi *= 2.0;
     }
     for _ in 0..50 {
         let mid = 0.5 * (lo + hi);
-        if restitution_of(mid) > e {
+        if restitution(mid) > e {
             lo = mid;
         } else {
             hi = mid;

@@ -14,15 +14,18 @@
 //! - `tangential linear_nohistory 0 0`: frictionless (LAMMPS still computes the tangential
 //!   velocity and the torques, and `nve/sphere` integrates the spins: that is its package's cost);
 //! - `wall/gran` with the same law at z = 0, `gravity`, the same skin, rebuilt when a particle has
-//!   moved half of it (`neigh_modify delay 0 every 1 check yes`), `boundary m m m`.
+//!   moved half of it (`neigh_modify delay 0 every 1 check yes`), `boundary m m m`;
+//! - and, as a second LAMMPS row, the classic `gran/hertz/history` kernel with no friction, whose
+//!   dashpot differs (`classic_input_file`).
 //!
 //! The table gives particle-steps/s (fastest and median of the rounds, the loop only: LAMMPS's
 //! "Loop time", splashlab's steps timed alone, without its timeseries) and each round's centre
 //! of mass at the end, which shows that the two simulated the same impact.
 //!
 //! `cargo bench --bench lammps` (the whole 40 t₀ of the scene, 3 rounds; `-- --steps N
-//! --rounds R` for others). Needs `lmp` on the PATH (`apt-get install lammps`, 2022 or later);
-//! without it the comparison is skipped, saying so.
+//! --rounds R` for others). Needs `lmp` on the PATH (`apt-get install lammps`: Debian 12 has
+//! LAMMPS 29 Sep 2021, update 2, which this was written against); without it the comparison is
+//! skipped, saying so.
 
 use splashlab::config::Override;
 use splashlab::sim::effects::dry_restitution;

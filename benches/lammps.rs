@@ -23,7 +23,8 @@
 //! of mass at the end, which shows that the two simulated the same impact.
 //!
 //! `cargo bench --bench lammps` (the whole 40 t₀ of the scene, 3 rounds; `-- --steps N
-//! --rounds R` for others). Needs `lmp` on the PATH (`apt-get install lammps`: Debian 12 has
+//! --rounds R` for others, `--diameter-m D` for a drop of another size: 10.2e-3 holds about
+//! 30,000 particles). Needs `lmp` on the PATH (`apt-get install lammps`: Debian 12 has
 //! LAMMPS 29 Sep 2021, update 2, which this was written against); without it the comparison is
 //! skipped, saying so.
 
@@ -44,10 +45,14 @@ struct Round {
     com_vz_m_s: f64,
 }
 
-fn scene() -> ResolvedScene {
+/// `dry-3d`, with `diameter` (a `drop.diameter_m` value) for other particle counts.
+fn scene(diameter: Option<&str>) -> ResolvedScene {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/scenes/dry-3d.toml");
     let text = std::fs::read_to_string(&path).expect("data/scenes/dry-3d.toml");
-    let overrides = [Override::parse("run.snapshot_interval_t0=0").expect("override")];
+    let mut overrides = vec![Override::parse("run.snapshot_interval_t0=0").expect("override")];
+    if let Some(d) = diameter {
+        overrides.push(Override::parse(&format!("drop.diameter_m={d}")).expect("--diameter-m: a number"));
+    }
     scene_from_toml(&text, &overrides).expect("dry-3d scene")
 }
 
@@ -214,9 +219,14 @@ fn fastest_and_median(rounds: &[Round]) -> (f64, f64) {
     (r[r.len() - 1], r[r.len() / 2])
 }
 
-fn arg(name: &str) -> Option<u64> {
+/// The value after `name` on the command line.
+fn arg_text(name: &str) -> Option<String> {
     let args: Vec<String> = std::env::args().collect();
-    args.iter().position(|a| a == name).and_then(|k| args.get(k + 1)).and_then(|v| v.parse().ok())
+    args.iter().position(|a| a == name).and_then(|k| args.get(k + 1)).cloned()
+}
+
+fn arg(name: &str) -> Option<u64> {
+    arg_text(name).and_then(|v| v.parse().ok())
 }
 
 fn main() {
@@ -225,7 +235,7 @@ fn main() {
         println!("lammps: a benchmark; run it with `cargo bench --bench lammps`");
         return;
     }
-    let scene = scene();
+    let scene = scene(arg_text("--diameter-m").as_deref());
     let steps = arg("--steps").unwrap_or_else(|| scene.steps());
     let rounds = arg("--rounds").unwrap_or(3).max(1);
     let sim = packed(&scene);

@@ -213,10 +213,13 @@ fn lammps_round(dir: &Path, name: &str) -> Result<Round, String> {
     Ok(Round { rate: atoms * steps / loop_s, com_z_m: thermo[2], com_vz_m_s: thermo[3] })
 }
 
+/// The fastest round's rate and the median (the mean of the middle two for an even count).
 fn fastest_and_median(rounds: &[Round]) -> (f64, f64) {
     let mut r: Vec<f64> = rounds.iter().map(|r| r.rate).collect();
     r.sort_by(f64::total_cmp);
-    (r[r.len() - 1], r[r.len() / 2])
+    let n = r.len();
+    let median = if n % 2 == 1 { r[n / 2] } else { 0.5 * (r[n / 2 - 1] + r[n / 2]) };
+    (r[n - 1], median)
 }
 
 /// The value after `name` on the command line.

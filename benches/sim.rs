@@ -81,7 +81,7 @@
 //! 3.08× / 4.38×; each pair's drag alone 1.55× / 1.77×; 2 threads dry 1.49e7 / 1.13e7, wet
 //! 2.78× / 2.37×. The VM ran faster that day than in session 8 (the same binary's whole dry run:
 //! 1.5–2.4e7 against 1.35e7), so compare the ratios. LAMMPS itself is measured beside the dry
-//! drop by `benches/lammps.rs`: 1.65–2.08× (two runs of 3 rounds). Where the wet step goes: its
+//! drop by `benches/lammps.rs`: 1.65–2.12× (three runs of 3 rounds). Where the wet step goes: its
 //! drags loop alone (each lubricated pair's square root and two divisions) is about 30 % of the
 //! 6 t₀ loop (run twice per pass, the loop took 0.49–0.54 s longer out of 1.65–1.79 s), so even
 //! a drag three times cheaper would leave wet about 2.4× dry. Tried, not kept: the dry contact

@@ -719,6 +719,25 @@ fn wall_contact(k: f64, eta: Option<f64>, radius: f64, z: f64, vz: f64) -> (f64,
     }
 }
 
+/// The wall's normal force on a particle plus its weight with gravity `g` on (z), and the wall
+/// dashpot's share ([`wall_contact`]'s arguments, and the particle's mass).
+#[inline(always)]
+fn wall_and_weight(
+    k: f64,
+    eta: Option<f64>,
+    radius: f64,
+    z: f64,
+    vz: f64,
+    mass: f64,
+    g: Option<f64>,
+) -> (f64, f64) {
+    let (mut fz, fdz) = wall_contact(k, eta, radius, z, vz);
+    if let Some(g) = g {
+        fz += gravity::force_z(mass, g);
+    }
+    (fz, fdz)
+}
+
 /// The serial pair pass: each pair of the contact rows (`row_start`, see `PairCache::contact`)
 /// once, its force (and if `DAMPED` its dashpot's share, into `damping`) added to i and
 /// subtracted from j as it goes. Zero-force pairs are skipped: adding
@@ -759,36 +778,29 @@ fn serial_pair_pass<const DAMPED: bool>(
     }
 }
 
-/// The serial pass of the wall and gravity: each particle's z force (and if `DAMPED` its wall
-/// dashpot's share) added to its pair sum, with gravity `g` if `GRAVITY`, as
-/// `contact_pass`'s `wall_and_gravity` adds them (the same operations in the same order). A loop
-/// over zipped slices of its own: that closure, called per particle, was not inlined and checked
-/// bounds and options for each (0.49 s of `dry-3d`'s 40 t₀).
-fn serial_wall_pass<const DAMPED: bool, const GRAVITY: bool>(
+/// The serial pass of the wall and gravity: each particle's [`wall_and_weight`] added to its
+/// pair sum (and if `DAMPED` the dashpot's share to its damping). A loop over zipped slices of
+/// its own: as a closure called per particle, it was not inlined and checked bounds for each
+/// (0.49 s of `dry-3d`'s 40 t₀).
+fn serial_wall_pass<const DAMPED: bool>(
     (x, v, rad, mass): (&[V3], &[V3], &[f64], &[f64]),
-    g: f64,
+    g: Option<f64>,
     wall: &WallConst,
     force: &mut [V3],
     damping: &mut [V3],
 ) {
-    let z_force = |k: f64, eta: Option<f64>, (x, v, r, m): (&V3, &V3, &f64, &f64)| {
-        let (mut fz, fdz) = wall_contact(k, eta, *r, x.z, v.z);
-        if GRAVITY {
-            fz += gravity::force_z(*m, g);
-        }
-        (fz, fdz)
-    };
-    let particles = x.iter().zip(v).zip(rad).zip(mass).map(|(((x, v), r), m)| (x, v, r, m));
+    let particles = x.iter().zip(v).zip(rad).zip(mass);
     if DAMPED {
         let walls = wall.stiffness.iter().zip(&wall.dashpot);
-        for ((p, (&k, &eta)), (f, fd)) in particles.zip(walls).zip(force.iter_mut().zip(damping.iter_mut())) {
-            let (fz, fdz) = z_force(k, Some(eta), p);
+        let outs = force.iter_mut().zip(damping.iter_mut());
+        for (((((x, v), &r), &m), (&k, &eta)), (f, fd)) in particles.zip(walls).zip(outs) {
+            let (fz, fdz) = wall_and_weight(k, Some(eta), r, x.z, v.z, m, g);
             f.z += fz;
             fd.z += fdz;
         }
     } else {
-        for ((p, &k), f) in particles.zip(&wall.stiffness).zip(force.iter_mut()) {
-            f.z += z_force(k, None, p).0;
+        for (((((x, v), &r), &m), &k), f) in particles.zip(&wall.stiffness).zip(force.iter_mut()) {
+            f.z += wall_and_weight(k, None, r, x.z, v.z, m, g).0;
         }
     }
 }
@@ -1241,11 +1253,7 @@ impl Simulation {
         // The wall and gravity (z force, its damping share), added to a particle's pair sum.
         let wall_and_gravity = |i: usize| -> (f64, f64) {
             let eta = if damped { Some(wall.dashpot[i]) } else { None };
-            let (mut fz, fdz) = wall_contact(wall.stiffness[i], eta, rad[i], x[i].z, v[i].z);
-            if let Some(g) = g {
-                fz += gravity::force_z(mass[i], g);
-            }
-            (fz, fdz)
+            wall_and_weight(wall.stiffness[i], eta, rad[i], x[i].z, v[i].z, mass[i], g)
         };
         if !par {
             if damped {
@@ -1254,13 +1262,8 @@ impl Simulation {
                 serial_pair_pass::<false>(x, v, contact_start, consts, force, damping_force);
             }
             // In a pass of their own: called per particle inside the pair pass, it cost more.
-            let pass = match (damped, g.is_some()) {
-                (true, true) => serial_wall_pass::<true, true>,
-                (true, false) => serial_wall_pass::<true, false>,
-                (false, true) => serial_wall_pass::<false, true>,
-                (false, false) => serial_wall_pass::<false, false>,
-            };
-            pass((x, v, rad, mass), g.unwrap_or(0.0), wall, force, damping_force);
+            let pass = if damped { serial_wall_pass::<true> } else { serial_wall_pass::<false> };
+            pass((x, v, rad, mass), g, wall, force, damping_force);
         } else {
             let pair = |c: &ContactConst, i: usize| {
                 let (j, zero) = (c.j as usize, (V3::zeros(), V3::zeros()));

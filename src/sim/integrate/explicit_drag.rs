@@ -43,10 +43,9 @@
 //! off the approach law at 1 Pa·s, since its impulse no longer matches the drift's distance.
 
 use super::{
-    each, each3, gather_row, pair_product, row_groups, sum2_each, touching_force, wall_contact,
+    each, each3, gather_row, pair_product, row_groups, sum2_each, touching_force, wall_and_weight,
     ExplicitConst, LubConst, LubPair, Simulation, WallConst, SUM_CHUNK, V3,
 };
-use crate::sim::effects::gravity;
 use crate::sim::effects::lubrication::Law;
 use crate::sim::neighbours::NeighbourList;
 use rayon::prelude::*;
@@ -234,21 +233,19 @@ impl WallPass<'_> {
         self.wall_law[i].coefficient(self.half_step_gap(i))
     }
 
-    /// The wall's normal force on particle i and its dashpot's share.
+    /// The wall's normal force on particle i plus its weight, and the wall dashpot's share.
     #[inline(always)]
-    fn wall_contact(&self, i: usize) -> (f64, f64) {
+    fn wall_and_weight(&self, i: usize) -> (f64, f64) {
         let eta = if self.damped { Some(self.wall.dashpot[i]) } else { None };
-        wall_contact(self.wall.stiffness[i], eta, self.rad[i], self.x[i].z, self.v[i].z)
+        let (k, r, x, v) = (self.wall.stiffness[i], self.rad[i], self.x[i].z, self.v[i].z);
+        wall_and_weight(k, eta, r, x, v, self.mass[i], self.g)
     }
 
     /// The wall's contact and gravity added to particle i's force `f`, the wall's drag to its
     /// drag `fg`, and its load from its pairs' coefficient sum `load` (module doc).
     #[inline(always)]
     fn add(&self, i: usize, f: &mut V3, fg: &mut V3, load: &mut f64) {
-        let (mut fz, _) = self.wall_contact(i);
-        if let Some(g) = self.g {
-            fz += gravity::force_z(self.mass[i], g);
-        }
+        let fz = self.wall_and_weight(i).0;
         let tau = self.dt * self.inverse_mass[i];
         let cw = self.wall_law[i].coefficient_over_step(self.half_step_gap(i), tau);
         let drag_z = -cw * self.v[i].z;
@@ -440,7 +437,7 @@ impl Simulation {
         }
         if damped {
             // The wall dashpot's share (the dry limit and lubrication together are rare).
-            each(par, damping_force, |i, fd| fd.z += pass.wall_contact(i).1);
+            each(par, damping_force, |i, fd| fd.z += pass.wall_and_weight(i).1);
         }
         // A maximum is exact in any order; in chunks as the sums.
         let loads = &*drag_load;

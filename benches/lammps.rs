@@ -46,14 +46,22 @@ struct Round {
 }
 
 /// `dry-3d`, with `diameter` (a `drop.diameter_m` value) for other particle counts.
-fn scene(diameter: Option<&str>) -> ResolvedScene {
+fn scene(diameter: Option<&str>) -> Result<ResolvedScene, String> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/scenes/dry-3d.toml");
-    let text = std::fs::read_to_string(&path).expect("data/scenes/dry-3d.toml");
-    let mut overrides = vec![Override::parse("run.snapshot_interval_t0=0").expect("override")];
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut overrides = vec!["run.snapshot_interval_t0=0".to_string()];
     if let Some(d) = diameter {
-        overrides.push(Override::parse(&format!("drop.diameter_m={d}")).expect("--diameter-m: a number"));
+        overrides.push(format!("drop.diameter_m={d}"));
     }
-    scene_from_toml(&text, &overrides).expect("dry-3d scene")
+    let overrides = overrides.iter().map(|o| Override::parse(o)).collect::<Result<Vec<_>, _>>();
+    let overrides = overrides.map_err(|e| format!("--diameter-m: {e}"))?;
+    scene_from_toml(&text, &overrides).map_err(|e| format!("--diameter-m: {e}"))
+}
+
+/// A bad option: said on stderr, exit status 2 (nothing is written before the options are read).
+fn bad_option(message: &str) -> ! {
+    eprintln!("lammps bench: {message}");
+    std::process::exit(2)
 }
 
 /// The packed drop at t = 0 (the same bits as `simulate`'s).
@@ -228,8 +236,10 @@ fn arg_text(name: &str) -> Option<String> {
     args.iter().position(|a| a == name).and_then(|k| args.get(k + 1)).cloned()
 }
 
+/// The whole number after `name`, if given (a bad one is a bad option).
 fn arg(name: &str) -> Option<u64> {
-    arg_text(name).and_then(|v| v.parse().ok())
+    arg_text(name)
+        .map(|v| v.parse().unwrap_or_else(|_| bad_option(&format!("{name} {v:?}: expected a whole number"))))
 }
 
 fn main() {
@@ -238,9 +248,12 @@ fn main() {
         println!("lammps: a benchmark; run it with `cargo bench --bench lammps`");
         return;
     }
-    let scene = scene(arg_text("--diameter-m").as_deref());
+    let scene = scene(arg_text("--diameter-m").as_deref()).unwrap_or_else(|e| bad_option(&e));
     let steps = arg("--steps").unwrap_or_else(|| scene.steps());
-    let rounds = arg("--rounds").unwrap_or(3).max(1);
+    let rounds = arg("--rounds").unwrap_or(3);
+    if steps == 0 || rounds == 0 {
+        bad_option("--steps and --rounds: expected at least 1");
+    }
     let sim = packed(&scene);
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lammps-dry-3d");
     let codes = [

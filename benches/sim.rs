@@ -83,8 +83,9 @@
 //! 1.5–2.4e7 against 1.35e7), so compare the ratios. LAMMPS itself is measured beside the dry
 //! drop by `benches/lammps.rs`: 1.65–2.12× (three runs of 3 rounds). Where the wet step goes: its
 //! drags loop alone (each lubricated pair's square root and two divisions) is about 30 % of the
-//! 6 t₀ loop (run twice per pass, the loop took 0.49–0.54 s longer out of 1.65–1.79 s), so even
-//! a drag three times cheaper would leave wet about 2.4× dry. Tried, not kept: the dry contact
+//! 6 t₀ loop (run twice per pass, the loop took 0.49–0.54 s longer out of 1.65–1.79 s), so a
+//! drag three times cheaper would take about a fifth off the wet step: from 2.5–2.6× dry to
+//! about 2.0–2.1× (estimated from those figures, not measured). Tried, not kept: the dry contact
 //! pass without a branch (every pair of the contact rows through the square roots and the
 //! division, the force masked to zero when apart; same bits, Forces 2.12–2.24 s against
 //! 1.30–1.33 s over 40 t₀: 60 % of those pairs are apart); the list build's candidate count and

@@ -85,7 +85,8 @@
 //! drags loop alone (each lubricated pair's square root and two divisions) is about 30 % of the
 //! 6 t₀ loop (run twice per pass, the loop took 0.49–0.54 s longer out of 1.65–1.79 s), so a
 //! drag three times cheaper would take about a fifth off the wet step: from 2.5–2.6× dry to
-//! about 2.0–2.1× (estimated from those figures, not measured). Tried, not kept: the dry contact
+//! about 2.0–2.1× (estimated from those figures, not measured; session 10 below measured the
+//! arithmetic alone at 6–14 %, which that estimate overstated). Tried, not kept: the dry contact
 //! pass without a branch (every pair of the contact rows through the square roots and the
 //! division, the force masked to zero when apart; same bits, Forces 2.12–2.24 s against
 //! 1.30–1.33 s over 40 t₀: 60 % of those pairs are apart); the list build's candidate count and
@@ -94,6 +95,26 @@
 //! of the skin, filtered again whenever a particle had moved half of that: same bits, but the
 //! filter ran every 4.5 steps and kept 70 % of the dense drop's pairs, whose gaps sit close to
 //! contact; Forces/Neighbours 1.36–1.42 against 1.21–1.29).
+//!
+//! Session 10 (nothing kept on main; the VM ran about 1.7× slower than in session 9's best
+//! hour), one `-- --quick nomatch` run: dry-3d 1 thread 1.32e7 fastest / 1.06e7 median; wet-3d
+//! (corrected) 2.29× / 3.14× dry's step; solved 3.13× / 4.19×; each pair's drag alone 1.54× /
+//! 2.09×; 2 threads dry 1.16e7 / 9.5e6, wet 2.76× / 3.08×. The whole 40 t₀ runs
+//! (`simulate ... --set run.snapshot_interval_t0=0 --threads 1`): dry-3d 2.33e7 particle-steps/s
+//! (2.70 s), wet-3d 4.41e6 (14.22 s, Forces 10.33 s), so 5.3× over the whole run. Session 9's
+//! estimate above overstated what a cheaper drag would give: its "drags loop run twice" repeated
+//! the loads too. With only the drag's arithmetic run twice (a second `corrected_drag` on the
+//! same loaded values, kept by `black_box`), the 6 t₀ wet loop took 0.19–0.40 s longer out of
+//! 2.79–3.10 s (three alternations): the square roots and divisions are 6–14 % of the wet
+//! step, so even free arithmetic would leave wet at about 2.2× dry. The rest is data moved per
+//! pair (the list walk, the scatters to i and j, the kept pairs). Tried, not kept (same bits,
+//! `cmp` of the 6 t₀ timeseries.csv): the corrected drag over blocks of 128 pairs side by side,
+//! four pairs per instruction by AVX2 detected at run time (branch `prototype/drag-lanes`).
+//! Forces over 6 t₀ went from 1.89–2.24 s to 3.02–3.25 s; the rows in blocks with the same
+//! pair-by-pair drag took 2.77 s, so the block structure lost about 0.5 s and the lanes'
+//! stores and loads another 0.25 s more than the vector arithmetic saved. Also: skipping the
+//! dashpot's work term in the kick for particles with no dashpot force (a branch; same bits)
+//! raised Integration/Forces on the whole dry run from 0.39–0.42 to 0.47–0.49.
 //!
 //! Before that: wet per step cost 2.6–3.9× dry on 1 thread (the target is < 2×; it was 4–5×): the implicit
 //! solve is still about two thirds of a wet step (its pair pass: a square root, a division and

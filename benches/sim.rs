@@ -116,6 +116,35 @@
 //! dashpot's work term in the kick for particles with no dashpot force (a branch; same bits)
 //! raised Integration/Forces on the whole dry run from 0.39–0.42 to 0.47–0.49.
 //!
+//! Session 11 (nothing kept on main; the VM's speed doubled and halved again within the hour),
+//! two `-- --quick nomatch` runs: dry-3d 1 thread 1.10e7 / 9.3e6 and, an hour later, 2.18e7 /
+//! 1.67e7 (fastest / median); wet-3d (corrected) 3.15× / 3.01× and 3.18× / 2.60× dry's step;
+//! solved 4.28× / 3.83× and 4.37× / 3.60×; each pair's drag alone 2.28× / 2.23× and 2.46× /
+//! 1.92×. Where the wet step goes, each pass timed alone on a frozen state (both drops stepped
+//! 800 steps, 1.5 t₀ after impact, then each pass called 400 times in turn, 9 rounds, 1 thread;
+//! `cargo run --release --example probe` on branch `probe/frozen`), medians of two runs:
+//! - dry-3d's contact pass 252–257 µs (4,364 touching pairs);
+//! - wet-3d's force pass 708–715 µs: without the drags (the list walk, 4,927 touching pairs'
+//!   contacts, the wall) 321 µs, so the ~14,000 lubricated pairs' drags are ~390 µs; with each
+//!   pair's drag alone (no pairs kept) 609–617 µs;
+//! - wet-3d's correction (the second pass over the kept pairs) 146 µs.
+//!
+//! So the lubrication alone costs ~530 µs a step, twice dry's whole contact pass, and the wet
+//! list walk without it already costs 1.25× that pass (16,000 pairs walked against 11,000). For
+//! wet under 2× dry (a dry step ~280 µs), the lubrication would have to fit in ~210 µs, 2.5×
+//! less: ~8 ns for both passes of a lubricated pair, where its square root and two divisions
+//! alone take 6–12 ns (multiplications in their place took 80–160 µs off the frozen pass).
+//! Counted in square roots and divisions (which share one unit), a dry step takes four per
+//! touching pair (the distance, 1/distance, √δ for the spring and √√δ for the dashpot:
+//! ~17,500), a wet one three per touching pair and three per lubricated pair (~57,000): 3.2×. Tried, not kept: both weights from one
+//! division (three more multiplications, the bits change): the frozen force pass 342–351 µs
+//! against 330–333 µs (fastest; a fast hour); four running sums in the dry kick's work instead
+//! of one (only the dissipated energy's last digit changes): the kick's share of the dry
+//! samples 10.4 % against 11.2 %, against the force pass's 23.8 % and 25.0 % (no gain). A larger
+//! skin (0.35 r_p instead of 0.2) speeds both codes of `benches/lammps.rs` alike (splashlab over
+//! LAMMPS `granular` 2.10× / 1.91× against 1.87× / 2.08× at 0.2, one run each) and is not
+//! bit-neutral on the splash: the list's pair order follows its builds.
+//!
 //! Before that: wet per step cost 2.6–3.9× dry on 1 thread (the target is < 2×; it was 4–5×): the implicit
 //! solve is still about two thirds of a wet step (its pair pass: a square root, a division and
 //! the preconditioner and drag sums per lubricated pair; then about 1.5 applications of A).

@@ -57,10 +57,11 @@ fn switching_between_per_pair_explicit_and_solved_drag_agrees_with_always_solvin
 
 #[test]
 fn switching_between_corrected_and_solved_drag_agrees_with_always_solving() {
-    // The correction couples the pairs: the run differs from the solve's by less than the solve
-    // differs from itself at dt/2 (measured at μ = 0.11 Pa·s, where the corrected scheme's load
-    // peaks at 1.0002 and 576 of 1,639 steps are solved: 3.4e-5 m/s, 3.7e-6 at dt/2, the solve's
-    // own 9.6e-5; the per-pair scheme on the drop above: 2.3e-3 against 2.8e-4).
+    // The correction couples the pairs: the run is as far from a fine solved run as the solve
+    // at the same step (measured at μ = 0.11 Pa·s, where the corrected scheme's load peaks at
+    // 1.0002 and 576 of 1,639 steps are solved: 9.7e-5 m/s against the solve's 9.4e-5 at 40
+    // steps per contact, 6.3e-5 against 4.4e-5 at 80; the per-pair scheme on the drop above:
+    // 2.4e-3 against 1.1e-4).
     switching_agrees_with_always_solving(MU_CORRECTED, ("0", "1"), 1e-3);
 }
 
@@ -101,9 +102,18 @@ fn switching_agrees_with_always_solving(
     );
     assert!(dcom < largest_com_difference_m_s, "centre-of-mass velocities differ by {dcom:.3e} m/s");
     if corrected {
+        // Against a fine solved run (8× the steps), the switching run's error is the solve's own
+        // at either step, within a factor 2. (The solved steps take the drag after the half
+        // kick, the explicit ones before it, so the two runs' errors no longer share their
+        // splitting and cannot be compared with each other alone.)
+        let reference = com(&run_at(viscosity, ("0", "0"), 320.0).particles);
+        let err = |p: &splashlab::sim::particles::Particles| (com(p) - reference).norm();
+        let (em, es) = (err(pm), err(ps));
+        let (em_fine, es_fine) = (err(&mixed_fine.particles), err(&solved_fine.particles));
+        println!("against 320 steps per contact: switching {em:.3e} and {em_fine:.3e} at dt/2, solved {es:.3e} and {es_fine:.3e}");
         assert!(
-            dcom.max(dcom_fine) < own,
-            "beyond the solve's own step error {own:.3e}: {dcom:.3e}, {dcom_fine:.3e} at dt/2"
+            em < 2.0 * es && em_fine < 2.0 * es_fine,
+            "beyond twice the solve's own step error: {em:.3e} against {es:.3e}, {em_fine:.3e} against {es_fine:.3e} at dt/2"
         );
     } else {
         assert!(

@@ -180,6 +180,7 @@ fn approach_law_with(geometry: Geometry, (scheme, explicit_limit, corrected_limi
             max_iterations: 100,
             explicit_limit,
             corrected_limit,
+            drag_after_kick: true,
         });
         let mut sim = Simulation::new(m, pair(v0, s0), Vec::new());
         let mut checked = 0;
@@ -273,6 +274,7 @@ fn restitution_falls_with_stokes(geometry: Geometry, stokes: &[f64]) {
                 max_iterations: 100,
                 explicit_limit,
                 corrected_limit,
+                drag_after_kick: true,
             });
             let mut p = Particles::default();
             p.push(Vector3::new(0.0, 0.0, R + 0.6 * R), Vector3::new(0.0, 0.0, -u), R, mass);
@@ -304,5 +306,65 @@ fn restitution_falls_with_stokes(geometry: Geometry, stokes: &[f64]) {
             }
         }
         assert!(results.last().unwrap().1 > 0.7, "{results:?}");
+    }
+}
+
+/// A sphere pressed toward the wall by its weight through a stiff wall drag creeps at m g / c(s):
+/// its inertia is gone within m/c, a fraction of a step, so the distance it drifts in a step,
+/// over dt, is that speed at the step's mid-gap, within 1 %, at drag loads dt c/m from 1 to 40
+/// (the drag solved every step). With the drag taken before the half kick (`drag_after_kick
+/// = false`) the drift carried the kick's (dt/2) g on top of m g/c: 1 + dt c/2m times too fast.
+#[test]
+fn stiff_drag_creep_speed_is_weight_over_drag() {
+    let (mass, g, dt) = (sphere_mass_kg(R, RHO), 9.81, contact_dt(1.0));
+    let coefficient =
+        |mu: f64, s: f64| lubrication::Law::wall(Geometry::Sphere, mu, R, 0.01, 0.5).coefficient(s);
+    let creep = |mu: f64, after_kick: bool| -> (f64, f64) {
+        let mut m = model(dt);
+        m.gravity_m_s2 = Some(g);
+        m.lubrication = Some(LubricationModel {
+            geometry: Geometry::Sphere,
+            viscosity_pa_s: 0.0,
+            wall_viscosity_pa_s: mu,
+            roughness_ratio: 0.01,
+            cutoff_ratio: 0.5,
+            tolerance: 1e-12,
+            max_iterations: 100,
+            explicit_limit: 0.0,
+            corrected_limit: 0.0,
+            drag_after_kick: after_kick,
+        });
+        let mut p = Particles::default();
+        p.push(Vector3::new(0.0, 0.0, R + 0.05 * R), Vector3::zeros(), R, mass);
+        let mut sim = Simulation::new(m, p, Vec::new());
+        for _ in 0..20 {
+            sim.step();
+        }
+        let (mut worst, mut load) = (0.0_f64, 0.0_f64);
+        for _ in 0..400 {
+            let z0 = sim.particles.position_m[0].z;
+            sim.step();
+            let z1 = sim.particles.position_m[0].z;
+            let c = coefficient(mu, 0.5 * (z0 + z1) - R);
+            let want = mass * g / c;
+            worst = worst.max(((z0 - z1) / dt - want).abs() / want);
+            load = load.max(dt * c / mass);
+        }
+        (worst, load)
+    };
+    // The wall viscosity that gives each load at the starting gap: 11 to 450 Pa·s for one sphere
+    // at this step (in a drop, many pairs' drags add up to such loads).
+    for target_load in [1.0, 5.0, 40.0] {
+        let mu = target_load * mass / (dt * coefficient(1.0, 0.05 * R));
+        let (err, load) = creep(mu, true);
+        println!("β μ = {mu} Pa·s: load up to {load:.1}, creep speed within {err:.2e}");
+        assert!(err < 0.01, "β μ = {mu}: creep speed off by {err:.3e} (load {load:.1})");
+        let (err_before, _) = creep(mu, false);
+        println!("  with the drag before the kick: off by {err_before:.2e}");
+        let predicted = 0.5 * load;
+        assert!(
+            (err_before - predicted).abs() < 0.1 * predicted,
+            "the old splitting's error {err_before:.2e} at load {load:.1}, predicted {predicted:.2e}"
+        );
     }
 }

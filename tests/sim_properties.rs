@@ -93,6 +93,7 @@ fn model(
             max_iterations: 500,
             explicit_limit,
             corrected_limit,
+            drag_after_kick: true,
         }),
         gravity_m_s2: gravity.then_some(9.81),
         dt_s: dt,

@@ -106,6 +106,13 @@ pub struct LubricationModel {
     /// Euler over the same pairs; see `explicit_drag.rs`), and solved only above it. At most 2
     /// (the load bounds the spectral radius of dt M⁻¹C); at or below `explicit_limit` it is off.
     pub corrected_limit: f64,
+    /// A solved step takes the drag between the first half kick and the drift (kick, drag,
+    /// drift, kick) instead of before the kick, so that the drift moves with the dragged
+    /// velocity: under a stiff drag a pressed pair then creeps at F/c, where the drag before the
+    /// kick let it drift at F/c + (dt/2) F/m*, (1 + dt c/2m*) times too fast (see
+    /// `Simulation::step`). The explicit steps keep the drag before the kick: their drag comes
+    /// from the force pass, which cannot see the kick's forces.
+    pub drag_after_kick: bool,
 }
 
 /// How a step integrates the lubrication drag.
@@ -355,6 +362,9 @@ struct LubState {
     wall_c: Vec<f64>,
     /// Positions predicted for mid-step.
     midpoint: Vec<V3>,
+    /// The velocities after the first half kick, before a solved drag taken after it
+    /// (`LubricationModel::drag_after_kick`; empty otherwise).
+    kicked: Vec<V3>,
     /// The block-Jacobi preconditioner (accumulated, then inverted in place).
     precond: Vec<Sym>,
     /// CG vectors: those of each particle together, then the search direction and A p.
@@ -924,6 +934,7 @@ impl Simulation {
                 .collect(),
             wall_c: vec![0.0; n],
             midpoint: vec![V3::zeros(); n],
+            kicked: if l.drag_after_kick { vec![V3::zeros(); n] } else { Vec::new() },
             precond: vec![[0.0; 6]; n],
             rows: vec![CgRow::default(); n],
             p: vec![V3::zeros(); n],
@@ -1017,28 +1028,40 @@ impl Simulation {
         let dt = self.model.dt_s;
         let par = self.parallel();
         let t = Instant::now();
-        // The drag before the Verlet step, not between its kick and drift: the drift then moves
-        // with the velocity the kicks saw, so their work matches the contacts' energy change to
-        // Verlet's order. (Between them, the drift moved with the dragged velocity and the
-        // scheme gained energy at first order in dt: 2.8e-3 of the wet scene's energy in 6 t₀
-        // at the default step, halving with dt; now 5.9e-6, quartering with dt.)
-        // The drag over the whole step, before the kick: solved, or (explicit) the drag D the
-        // last force pass found for this step (see `explicit_drag.rs`).
+        // Where the drag goes. A solved step (with `drag_after_kick`, the default) takes it
+        // between the first half kick and the drift, so the drift moves with the dragged
+        // velocity: a pair pressed through a stiff drag then creeps at F/c, and the 2D bounce's
+        // restored energy is the same to 0.1 % at 40 and 320 steps per contact
+        // (`kick_drag_drift`, which also books the energy so that the balance closes at second
+        // order). The explicit steps take it before the kick, the drag D the last force pass
+        // found for this step (see `explicit_drag.rs`): that pass cannot know the kick's forces.
+        // There the drift moves with a velocity the drag has not seen, (dt/2) F/m more than a
+        // pressed pair's creep, (1 + load/2) times too fast; their loads are at most 2. (Until
+        // session 11 every step took it before the kick: the 2D bounce restored 0.129 at 40
+        // steps per contact against 0.206 converged.)
         let scheme = self.drag_step;
-        match scheme {
-            DragScheme::PerPair => self.apply_explicit_drag(par),
-            DragScheme::Corrected => self.apply_corrected_drag(par),
-            DragScheme::Solved if self.lub.is_some() => {
-                self.solve_lubrication(par);
-                self.last_solve_step = Some(self.steps);
+        let after_kick = scheme == DragScheme::Solved
+            && self.lub.is_some()
+            && self.model.lubrication.as_ref().is_some_and(|l| l.drag_after_kick);
+        let t3 = if after_kick {
+            self.kick_drag_drift(par, t)
+        } else {
+            match scheme {
+                DragScheme::PerPair => self.apply_explicit_drag(par),
+                DragScheme::Corrected => self.apply_corrected_drag(par),
+                DragScheme::Solved if self.lub.is_some() => {
+                    self.solve_lubrication(par);
+                    self.last_solve_step = Some(self.steps);
+                }
+                DragScheme::Solved => {}
             }
-            DragScheme::Solved => {}
-        }
-        let t1 = Instant::now();
-        self.timing.lubrication_s += (t1 - t).as_secs_f64();
-        self.kick(0.5 * dt, Some(dt), par);
-        let t3 = Instant::now();
-        self.timing.integration_s += (t3 - t1).as_secs_f64();
+            let t1 = Instant::now();
+            self.timing.lubrication_s += (t1 - t).as_secs_f64();
+            self.kick(0.5 * dt, Some(dt), par);
+            let t3 = Instant::now();
+            self.timing.integration_s += (t3 - t1).as_secs_f64();
+            t3
+        };
         self.update_neighbours();
         let t4 = Instant::now();
         self.timing.neighbours_s += (t4 - t3).as_secs_f64();
@@ -1075,6 +1098,42 @@ impl Simulation {
         } else {
             each(par, v, |i, v| *v += f[i] * (h * inv_m[i]));
         }
+    }
+
+    /// A solved step's first half: the half kick, the drag solved from the kicked velocities
+    /// v_a to v_b, and the drift with v_b (`LubricationModel::drag_after_kick`). The solve books
+    /// K(v_a) − K(v_b); the kick's h F·(v_a − v_b), the work of the forces on the velocity the
+    /// drag then removed before the drift could use it, is taken back from it, F without the
+    /// dry-limit dashpot's share (the kick books that one). Then kinetic + elastic + dissipated
+    /// energy closes as velocity Verlet's does: the kick's work matches the elastic energy's
+    /// change along the drift with v_b. Without that term the booking counted, under a stiff
+    /// drag, the kick-and-drag saw-tooth of every step as dissipation (the 2D bounce's balance
+    /// error was 0.42 at the default step). Returns when the drift ended (`t` is the step's start).
+    fn kick_drag_drift(&mut self, par: bool, t: Instant) -> Instant {
+        let dt = self.model.dt_s;
+        let h = 0.5 * dt;
+        self.kick(h, None, par);
+        let st = self.lub.as_mut().expect("lubrication state");
+        st.kicked.clone_from(&self.particles.velocity_m_s);
+        let t1 = Instant::now();
+        self.timing.integration_s += (t1 - t).as_secs_f64();
+        self.solve_lubrication(par);
+        self.last_solve_step = Some(self.steps);
+        let t2 = Instant::now();
+        self.timing.lubrication_s += (t2 - t1).as_secs_f64();
+        let Simulation { particles, lub, force, damping_force, .. } = self;
+        let kicked = &lub.as_ref().expect("lubrication state").kicked;
+        let Particles { velocity_m_s: v, position_m: x, .. } = particles;
+        let (v, f, fd) = (&*v, &*force, &*damping_force);
+        let (unused_work, _) = sum2_each(par, x, |i, x| {
+            *x += v[i] * dt;
+            let conservative = if fd.is_empty() { f[i] } else { f[i] - fd[i] };
+            (h * conservative.dot(&(kicked[i] - v[i])), 0.0)
+        });
+        self.dissipated_lubrication_j -= unused_work;
+        let t3 = Instant::now();
+        self.timing.integration_s += (t3 - t2).as_secs_f64();
+        t3
     }
 
     /// v ← v + dt D/m, the explicit drag over the step, its dissipation booked exactly as the
@@ -1342,6 +1401,7 @@ impl Simulation {
             wall_law,
             wall_c,
             midpoint: xm,
+            kicked: _,
             precond,
             rows,
             p,
@@ -1671,6 +1731,7 @@ mod tests {
                 max_iterations: 100,
                 explicit_limit,
                 corrected_limit,
+                drag_after_kick: true,
             }),
             gravity_m_s2: Some(9.81),
             dt_s: 5e-8,

@@ -254,6 +254,7 @@ pub fn model_for(scene: &ResolvedScene, particles: &Particles) -> Model {
             max_iterations: scene.numerics.solver_max_iterations,
             explicit_limit: scene.numerics.explicit_drag_limit,
             corrected_limit: scene.numerics.corrected_drag_limit,
+            drag_after_kick: scene.numerics.drag_after_kick,
         }),
         gravity_m_s2: scene.has(Effect::Gravity).then_some(scene.gravity_m_s2),
         dt_s: scene.dt_s,

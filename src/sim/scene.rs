@@ -340,6 +340,8 @@ pub struct NumericsFile {
     pub explicit_drag_limit: Option<f64>,
     /// See [`NumericsSpec::corrected_drag_limit`].
     pub corrected_drag_limit: Option<f64>,
+    /// See [`NumericsSpec::drag_after_kick`].
+    pub drag_after_kick: Option<bool>,
     /// See [`NumericsSpec::packing_overlap_tolerance_over_radius`].
     pub packing_overlap_tolerance_over_radius: Option<f64>,
 }
@@ -366,6 +368,7 @@ impl NumericsFile {
             solver_max_iterations: self.solver_max_iterations.unwrap_or(d.solver_max_iterations),
             explicit_drag_limit: self.explicit_drag_limit.unwrap_or(d.explicit_drag_limit),
             corrected_drag_limit: self.corrected_drag_limit.unwrap_or(d.corrected_drag_limit),
+            drag_after_kick: self.drag_after_kick.unwrap_or(d.drag_after_kick),
             packing_overlap_tolerance_over_radius: self
                 .packing_overlap_tolerance_over_radius
                 .unwrap_or(d.packing_overlap_tolerance_over_radius),
@@ -429,6 +432,16 @@ pub struct NumericsSpec {
     /// iterations a step there), 5.7e-8 / 5.9e-8 at 30, 9.0e-8 / 9.6e-8 at 20 (≤ 1.995)).
     #[serde(default = "default_corrected_drag_limit")]
     pub corrected_drag_limit: f64,
+    /// A solved step takes the drag after the first half kick, just before the drift (kick,
+    /// drag, drift, kick), instead of before the kick; the explicit schemes keep it before.
+    /// Default true: with the drag before the kick, the drift moved with a velocity the drag had
+    /// not seen, and under a stiff drag (load ≫ 1) that error dominated. The 2D bounce
+    /// (`bounce-2d`, load 34 at 40 steps per contact, solved) restores, seed 1 / seed 4, at 40,
+    /// 80, 160, 320 steps per contact: after the kick 0.2064 / 0.1149, 0.2065 / 0.1148, 0.2066
+    /// / 0.1148, 0.2066 / 0.1147; before it 0.129 / 0.086, 0.155 / 0.098, 0.176 / 0.105, 0.190
+    /// / 0.110, first order toward the same values. `false` gives the old order.
+    #[serde(default = "default_drag_after_kick")]
+    pub drag_after_kick: bool,
     /// Packing: the largest overlap left after relaxation, in r_p.
     #[serde(default = "default_pack_tolerance")]
     pub packing_overlap_tolerance_over_radius: f64,
@@ -458,6 +471,9 @@ fn default_explicit_drag_limit() -> f64 {
 fn default_corrected_drag_limit() -> f64 {
     2.0
 }
+fn default_drag_after_kick() -> bool {
+    true
+}
 fn default_pack_tolerance() -> f64 {
     1e-3
 }
@@ -474,6 +490,7 @@ impl Default for NumericsSpec {
             solver_max_iterations: default_iterations(),
             explicit_drag_limit: default_explicit_drag_limit(),
             corrected_drag_limit: default_corrected_drag_limit(),
+            drag_after_kick: default_drag_after_kick(),
             packing_overlap_tolerance_over_radius: default_pack_tolerance(),
         }
     }

@@ -55,10 +55,10 @@ fn tradeoff_writes_both_ladders_with_a_front() {
         .unwrap()
         .contains("data-series=\"Pareto front\""));
 
-    // Simulator: thirteen numerics rungs, two presets, two particle counts, four surface
+    // Simulator: fourteen numerics rungs, two presets, two particle counts, four surface
     // intervals with capillary bridges, and the two references.
     let s = rows(&std::fs::read_to_string(out.join("tradeoff.csv")).unwrap());
-    assert_eq!(s.len(), 1 + 23, "{s:?}");
+    assert_eq!(s.len(), 1 + 24, "{s:?}");
     let (name, com, bal) = (col(&s, "setting"), col(&s, "com_rms_m"), col(&s, "energy_balance_err_ratio"));
     let get = |n: &str, c: usize| -> f64 {
         s.iter().find(|r| r[name] == n).unwrap_or_else(|| panic!("no rung {n}"))[c].parse().unwrap()

@@ -13,13 +13,15 @@
 //!
 //! | preset | what it sets | wall time | COM RMS | energy balance error |
 //! |---|---|---|---|---|
-//! | `fast` | 20 steps per contact | 1.30 s (0.52× default) | 2.7e-7 m (1.5× default) | 5.2e-5 |
-//! | `default` | the defaults (40 steps per contact, tolerance 1e-6) | 2.48 s | 1.8e-7 m | 1.3e-5 |
-//! | `precise` | 80 steps per contact | 4.85 s (2.0× default) | 6.3e-8 m (0.36× default) | 3.2e-6 |
+//! | `fast` | 20 steps per contact | 1.22 s (0.5× default) | 3.5e-7 m (1.3× default) | 5.2e-5 |
+//! | `default` | the defaults (40 steps per contact, tolerance 1e-6) | 2.44 s | 2.7e-7 m | 1.3e-5 |
+//! | `precise` | 80 steps per contact | 4.54 s (1.9× default) | 1.6e-7 m (0.59× default) | 3.2e-6 |
 //!
 //! (At every one of these steps this drop's drag is explicit, corrected for the pairs' coupling:
-//! its load stays within 2. The wall times are of a day this VM ran about 1.5× slower than when
-//! the presets were chosen: 1.0 / 1.6 / 3.0 s then.)
+//! its load stays within 2. Session 11's ladder, whose reference solves the drag after the half
+//! kick; the explicit schemes take it before the kick, and that splitting error dominates their
+//! trajectory: the drag solved at the default step is at 1.7e-8 m, closer than `precise`. Before
+//! session 11, against a reference with the drag before the kick: 2.7e-7 / 1.8e-7 / 6.3e-8 m.)
 //!
 //! The time step sets the energy balance (its error goes as the square of the step) and the
 //! trajectory error (about as the step). The solver tolerance does not matter at the default step

@@ -319,10 +319,10 @@ impl Default for CapillarySpec {
 #[serde(deny_unknown_fields)]
 pub struct NumericsFile {
     /// `"fast"`, `"default"` (when absent) or `"precise"`. Measured on `wet-3d` (437 particles)
-    /// against a fine reference: `fast` (20 steps per contact) costs about 0.5× the default for
-    /// 1.6× its centre-of-mass error (2.7e-8 m) and twice its energy balance error (9.7e-3);
-    /// `precise` (80 steps per contact) about 1.7× for 0.39× (6.6e-9 m, 2.4e-3). Table and
-    /// command: `sim::preset`, `reports/tradeoff/README.md`.
+    /// against a fine reference (session 11): `fast` (20 steps per contact) costs about 0.5× the
+    /// default for 1.3× its centre-of-mass error (3.5e-7 m) and 4× its energy balance error
+    /// (5.2e-5); `precise` (80 steps per contact) about 1.9× for 0.59× (1.6e-7 m, 3.2e-6). Table
+    /// and command: `sim::preset`, `reports/tradeoff/README.md`.
     pub preset: Option<Preset>,
     /// See [`NumericsSpec::steps_per_contact`].
     pub steps_per_contact: Option<f64>,
@@ -411,10 +411,12 @@ pub struct NumericsSpec {
     /// this; above it the corrected scheme takes over up to `corrected_drag_limit`, then the
     /// solve; 0 with `corrected_drag_limit` 0 always solves. At most 1 (1: the drag may stop a
     /// relative velocity within a step, never reverse it). Default 0.25: below it each pair's
-    /// drag alone is as accurate as the solve, above it less so
+    /// drag alone was as accurate as the solve with the drag before the kick, above it less so
     /// (`reports/tradeoff`, the 437-bead `wet-3d` against a fine solved run, centre-of-mass
     /// RMS explicit / solved: 3.5e-7 / 4.4e-7 m at μ = 0.03 Pa·s, load ≤ 0.26; 1.5e-6 / 1.4e-7
-    /// at 0.05, ≤ 0.42; 6.1e-6 / 2.6e-7 at 0.109, ≤ 0.88). P2 in water: about 0.007.
+    /// at 0.05, ≤ 0.42; 6.1e-6 / 2.6e-7 at 0.109, ≤ 0.88; before session 11). The explicit
+    /// drag comes before the half kick, where a pressed pair creeps (1 + load/2) times too fast
+    /// (`drag_after_kick`): 0.35 % for P2 in water (load about 0.007), 12 % at 0.25.
     #[serde(default = "default_explicit_drag_limit")]
     pub explicit_drag_limit: f64,
     /// Above `explicit_drag_limit` and up to this load the drag stays explicit, corrected for the
@@ -423,8 +425,11 @@ pub struct NumericsSpec {
     /// only above it; at or below `explicit_drag_limit` it is off. At most 2 (the load, here of
     /// the plain coefficients, bounds the spectral radius of dt M⁻¹C: the correction contracts
     /// the predictor's error below 1, and its explicit part alone is stable to 2; see
-    /// `explicit_drag.rs`). Default 2: measured as accurate as the solve at every step tried,
-    /// and cheaper where the solve needs more than about one iteration a step (centre-of-mass
+    /// `explicit_drag.rs`). Default 2: measured as accurate as the solve with the drag before
+    /// the kick (as every step took it until session 11) at every step tried, and cheaper where
+    /// the solve needs more than about one iteration a step; the solve with the drag after the
+    /// kick (`drag_after_kick`) is 16× closer on that `wet-3d` drop at 40 steps per contact
+    /// (1.7e-8 m against 2.7e-7, session 11's `reports/tradeoff`). Before session 11 (centre-of-mass
     /// RMS against a 160-step solved reference, corrected / solved: the 437-bead `wet-3d` of
     /// `reports/tradeoff`, 40 t₀, 1.8e-7 / 2.6e-7 m at 40 steps per contact (load ≤ 0.96), 2.3e-7
     /// / 3.9e-7 at 30 (≤ 1.28), 2.7e-7 / 6.1e-7 at 20 (≤ 1.92); the 2,873-bead `wet-3d`, 6 t₀,

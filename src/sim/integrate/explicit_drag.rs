@@ -41,6 +41,17 @@
 //! same steps, and 6.3e-8 against 8.3e-8 at 80; the property tests draw it up to 2. Heun's method
 //! on the drag (the average of D and −C v₁) was as costly and worse: 4.1e-7 and 1.7e-7, and 3 %
 //! off the approach law at 1 Pa·s, since its impulse no longer matches the drift's distance.
+//!
+//! **Against the solve after the kick.** The figures above are against references whose drag came
+//! before the half kick, as every step's did until session 11. Both schemes here still take it
+//! there: their drag is computed in the force pass, before the kick's forces are known, so the
+//! drift moves with a velocity the drag has not seen and a pressed pair creeps (1 + L/2) times
+//! too fast (`tests/sim_closed_forms.rs`). The solve now takes the drag after the kick
+//! (`LubricationModel::drag_after_kick`), and against it this splitting error is what remains:
+//! on the 2.5 mm `wet-3d` at 40 steps per contact the corrected scheme is at 2.7e-7 m, the solve
+//! after the kick at 1.7e-8, before it at 3.6e-7 (`reports/tradeoff`). Taking this drag after
+//! the kick would need the kicked velocities' relative speeds per pair: one more pass over the
+//! lubricated pairs after the force pass.
 
 use super::{
     each, each3, gather_row, pair_product, row_groups, sum2_each, touching_force, wall_and_weight,

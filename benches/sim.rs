@@ -145,6 +145,14 @@
 //! LAMMPS `granular` 2.10× / 1.91× against 1.87× / 2.08× at 0.2, one run each) and is not
 //! bit-neutral on the splash: the list's pair order follows its builds.
 //!
+//! Later in session 11 a solved step takes the drag after the first half kick (a kick, a clone
+//! of the velocities and a drift with the energy booking in place of the fused kick and drift;
+//! `Simulation::kick_drag_drift`), one run: dry-3d 1 thread 1.65e7 / 1.17e7; wet-3d corrected
+//! 3.75× / 2.91×, solved 5.17× / 4.03× (1.38× the corrected step, 1.27–1.36× earlier that day),
+//! each pair's drag alone 2.63× / 2.13×; 2 threads wet 3.16× / 2.93×. The solve is now 16× more
+//! accurate than the corrected scheme on `reports/tradeoff`'s drop (1.7e-8 m against 2.7e-7),
+//! so the ratio the aim names is, at equal accuracy, the solve's.
+//!
 //! Before that: wet per step cost 2.6–3.9× dry on 1 thread (the target is < 2×; it was 4–5×): the implicit
 //! solve is still about two thirds of a wet step (its pair pass: a square root, a division and
 //! the preconditioner and drag sums per lubricated pair; then about 1.5 applications of A).

@@ -362,9 +362,6 @@ struct LubState {
     wall_c: Vec<f64>,
     /// Positions predicted for mid-step.
     midpoint: Vec<V3>,
-    /// The velocities after the first half kick, before a solved drag taken after it
-    /// (`LubricationModel::drag_after_kick`; empty otherwise).
-    kicked: Vec<V3>,
     /// The block-Jacobi preconditioner (accumulated, then inverted in place).
     precond: Vec<Sym>,
     /// CG vectors: those of each particle together, then the search direction and A p.
@@ -934,7 +931,6 @@ impl Simulation {
                 .collect(),
             wall_c: vec![0.0; n],
             midpoint: vec![V3::zeros(); n],
-            kicked: if l.drag_after_kick { vec![V3::zeros(); n] } else { Vec::new() },
             precond: vec![[0.0; 6]; n],
             rows: vec![CgRow::default(); n],
             p: vec![V3::zeros(); n],
@@ -1113,8 +1109,6 @@ impl Simulation {
         let dt = self.model.dt_s;
         let h = 0.5 * dt;
         self.kick(h, None, par);
-        let st = self.lub.as_mut().expect("lubrication state");
-        st.kicked.clone_from(&self.particles.velocity_m_s);
         let t1 = Instant::now();
         self.timing.integration_s += (t1 - t).as_secs_f64();
         self.solve_lubrication(par);
@@ -1122,13 +1116,14 @@ impl Simulation {
         let t2 = Instant::now();
         self.timing.lubrication_s += (t2 - t1).as_secs_f64();
         let Simulation { particles, lub, force, damping_force, .. } = self;
-        let kicked = &lub.as_ref().expect("lubrication state").kicked;
+        // The solve keeps v_b − v_a per particle (its next starting guess): the removed velocity.
+        let rows = &lub.as_ref().expect("lubrication state").rows;
         let Particles { velocity_m_s: v, position_m: x, .. } = particles;
         let (v, f, fd) = (&*v, &*force, &*damping_force);
         let (unused_work, _) = sum2_each(par, x, |i, x| {
             *x += v[i] * dt;
             let conservative = if fd.is_empty() { f[i] } else { f[i] - fd[i] };
-            (h * conservative.dot(&(kicked[i] - v[i])), 0.0)
+            (h * conservative.dot(&-rows[i].correction), 0.0)
         });
         self.dissipated_lubrication_j -= unused_work;
         let t3 = Instant::now();
@@ -1401,7 +1396,6 @@ impl Simulation {
             wall_law,
             wall_c,
             midpoint: xm,
-            kicked: _,
             precond,
             rows,
             p,

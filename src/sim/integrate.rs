@@ -349,6 +349,10 @@ struct LubState {
     /// `active_start[i]..active_start[i + 1]`.
     active: Vec<LubPair>,
     active_start: Vec<u32>,
+    /// The corrected pass's per-pair backward-Euler weights w/(1 + dt c/m*), beside `active`
+    /// (serial) and by pair number (`w_step`, parallel): its predictor's, after the kick.
+    active_w_step: Vec<f64>,
+    w_step: Vec<f64>,
     /// One row's pairs within reach: (pair number, x_i − x_j, its squared length).
     near: Vec<(u32, V3, f64)>,
     /// The explicit pass: the touching ones among them (indices into `near`), and their drags.
@@ -822,13 +826,14 @@ fn drag_term(c: f64, n: &V3, dp: V3) -> V3 {
 /// pair part of C p), and Σ p·out chunked as [`sum`]. Serially over the packed rows (`active`:
 /// the pairs and their row starts), in parallel from the pair-indexed weights and separations
 /// (`pairs`: w, 0 where unlubricated, and d) through `buffer`, each particle's sum gathered in
-/// the serial order: the same bits.
+/// the serial order: the same bits. `serial_w`, when given, replaces the packed pairs' w
+/// (`ws` is then the caller's matching pair-indexed weights).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn pair_product(
     par: bool,
     nl: &NeighbourList,
-    (act, active_start): (&[LubPair], &[u32]),
+    (act, active_start, serial_w): (&[LubPair], &[u32], Option<&[f64]>),
     (ws, ds): (&[f64], &[V3]),
     p: &[V3],
     out: &mut [V3],
@@ -844,11 +849,21 @@ fn pair_product(
         for i in 0..n {
             let pi = p[i];
             let mut acc = out[i];
-            for a in &act[active_start[i] as usize..active_start[i + 1] as usize] {
-                let j = a.j as usize;
-                let t = drag_term(a.w, &a.d, pi - p[j]);
-                acc += t;
-                out[j] -= t;
+            let row = active_start[i] as usize..active_start[i + 1] as usize;
+            if let Some(sw) = serial_w {
+                for (a, &w) in act[row.clone()].iter().zip(&sw[row]) {
+                    let j = a.j as usize;
+                    let t = drag_term(w, &a.d, pi - p[j]);
+                    acc += t;
+                    out[j] -= t;
+                }
+            } else {
+                for a in &act[row] {
+                    let j = a.j as usize;
+                    let t = drag_term(a.w, &a.d, pi - p[j]);
+                    acc += t;
+                    out[j] -= t;
+                }
             }
             let qi = finish(i, &pi, acc);
             out[i] = qi;
@@ -912,6 +927,8 @@ impl Simulation {
             start_term: Vec::new(),
             active: Vec::new(),
             active_start: Vec::new(),
+            active_w_step: Vec::new(),
+            w_step: Vec::new(),
             near: Vec::new(),
             touching: Vec::new(),
             drags: Vec::new(),
@@ -1036,11 +1053,11 @@ impl Simulation {
         // session 11 every step took it before the kick: the 2D bounce restored 0.129 at 40
         // steps per contact against 0.206 converged.)
         let scheme = self.drag_step;
-        let after_kick = scheme == DragScheme::Solved
+        let after_kick = scheme != DragScheme::PerPair
             && self.lub.is_some()
             && self.model.lubrication.as_ref().is_some_and(|l| l.drag_after_kick);
         let t3 = if after_kick {
-            self.kick_drag_drift(par, t)
+            self.kick_drag_drift(scheme, par, t)
         } else {
             match scheme {
                 DragScheme::PerPair => self.apply_explicit_drag(par),
@@ -1105,25 +1122,33 @@ impl Simulation {
     /// change along the drift with v_b. Without that term the booking counted, under a stiff
     /// drag, the kick-and-drag saw-tooth of every step as dissipation (the 2D bounce's balance
     /// error was 0.42 at the default step). Returns when the drift ended (`t` is the step's start).
-    fn kick_drag_drift(&mut self, par: bool, t: Instant) -> Instant {
+    fn kick_drag_drift(&mut self, scheme: DragScheme, par: bool, t: Instant) -> Instant {
         let dt = self.model.dt_s;
         let h = 0.5 * dt;
         self.kick(h, None, par);
         let t1 = Instant::now();
         self.timing.integration_s += (t1 - t).as_secs_f64();
-        self.solve_lubrication(par);
-        self.last_solve_step = Some(self.steps);
+        let corrected = scheme == DragScheme::Corrected;
+        if corrected {
+            self.apply_corrected_drag_after_kick(par);
+        } else {
+            self.solve_lubrication(par);
+            self.last_solve_step = Some(self.steps);
+        }
         let t2 = Instant::now();
         self.timing.lubrication_s += (t2 - t1).as_secs_f64();
-        let Simulation { particles, lub, force, damping_force, .. } = self;
-        // The solve keeps v_b − v_a per particle (its next starting guess): the removed velocity.
-        let rows = &lub.as_ref().expect("lubrication state").rows;
+        let Simulation { particles, lub, force, damping_force, inverse_mass, .. } = self;
+        // The removed velocity v_b − v_a: the solve keeps it per particle (its next starting
+        // guess), the corrected scheme's is dt D₂/m.
+        let st = lub.as_ref().expect("lubrication state");
+        let (rows, d2, inv_m) = (&st.rows, &st.q, &*inverse_mass);
         let Particles { velocity_m_s: v, position_m: x, .. } = particles;
         let (v, f, fd) = (&*v, &*force, &*damping_force);
         let (unused_work, _) = sum2_each(par, x, |i, x| {
             *x += v[i] * dt;
             let conservative = if fd.is_empty() { f[i] } else { f[i] - fd[i] };
-            (h * conservative.dot(&-rows[i].correction), 0.0)
+            let removed = if corrected { d2[i] * (dt * inv_m[i]) } else { rows[i].correction };
+            (h * conservative.dot(&-removed), 0.0)
         });
         self.dissipated_lubrication_j -= unused_work;
         let t3 = Instant::now();
@@ -1221,6 +1246,7 @@ impl Simulation {
             pairs.drag_buffer.resize(np, V3::zeros());
             pairs.coefficient_buffer.resize(np, 0.0);
             st.w.resize(np, 0.0);
+            st.w_step.resize(np, 0.0);
             st.d.resize(np, V3::zeros());
             st.start_term.resize(np, V3::zeros());
         }
@@ -1389,6 +1415,8 @@ impl Simulation {
             start_term,
             active: act,
             active_start,
+            active_w_step: _,
+            w_step: _,
             near,
             touching: _,
             drags: _,
@@ -1581,7 +1609,7 @@ impl Simulation {
         let pc = &*precond;
         // q = A p with Σ p·q (chunked as `sum`).
         let apply = |p: &[V3], out: &mut [V3], buffer: &mut Vec<V3>| -> f64 {
-            pair_product(par, nl, (act, active_start), (ws, ds), p, out, buffer, finish)
+            pair_product(par, nl, (act, active_start, None), (ws, ds), p, out, buffer, finish)
         };
         let b_norm = b_norm2.sqrt();
         let tol = lm.tolerance * b_norm;

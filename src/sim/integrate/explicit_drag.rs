@@ -87,21 +87,22 @@ fn drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> (V3, f6
 /// One pair's drag for the corrected scheme: [`drag`]'s D (each pair's backward Euler, the
 /// predictor), with the plain coefficient c in place of c/(1 + dt c/m*) (the load of the
 /// correction, whose contraction it bounds), and the pair's weight w = c/|d|² (0 beyond the
-/// cut-off) and line of centres at mid-step `dm`, kept for the correction.
+/// cut-off), its backward-Euler weight w/(1 + dt c/m*) and its line of centres at mid-step `dm`,
+/// kept for the correction (and, after the kick, for the predictor).
 #[inline(always)]
-fn corrected_drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> ((V3, f64), f64, V3) {
+fn corrected_drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> ((V3, f64), f64, f64, V3) {
     let dm = d + dv * half_dt;
     let dist2m = dm.norm_squared();
     if dist2m > 0.0 {
         let gap = dist2m.sqrt() - l.sum_radius_m;
         if gap >= l.law.cutoff_gap_m() {
-            return ((V3::zeros(), 0.0), 0.0, dm);
+            return ((V3::zeros(), 0.0), 0.0, 0.0, dm);
         }
         let w = l.law.weight_over_distance2(gap, dist2m);
         let w_step = l.law.weight_over_step(gap, dist2m, e.step_over_reduced_mass);
-        ((dm * (-w_step * dm.dot(&dv)), w * dist2m), w, dm)
+        ((dm * (-w_step * dm.dot(&dv)), w * dist2m), w, w_step, dm)
     } else {
-        ((V3::zeros(), f64::INFINITY), 0.0, dm)
+        ((V3::zeros(), f64::INFINITY), 0.0, 0.0, dm)
     }
 }
 
@@ -129,10 +130,11 @@ fn serial<const DAMPED: bool, const CORRECTED: bool>(
     drag_out: &mut [V3],
     coefficient_sum: &mut [f64],
     half_dt: f64,
-    (active, active_start): (&mut Vec<LubPair>, &mut Vec<u32>),
+    (active, active_start, active_w_step): (&mut Vec<LubPair>, &mut Vec<u32>, &mut Vec<f64>),
 ) {
     if CORRECTED {
         active.clear();
+        active_w_step.clear();
         active_start.clear();
         active_start.push(0);
     }
@@ -169,10 +171,12 @@ fn serial<const DAMPED: bool, const CORRECTED: bool>(
         for (&(k, d, _), out) in near[..found].iter().zip(drags.iter_mut()) {
             let j = nl.half_index[k as usize] as usize;
             if CORRECTED {
-                let (g, w, dm) = corrected_drag(d, vi - v[j], &laws[k as usize], &extra[k as usize], half_dt);
+                let (g, w, w_step, dm) =
+                    corrected_drag(d, vi - v[j], &laws[k as usize], &extra[k as usize], half_dt);
                 *out = g;
                 if w > 0.0 {
                     active.push(LubPair { j: j as u32, w, d: dm });
+                    active_w_step.push(w_step);
                 }
             } else {
                 *out = drag(d, vi - v[j], &laws[k as usize], &extra[k as usize], half_dt);
@@ -317,7 +321,7 @@ impl Simulation {
                 drag_force,
                 drag_load,
                 half_dt,
-                (&mut st.active, &mut st.active_start),
+                (&mut st.active, &mut st.active_start, &mut st.active_w_step),
             );
         } else {
             // Every pair's values (zero beyond reach), then each particle's sum over its full row
@@ -330,7 +334,10 @@ impl Simulation {
             } else {
                 groups.iter().map(|_| <&mut [V3]>::default()).collect()
             };
-            let weights = row_groups(nl, &mut st.w).into_iter().zip(row_groups(nl, &mut st.d));
+            let weights = row_groups(nl, &mut st.w)
+                .into_iter()
+                .zip(row_groups(nl, &mut st.w_step))
+                .zip(row_groups(nl, &mut st.d));
             groups
                 .into_par_iter()
                 .zip(drags)
@@ -340,7 +347,7 @@ impl Simulation {
                 .for_each(
                     |(
                         ((((rows, f_part), (_, g_part)), (_, c_part)), d_part),
-                        ((_, w_part), (_, dm_part)),
+                        (((_, w_part), (_, ws_part)), (_, dm_part)),
                     )| {
                         let base = nl.half_start[rows.start] as usize;
                         for i in rows {
@@ -353,11 +360,13 @@ impl Simulation {
                                 let (g, c) = if dist2 >= l.reach2_m2 {
                                     if corrected {
                                         w_part[m] = 0.0;
+                                        ws_part[m] = 0.0;
                                     }
                                     (V3::zeros(), 0.0)
                                 } else if corrected {
-                                    let (g, w, dm) = corrected_drag(d, v[i] - v[j], l, e, half_dt);
+                                    let (g, w, w_step, dm) = corrected_drag(d, v[i] - v[j], l, e, half_dt);
                                     w_part[m] = w;
+                                    ws_part[m] = w_step;
                                     dm_part[m] = dm;
                                     g
                                 } else {
@@ -472,34 +481,64 @@ impl Simulation {
     /// kinetic energy this removes is booked as dissipated (as the solve's).
     pub(super) fn apply_corrected_drag(&mut self, par: bool) {
         let dt = self.model.dt_s;
+        let st = self.lub.as_mut().expect("lubrication state");
+        let (d1, inv_m, v) = (&self.drag_force, &self.inverse_mass, &self.particles.velocity_m_s);
+        each(par, &mut st.p, |i, v1| *v1 = v[i] + d1[i] * (dt * inv_m[i]));
+        self.correct_drag(par);
+    }
+
+    /// The corrected scheme after the half kick (`LubricationModel::drag_after_kick`): the
+    /// predictor v₁ is each pair's backward Euler taken afresh at the kicked velocities v,
+    /// v₁ = v − dt M⁻¹ C_step v with the weights w/(1 + dt c/m*) the force pass kept beside the
+    /// pairs (the wall's c/(1 + dt c/m)), then the same correction. For a pair alone v₁ is the
+    /// backward Euler of the kicked velocity, and the correction leaves it: a pressed pair
+    /// creeps at F/c, as under the solve. The velocity change is left in `st.q` times dt/m.
+    pub(super) fn apply_corrected_drag_after_kick(&mut self, par: bool) {
+        let dt = self.model.dt_s;
+        let Simulation { particles, neighbours, lub, pairs, inverse_mass, .. } = self;
+        let st = lub.as_mut().expect("lubrication state");
+        let (inv_m, wall_c) = (&*inverse_mass, &st.wall_c);
+        pair_product(
+            st.corrected_pairs_by_number,
+            neighbours,
+            (&st.active, &st.active_start, Some(&st.active_w_step)),
+            (&st.w_step, &st.d),
+            &particles.velocity_m_s,
+            &mut st.p,
+            &mut pairs.buffer,
+            |i, v, pair_part| {
+                let tau = dt * inv_m[i];
+                let mut d1 = -pair_part;
+                d1.z -= wall_c[i] / (1.0 + wall_c[i] * tau) * v.z;
+                v + d1 * tau
+            },
+        );
+        self.correct_drag(par);
+    }
+
+    /// The correction from the predictor in `st.p`: v′ = v + dt D₂/m with D₂ = −C v₁ (left in
+    /// `st.q`), the kinetic energy it removes booked as dissipated.
+    fn correct_drag(&mut self, par: bool) {
+        let dt = self.model.dt_s;
         let Simulation {
             particles,
             neighbours,
             lub,
             pairs,
-            drag_force,
             inverse_mass,
             dissipated_lubrication_j,
             ..
         } = self;
         let st = lub.as_mut().expect("lubrication state");
-        let (mass, d1, inv_m) = (&particles.mass_kg, &*drag_force, &*inverse_mass);
+        let (mass, inv_m) = (&particles.mass_kg, &*inverse_mass);
         let v = &mut particles.velocity_m_s;
-        // The predictor and the kinetic energy before, in one pass.
-        let (ke_before, _) = {
-            let v = &*v;
-            sum2_each(par, &mut st.p, |i, v1| {
-                *v1 = v[i] + d1[i] * (dt * inv_m[i]);
-                (0.5 * mass[i] * v[i].norm_squared(), 0.0)
-            })
-        };
         let wall_c = &st.wall_c;
         // D₂ = −C v₁, the wall's −c_w v₁,z included, over the pairs as the pass left them (both
         // ways give the same bits).
         pair_product(
             st.corrected_pairs_by_number,
             neighbours,
-            (&st.active, &st.active_start),
+            (&st.active, &st.active_start, None),
             (&st.w, &st.d),
             &st.p,
             &mut st.q,
@@ -511,10 +550,11 @@ impl Simulation {
             },
         );
         let d2 = &st.q;
-        let (ke_after, _) = sum2_each(par, v, |i, vi| {
+        let (ke_change, _) = sum2_each(par, v, |i, vi| {
+            let before = vi.norm_squared();
             *vi += d2[i] * (dt * inv_m[i]);
-            (0.5 * mass[i] * vi.norm_squared(), 0.0)
+            (0.5 * mass[i] * (before - vi.norm_squared()), 0.0)
         });
-        *dissipated_lubrication_j += ke_before - ke_after;
+        *dissipated_lubrication_j += ke_change;
     }
 }

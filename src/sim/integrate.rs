@@ -1053,9 +1053,7 @@ impl Simulation {
         // session 11 every step took it before the kick: the 2D bounce restored 0.129 at 40
         // steps per contact against 0.206 converged.)
         let scheme = self.drag_step;
-        let after_kick = scheme != DragScheme::PerPair
-            && self.lub.is_some()
-            && self.model.lubrication.as_ref().is_some_and(|l| l.drag_after_kick);
+        let after_kick = self.lub.is_some() && self.drag_after_kick();
         let t3 = if after_kick {
             self.kick_drag_drift(scheme, par, t)
         } else {
@@ -1090,6 +1088,11 @@ impl Simulation {
         self.drag_step = next_scheme;
         self.time_s += dt;
         self.steps += 1;
+    }
+
+    /// The drag between the first half kick and the drift (`LubricationModel::drag_after_kick`).
+    pub(super) fn drag_after_kick(&self) -> bool {
+        self.model.lubrication.as_ref().is_some_and(|l| l.drag_after_kick)
     }
 
     /// v ← v + h F/m, and then x ← x + dt v if `drift_dt` = Some(dt), in the same pass. With
@@ -1128,26 +1131,26 @@ impl Simulation {
         self.kick(h, None, par);
         let t1 = Instant::now();
         self.timing.integration_s += (t1 - t).as_secs_f64();
-        let corrected = scheme == DragScheme::Corrected;
-        if corrected {
-            self.apply_corrected_drag_after_kick(par);
+        let explicit = scheme != DragScheme::Solved;
+        if explicit {
+            self.apply_explicit_drag_after_kick(scheme == DragScheme::Corrected, par);
         } else {
             self.solve_lubrication(par);
             self.last_solve_step = Some(self.steps);
         }
         let t2 = Instant::now();
         self.timing.lubrication_s += (t2 - t1).as_secs_f64();
-        let Simulation { particles, lub, force, damping_force, inverse_mass, .. } = self;
+        let Simulation { particles, lub, force, damping_force, .. } = self;
         // The removed velocity v_b − v_a: the solve keeps it per particle (its next starting
-        // guess), the corrected scheme's is dt D₂/m.
+        // guess), the explicit schemes in `q`.
         let st = lub.as_ref().expect("lubrication state");
-        let (rows, d2, inv_m) = (&st.rows, &st.q, &*inverse_mass);
+        let (rows, change) = (&st.rows, &st.q);
         let Particles { velocity_m_s: v, position_m: x, .. } = particles;
         let (v, f, fd) = (&*v, &*force, &*damping_force);
         let (unused_work, _) = sum2_each(par, x, |i, x| {
             *x += v[i] * dt;
             let conservative = if fd.is_empty() { f[i] } else { f[i] - fd[i] };
-            let removed = if corrected { d2[i] * (dt * inv_m[i]) } else { rows[i].correction };
+            let removed = if explicit { change[i] } else { rows[i].correction };
             (h * conservative.dot(&-removed), 0.0)
         });
         self.dissipated_lubrication_j -= unused_work;
@@ -1269,7 +1272,22 @@ impl Simulation {
         let corrected_on = corrected > single;
         let from_solve = self.drag_step == DragScheme::Solved;
         let probe = !from_solve || self.probe_next || (self.steps + 1) % PROBE_INTERVAL_STEPS == 0;
-        let next = if (single > 0.0 || corrected_on) && probe {
+        let next = if (single > 0.0 || corrected_on) && probe && self.drag_after_kick() {
+            // Every pass keeps the lubricated pairs (both schemes take their drag from them
+            // after the kick); a step turns to a less stiff scheme only within
+            // `RETURN_FRACTION` of its limit.
+            let load = self.explicit_pass(true);
+            self.solver.largest_drag_load = self.solver.largest_drag_load.max(load);
+            let margin = |softer: bool| if softer { RETURN_FRACTION } else { 1.0 };
+            let last = self.drag_step;
+            if load <= margin(last != DragScheme::PerPair) * single {
+                DragScheme::PerPair
+            } else if corrected_on && load <= margin(from_solve) * corrected {
+                DragScheme::Corrected
+            } else {
+                DragScheme::Solved
+            }
+        } else if (single > 0.0 || corrected_on) && probe {
             // Handed over from the per-pair scheme, not returning from a stiff stretch.
             let handoff = std::mem::take(&mut self.probe_next);
             let corrected_pass = self.corrected_pass;

@@ -54,7 +54,7 @@
 //! lubricated pairs after the force pass.
 
 use super::{
-    each, each3, gather_row, pair_product, row_groups, sum2_each, touching_force, wall_and_weight,
+    each, each3, gather_row, pair_product, row_groups, sum2_each2, touching_force, wall_and_weight,
     ExplicitConst, LubConst, LubPair, Simulation, WallConst, SUM_CHUNK, V3,
 };
 use crate::sim::effects::lubrication::Law;
@@ -90,7 +90,13 @@ fn drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> (V3, f6
 /// cut-off), its backward-Euler weight w/(1 + dt c/m*) and its line of centres at mid-step `dm`,
 /// kept for the correction (and, after the kick, for the predictor).
 #[inline(always)]
-fn corrected_drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> ((V3, f64), f64, f64, V3) {
+fn corrected_drag<const DRAG: bool>(
+    d: V3,
+    dv: V3,
+    l: &LubConst,
+    e: &ExplicitConst,
+    half_dt: f64,
+) -> ((V3, f64), f64, f64, V3) {
     let dm = d + dv * half_dt;
     let dist2m = dm.norm_squared();
     if dist2m > 0.0 {
@@ -100,7 +106,8 @@ fn corrected_drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) 
         }
         let w = l.law.weight_over_distance2(gap, dist2m);
         let w_step = l.law.weight_over_step(gap, dist2m, e.step_over_reduced_mass);
-        ((dm * (-w_step * dm.dot(&dv)), w * dist2m), w, w_step, dm)
+        let g = if DRAG { dm * (-w_step * dm.dot(&dv)) } else { V3::zeros() };
+        ((g, w * dist2m), w, w_step, dm)
     } else {
         ((V3::zeros(), f64::INFINITY), 0.0, 0.0, dm)
     }
@@ -113,10 +120,12 @@ type Near = (u32, V3, f64);
 /// as it goes. A row's pairs within reach, and among them the touching ones, are found first
 /// without a branch, then the drags, then the contacts: which pairs touch is unpredictable, and
 /// a mispredicted branch among them would serialise the square roots and divisions.
+/// Without `DRAG` (the drag after the kick, which takes it from the kept pairs) only the
+/// coefficient sums are added up, not the drags.
 /// With `CORRECTED`, the drag is [`corrected_drag`]'s and the lubricated pairs are packed into `active`
 /// by rows (`active_start`) for the second stage.
 #[allow(clippy::too_many_arguments)]
-fn serial<const DAMPED: bool, const CORRECTED: bool>(
+fn serial<const DAMPED: bool, const CORRECTED: bool, const DRAG: bool>(
     x: &[V3],
     v: &[V3],
     nl: &NeighbourList,
@@ -172,7 +181,7 @@ fn serial<const DAMPED: bool, const CORRECTED: bool>(
             let j = nl.half_index[k as usize] as usize;
             if CORRECTED {
                 let (g, w, w_step, dm) =
-                    corrected_drag(d, vi - v[j], &laws[k as usize], &extra[k as usize], half_dt);
+                    corrected_drag::<DRAG>(d, vi - v[j], &laws[k as usize], &extra[k as usize], half_dt);
                 *out = g;
                 if w > 0.0 {
                     active.push(LubPair { j: j as u32, w, d: dm });
@@ -188,12 +197,16 @@ fn serial<const DAMPED: bool, const CORRECTED: bool>(
         let (mut gi, mut ci) = (drag_out[i], coefficient_sum[i]);
         for (&(k, _, _), &(g, c)) in near[..found].iter().zip(drags.iter()) {
             let j = nl.half_index[k as usize] as usize;
-            gi += g;
-            drag_out[j] -= g;
+            if DRAG {
+                gi += g;
+                drag_out[j] -= g;
+            }
             ci += c;
             coefficient_sum[j] += c;
         }
-        drag_out[i] = gi;
+        if DRAG {
+            drag_out[i] = gi;
+        }
         coefficient_sum[i] = ci;
         let (mut fi, mut di) = (force[i], if DAMPED { damping[i] } else { V3::zeros() });
         for &m in &touching[..touch] {
@@ -278,6 +291,8 @@ impl Simulation {
     /// lubricated pairs and the wall's coefficients are kept for its second (`apply_corrected_drag`).
     pub(super) fn explicit_pass(&mut self, corrected: bool) -> f64 {
         let par = self.parallel();
+        // Only a step before the kick uses the pass's drag.
+        let with_drag = !self.drag_after_kick();
         let Simulation {
             model,
             particles,
@@ -301,11 +316,13 @@ impl Simulation {
         let (dt, inverse_mass) = (model.dt_s, &*inverse_mass);
         let half_dt = 0.5 * dt;
         if !par {
-            let pass = match (damped, corrected) {
-                (true, false) => serial::<true, false>,
-                (false, false) => serial::<false, false>,
-                (true, true) => serial::<true, true>,
-                (false, true) => serial::<false, true>,
+            let pass = match (damped, corrected, with_drag) {
+                (true, false, _) => serial::<true, false, true>,
+                (false, false, _) => serial::<false, false, true>,
+                (true, true, true) => serial::<true, true, true>,
+                (false, true, true) => serial::<false, true, true>,
+                (true, true, false) => serial::<true, true, false>,
+                (false, true, false) => serial::<false, true, false>,
             };
             pass(
                 x,
@@ -364,7 +381,11 @@ impl Simulation {
                                     }
                                     (V3::zeros(), 0.0)
                                 } else if corrected {
-                                    let (g, w, w_step, dm) = corrected_drag(d, v[i] - v[j], l, e, half_dt);
+                                    let (g, w, w_step, dm) = if with_drag {
+                                        corrected_drag::<true>(d, v[i] - v[j], l, e, half_dt)
+                                    } else {
+                                        corrected_drag::<false>(d, v[i] - v[j], l, e, half_dt)
+                                    };
                                     w_part[m] = w;
                                     ws_part[m] = w_step;
                                     dm_part[m] = dm;
@@ -474,26 +495,32 @@ impl Simulation {
         }
     }
 
-    /// The corrected scheme's drag over the step, before the kick as the solve: the predictor
+    /// The corrected scheme's drag over the step, before the kick: the predictor
     /// v₁ = v + dt D₁/m with D₁ the last force pass's per-pair drag (`explicit_pass` with
     /// `corrected`), then one fixed-point step of the coupled backward Euler v′ = v − dt M⁻¹C v′
-    /// from it, v′ = v + dt D₂/m with D₂ = −C v₁ the drag of the same pairs and wall at v₁; the
-    /// kinetic energy this removes is booked as dissipated (as the solve's).
+    /// from it, v′ = v − dt M⁻¹C v₁, the drag of the same pairs and wall at v₁; the kinetic
+    /// energy this removes is booked as dissipated (as the solve's).
     pub(super) fn apply_corrected_drag(&mut self, par: bool) {
         let dt = self.model.dt_s;
         let st = self.lub.as_mut().expect("lubrication state");
         let (d1, inv_m, v) = (&self.drag_force, &self.inverse_mass, &self.particles.velocity_m_s);
         each(par, &mut st.p, |i, v1| *v1 = v[i] + d1[i] * (dt * inv_m[i]));
-        self.correct_drag(par);
+        self.fixed_point_step(true);
+        self.commit_drag(false, par);
     }
 
-    /// The corrected scheme after the half kick (`LubricationModel::drag_after_kick`): the
+    /// The explicit schemes after the half kick (`LubricationModel::drag_after_kick`). The
     /// predictor v₁ is each pair's backward Euler taken afresh at the kicked velocities v,
-    /// v₁ = v − dt M⁻¹ C_step v with the weights w/(1 + dt c/m*) the force pass kept beside the
-    /// pairs (the wall's c/(1 + dt c/m)), then the same correction. For a pair alone v₁ is the
-    /// backward Euler of the kicked velocity, and the correction leaves it: a pressed pair
-    /// creeps at F/c, as under the solve. The velocity change is left in `st.q` times dt/m.
-    pub(super) fn apply_corrected_drag_after_kick(&mut self, par: bool) {
+    /// v₁ = v − dt M⁻¹ C_step v, with the weights w/(1 + dt c/m*) the force pass kept beside
+    /// the pairs (the wall's c/(1 + dt c/m)). For a pair alone v₁ is the backward Euler of the
+    /// kicked velocity, which the fixed-point steps leave as it is: a pressed pair creeps at
+    /// F/c, as under the solve. The per-pair scheme takes v₁; the corrected scheme takes two
+    /// fixed-point steps of the coupled backward Euler from it, each multiplying the
+    /// predictor's coupling error by −dt M⁻¹C (measured on the 2.5 mm `wet-3d` at 40 steps per
+    /// contact, centre-of-mass RMS against the 160-step solved reference: one step 1.4e-7 m,
+    /// two 8.4e-9, the solve 1.7e-8; at 20 steps, loads to 1.9, 5.9e-7 and 6.1e-8). The
+    /// velocity change is left in `st.q` (see `kick_drag_drift`).
+    pub(super) fn apply_explicit_drag_after_kick(&mut self, corrected: bool, par: bool) {
         let dt = self.model.dt_s;
         let Simulation { particles, neighbours, lub, pairs, inverse_mass, .. } = self;
         let st = lub.as_mut().expect("lubrication state");
@@ -513,46 +540,50 @@ impl Simulation {
                 v + d1 * tau
             },
         );
-        self.correct_drag(par);
+        if corrected {
+            self.fixed_point_step(true);
+            self.fixed_point_step(false);
+        }
+        self.commit_drag(true, par);
     }
 
-    /// The correction from the predictor in `st.p`: v′ = v + dt D₂/m with D₂ = −C v₁ (left in
-    /// `st.q`), the kinetic energy it removes booked as dissipated.
-    fn correct_drag(&mut self, par: bool) {
+    /// One fixed-point step of the coupled backward Euler, v″ = v − dt M⁻¹C v′ with the drag of
+    /// the kept pairs and the wall at v′: from `st.p` into `st.q` (`from_p`), or back.
+    fn fixed_point_step(&mut self, from_p: bool) {
         let dt = self.model.dt_s;
-        let Simulation {
-            particles,
-            neighbours,
-            lub,
-            pairs,
-            inverse_mass,
-            dissipated_lubrication_j,
-            ..
-        } = self;
+        let Simulation { particles, neighbours, lub, pairs, inverse_mass, .. } = self;
         let st = lub.as_mut().expect("lubrication state");
-        let (mass, inv_m) = (&particles.mass_kg, &*inverse_mass);
-        let v = &mut particles.velocity_m_s;
-        let wall_c = &st.wall_c;
-        // D₂ = −C v₁, the wall's −c_w v₁,z included, over the pairs as the pass left them (both
+        let (inv_m, wall_c, v) = (&*inverse_mass, &st.wall_c, &particles.velocity_m_s);
+        let (from, to) = if from_p { (&st.p, &mut st.q) } else { (&st.q, &mut st.p) };
+        // D = −C v′, the wall's −c_w v′_z included, over the pairs as the pass left them (both
         // ways give the same bits).
         pair_product(
             st.corrected_pairs_by_number,
             neighbours,
             (&st.active, &st.active_start, None),
             (&st.w, &st.d),
-            &st.p,
-            &mut st.q,
+            from,
+            to,
             &mut pairs.buffer,
             |i, v1, pair_part| {
-                let mut d2 = -pair_part;
-                d2.z -= wall_c[i] * v1.z;
-                d2
+                let mut d = -pair_part;
+                d.z -= wall_c[i] * v1.z;
+                v[i] + d * (dt * inv_m[i])
             },
         );
-        let d2 = &st.q;
-        let (ke_change, _) = sum2_each(par, v, |i, vi| {
+    }
+
+    /// The velocities ← the scheme's result (in `st.p` if `in_p`, else `st.q`), the change left
+    /// in `st.q` and the kinetic energy it removes booked as dissipated.
+    fn commit_drag(&mut self, in_p: bool, par: bool) {
+        let Simulation { particles, lub, dissipated_lubrication_j, .. } = self;
+        let st = lub.as_mut().expect("lubrication state");
+        let (mass, p) = (&particles.mass_kg, &st.p);
+        let (ke_change, _) = sum2_each2(par, &mut particles.velocity_m_s, &mut st.q, |i, vi, q| {
+            let new = if in_p { p[i] } else { *q };
             let before = vi.norm_squared();
-            *vi += d2[i] * (dt * inv_m[i]);
+            *q = new - *vi;
+            *vi = new;
             (0.5 * mass[i] * (before - vi.norm_squared()), 0.0)
         });
         *dissipated_lubrication_j += ke_change;

@@ -312,5 +312,5 @@ fn a_simulated_splash_filmed_from_the_side_counts_the_simulations_projected_blob
 
 #[test]
 fn a_simulated_splash_filmed_from_below_counts_the_simulations_projected_blobs() {
-    assert_camera_counts_the_projected_blobs(View::Bottom, 3);
+    assert_camera_counts_the_projected_blobs(View::Bottom, 6);
 }

@@ -51,17 +51,22 @@ fn run_at(
 #[test]
 fn switching_between_per_pair_explicit_and_solved_drag_agrees_with_always_solving() {
     // Each pair's own backward Euler is not the coupled solve where loads near 1: first order in
-    // dt, like the solve, with a larger constant (measured: 2.5e-3 against the solve's 2.8e-4).
-    switching_agrees_with_always_solving("0.14", ("1", "0"), 5e-3);
+    // dt, like the solve, with a larger constant (measured: 2.3e-3 m/s at 40 steps per contact
+    // and 1.4e-3 at 80, against the solve's own 1.4e-4 between the two steps). The drop is the
+    // corrected test's: the step takes both explicit schemes' drag after the kick from the load
+    // of the plain coefficients, which the pass computes for both.
+    switching_agrees_with_always_solving(MU_CORRECTED, ("1", "0"), 5e-3);
 }
 
 #[test]
 fn switching_between_corrected_and_solved_drag_agrees_with_always_solving() {
     // The correction couples the pairs: the run is as far from a fine solved run as the solve
-    // at the same step (measured at μ = 0.11 Pa·s, where the corrected scheme's load peaks at
-    // 1.0002 and 576 of 1,639 steps are solved: 9.7e-5 m/s against the solve's 9.4e-5 at 40
-    // steps per contact, 6.3e-5 against 4.4e-5 at 80; the per-pair scheme on the drop above:
-    // 2.4e-3 against 1.1e-4).
+    // at the same step, and much closer to the solved run at its own step than that is to
+    // itself at dt/2 (measured at μ = 0.11 Pa·s, where the load peaks at 1.0002 and 576 of
+    // 1,639 steps are solved: against 320 steps per contact 8.3e-5 m/s against the solve's
+    // 9.4e-5 at 40 steps per contact, 5.3e-5 against 4.4e-5 at 80; from the solved run 1.1e-5,
+    // the solve from itself at dt/2 1.4e-4. With the drag before the kick and one fixed-point
+    // step: 9.7e-5 and 6.3e-5 against 320 steps).
     switching_agrees_with_always_solving(MU_CORRECTED, ("0", "1"), 1e-3);
 }
 
@@ -102,10 +107,13 @@ fn switching_agrees_with_always_solving(
     );
     assert!(dcom < largest_com_difference_m_s, "centre-of-mass velocities differ by {dcom:.3e} m/s");
     if corrected {
+        assert!(
+            dcom < 0.25 * own,
+            "{dcom:.3e} m/s from the solved run, which is {own:.3e} from itself at dt/2"
+        );
         // Against a fine solved run (8× the steps), the switching run's error is the solve's own
         // at either step, within a factor 2. (The solved steps take the drag after the half
-        // kick, the explicit ones before it, so the two runs' errors no longer share their
-        // splitting and cannot be compared with each other alone.)
+        // kick, and so do the explicit ones.)
         let reference = com(&run_at(viscosity, ("0", "0"), 320.0).particles);
         let err = |p: &splashlab::sim::particles::Particles| (com(p) - reference).norm();
         let (em, es) = (err(pm), err(ps));

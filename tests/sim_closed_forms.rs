@@ -312,14 +312,16 @@ fn restitution_falls_with_stokes(geometry: Geometry, stokes: &[f64]) {
 /// A sphere pressed toward the wall by its weight through a stiff wall drag creeps at m g / c(s):
 /// its inertia is gone within m/c, a fraction of a step, so the distance it drifts in a step,
 /// over dt, is that speed at the step's mid-gap, within 1 %, at drag loads dt c/m from 1 to 40
-/// (the drag solved every step). With the drag taken before the half kick (`drag_after_kick
-/// = false`) the drift carried the kick's (dt/2) g on top of m g/c: 1 + dt c/2m times too fast.
+/// (the drag solved every step), and so at loads 0.5 and 1 under the per-pair (its limit raised
+/// to 1) and corrected explicit schemes. With the drag taken before the half kick (`drag_after_kick = false`) the
+/// drift carried the kick's (dt/2) g on top of m g/c: 1 + dt c/2m times too fast (the per-pair
+/// scheme, whose drag saw neither half kick, 1 + dt c/m).
 #[test]
 fn stiff_drag_creep_speed_is_weight_over_drag() {
     let (mass, g, dt) = (sphere_mass_kg(R, RHO), 9.81, contact_dt(1.0));
     let coefficient =
         |mu: f64, s: f64| lubrication::Law::wall(Geometry::Sphere, mu, R, 0.01, 0.5).coefficient(s);
-    let creep = |mu: f64, after_kick: bool| -> (f64, f64) {
+    let creep = |mu: f64, after_kick: bool, (explicit_limit, corrected_limit): (f64, f64)| {
         let mut m = model(dt);
         m.gravity_m_s2 = Some(g);
         m.lubrication = Some(LubricationModel {
@@ -330,8 +332,8 @@ fn stiff_drag_creep_speed_is_weight_over_drag() {
             cutoff_ratio: 0.5,
             tolerance: 1e-12,
             max_iterations: 100,
-            explicit_limit: 0.0,
-            corrected_limit: 0.0,
+            explicit_limit,
+            corrected_limit,
             drag_after_kick: after_kick,
         });
         let mut p = Particles::default();
@@ -350,18 +352,35 @@ fn stiff_drag_creep_speed_is_weight_over_drag() {
             worst = worst.max(((z0 - z1) / dt - want).abs() / want);
             load = load.max(dt * c / mass);
         }
-        (worst, load)
+        (worst, load, sim.solver)
     };
-    // The wall viscosity that gives each load at the starting gap: 11 to 450 Pa·s for one sphere
+    // The wall viscosity that gives each load at the starting gap: 6 to 450 Pa·s for one sphere
     // at this step (in a drop, many pairs' drags add up to such loads).
-    for target_load in [1.0, 5.0, 40.0] {
+    let (solved, per_pair, corrected) = ((0.0, 0.0), (1.0, 2.0), (0.0, 2.0));
+    for (target_load, limits) in
+        [(0.5, per_pair), (1.0, corrected), (1.0, solved), (5.0, solved), (40.0, solved)]
+    {
         let mu = target_load * mass / (dt * coefficient(1.0, 0.05 * R));
-        let (err, load) = creep(mu, true);
-        println!("β μ = {mu} Pa·s: load up to {load:.1}, creep speed within {err:.2e}");
+        let (err, load, stats) = creep(mu, true, limits);
+        println!("β μ = {mu} Pa·s: load up to {load:.2}, creep speed within {err:.2e}; {stats:?}");
         assert!(err < 0.01, "β μ = {mu}: creep speed off by {err:.3e} (load {load:.1})");
-        let (err_before, _) = creep(mu, false);
+        // Each case runs the scheme it names, every step.
+        let explicit = stats.explicit_steps == 420;
+        assert_eq!(
+            (explicit, stats.corrected_steps == 420),
+            (limits != solved, limits == corrected),
+            "{stats:?}"
+        );
+        assert_eq!(stats.solves == 420, limits == solved, "{stats:?}");
+        let (err_before, _, _) = creep(mu, false, limits);
         println!("  with the drag before the kick: off by {err_before:.2e}");
-        let predicted = 0.5 * load;
+        // The per-pair drag is the force pass's, which saw neither half kick: 1 + dt c/m. (The
+        // corrected scheme's correction sees the velocity after the first: alone at the wall it
+        // is within 3e-5 either way; its splitting error shows where pairs couple.)
+        if limits == corrected {
+            continue;
+        }
+        let predicted = if limits == per_pair { load } else { 0.5 * load };
         assert!(
             (err_before - predicted).abs() < 0.1 * predicted,
             "the old splitting's error {err_before:.2e} at load {load:.1}, predicted {predicted:.2e}"

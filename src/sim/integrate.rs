@@ -2,33 +2,39 @@
 //! gravity, hooks such as capillary bridges) with the lubrication drag applied at the start of
 //! each step: solved implicitly where it is stiff, explicitly where it is soft.
 //!
-//! One step of length dt:
-//! 1. lubrication v ← the solution of (M + dt C(x + (dt/2) v)) v′ = M v (backward Euler on the
+//! One step of length dt (with `LubricationModel::drag_after_kick`, the default):
+//! 1. half kick   v ← v + (dt/2) F(x, v)/m
+//! 2. lubrication v ← the solution of (M + dt C(x + (dt/2) v)) v′ = M v (backward Euler on the
 //!    drag alone, its coefficients at the positions predicted for mid-step),
 //!    with C the dashpot matrix of every lubricated pair and the wall; solved by conjugate
 //!    gradients with a 3×3 block-Jacobi preconditioner (rebuilt every
 //!    `PRECONDITIONER_REFRESH_SOLVES` solves), warm-started from the last step's correction, to
-//!    a relative residual `numerics.solver_tolerance`. It comes first, before the kick, so that
-//!    the drift moves with the velocity the kicks' work saw (see `step`: anywhere between the
-//!    kicks the scheme gains energy at first order in dt). M + dt C is symmetric
-//!    positive definite for any μ ≥ 0 and dt > 0, and the kinetic energy can only fall
+//!    a relative residual `numerics.solver_tolerance`. M + dt C is symmetric positive definite
+//!    for any μ ≥ 0 and dt > 0, and the kinetic energy can only fall
 //!    (v′ᵀMv′ ≤ v′ᵀMv ≤ |v′|_M |v|_M), so the drag never limits the time step: it is
 //!    unconditionally stable from μ = 0 to 10 Pa·s and beyond. Its time constant m*/c may be a
 //!    hundred times shorter than dt; backward Euler then damps the relative velocity as the
-//!    physical drag would (to 1/(1 + dt c/m*) instead of e^{−dt c/m*} per step).
+//!    physical drag would (to 1/(1 + dt c/m*) instead of e^{−dt c/m*} per step). Taken after
+//!    the kick, the drift moves with the dragged velocity: a pressed pair creeps at F/c (see
+//!    `step` for the energy booking this needs).
 //!    Or, when the last force pass found the drag soft (its load within
-//!    `LubricationModel::explicit_limit`), v ← v + dt D/m with D the drag that pass computed:
-//!    each pair's backward Euler as if the pair were alone, at the same midpoint, booked the same
-//!    way, with no solve (see `explicit_drag.rs`). Or, up to `LubricationModel::corrected_limit`,
-//!    that v + dt D/m as a predictor v₁ and then v′ = v − dt M⁻¹C v₁ (one fixed-point step of
-//!    the coupled backward Euler, one more pass over the lubricated pairs; the corrected scheme).
-//! 2. half kick   v ← v + (dt/2) F(x, v)/m
+//!    `LubricationModel::explicit_limit`), each pair's backward Euler as if the pair were alone,
+//!    from the weights that pass kept, with no solve; or, up to
+//!    `LubricationModel::corrected_limit`, that as a predictor and then two fixed-point steps
+//!    v″ = v − dt M⁻¹C v′ of the coupled backward Euler (the corrected scheme; see
+//!    `explicit_drag.rs`).
 //! 3. drift       x ← x + dt v
 //! 4. neighbours  rebuild the Verlet list if a particle moved more than skin/2
 //! 5. forces      F(x, v) with the new positions and the half-step velocities (the dashpot);
 //!    with the drag explicit (or every `PROBE_INTERVAL_STEPS` steps when it is solved) the same
-//!    pass computes the next step's D and its load, and decides whether that step solves
+//!    pass keeps the lubricated pairs' weights for the next step and its load, and decides
+//!    whether that step solves
 //! 6. half kick   v ← v + (dt/2) F/m
+//!
+//! With `drag_after_kick = false` (the order until session 11) step 2 comes before step 1, and
+//! the explicit schemes take the drag the force pass computed from its velocities; the drift
+//! then moves with a velocity the drag has not seen, and a pressed pair creeps (1 + load/2)
+//! times too fast under the solve, (1 + load) under each pair's drag.
 //!
 //! The dry-limit dashpot's dissipated energy is the kinetic energy each kick removes through the
 //! dashpot's share of F (exact for the scheme; see `kick`), so the balance kinetic + elastic +
@@ -106,12 +112,12 @@ pub struct LubricationModel {
     /// Euler over the same pairs; see `explicit_drag.rs`), and solved only above it. At most 2
     /// (the load bounds the spectral radius of dt M⁻¹C); at or below `explicit_limit` it is off.
     pub corrected_limit: f64,
-    /// A solved step takes the drag between the first half kick and the drift (kick, drag,
-    /// drift, kick) instead of before the kick, so that the drift moves with the dragged
-    /// velocity: under a stiff drag a pressed pair then creeps at F/c, where the drag before the
-    /// kick let it drift at F/c + (dt/2) F/m*, (1 + dt c/2m*) times too fast (see
-    /// `Simulation::step`). The explicit steps keep the drag before the kick: their drag comes
-    /// from the force pass, which cannot see the kick's forces.
+    /// Every step takes the drag between the first half kick and the drift (kick, drag, drift,
+    /// kick) instead of before the kick, so that the drift moves with the dragged velocity:
+    /// under a stiff drag a pressed pair then creeps at F/c, where the drag before the kick let
+    /// it drift at F/c + (dt/2) F/m*, (1 + dt c/2m*) times too fast (see `Simulation::step`).
+    /// The explicit schemes then take their drag from the pairs' weights the force pass kept,
+    /// at the kicked velocities; before the kick, from the drag that pass computed.
     pub drag_after_kick: bool,
 }
 
@@ -1041,17 +1047,16 @@ impl Simulation {
         let dt = self.model.dt_s;
         let par = self.parallel();
         let t = Instant::now();
-        // Where the drag goes. A solved step (with `drag_after_kick`, the default) takes it
-        // between the first half kick and the drift, so the drift moves with the dragged
-        // velocity: a pair pressed through a stiff drag then creeps at F/c, and the 2D bounce's
-        // restored energy is the same to 0.1 % at 40 and 320 steps per contact
-        // (`kick_drag_drift`, which also books the energy so that the balance closes at second
-        // order). The explicit steps take it before the kick, the drag D the last force pass
-        // found for this step (see `explicit_drag.rs`): that pass cannot know the kick's forces.
-        // There the drift moves with a velocity the drag has not seen, (dt/2) F/m more than a
-        // pressed pair's creep, (1 + load/2) times too fast; their loads are at most 2. (Until
-        // session 11 every step took it before the kick: the 2D bounce restored 0.129 at 40
-        // steps per contact against 0.206 converged.)
+        // Where the drag goes. With `drag_after_kick` (the default) every step takes it between
+        // the first half kick and the drift, so the drift moves with the dragged velocity: a
+        // pair pressed through a stiff drag then creeps at F/c, and the 2D bounce's restored
+        // energy is the same to 0.1 % at 40 and 320 steps per contact (`kick_drag_drift`, which
+        // also books the energy so that the balance closes at second order). The explicit
+        // schemes take it from the weights the last force pass kept (`explicit_drag.rs`).
+        // Without it, before the kick: the drift then moves with a velocity the drag has not
+        // seen, and a pressed pair creeps (1 + load/2) times too fast. (Until session 11 every
+        // step took it before the kick: the 2D bounce restored 0.129 at 40 steps per contact
+        // against 0.206 converged.)
         let scheme = self.drag_step;
         let after_kick = self.lub.is_some() && self.drag_after_kick();
         let t3 = if after_kick {

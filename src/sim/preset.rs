@@ -13,15 +13,15 @@
 //!
 //! | preset | what it sets | wall time | COM RMS | energy balance error |
 //! |---|---|---|---|---|
-//! | `fast` | 20 steps per contact | 1.22 s (0.5× default) | 3.5e-7 m (1.3× default) | 5.2e-5 |
-//! | `default` | the defaults (40 steps per contact, tolerance 1e-6) | 2.44 s | 2.7e-7 m | 1.3e-5 |
-//! | `precise` | 80 steps per contact | 4.54 s (1.9× default) | 1.6e-7 m (0.59× default) | 3.2e-6 |
+//! | `fast` | 20 steps per contact | 0.86 s | 6.1e-8 m (7× default) | 5.0e-5 |
+//! | `default` | the defaults (40 steps per contact, tolerance 1e-6) | 2.3 s | 8.4e-9 m | 1.2e-5 |
+//! | `precise` | 80 steps per contact | 3.30 s | 3.4e-9 m (0.41× default) | 3.2e-6 |
 //!
 //! (At every one of these steps this drop's drag is explicit, corrected for the pairs' coupling:
-//! its load stays within 2. Session 11's ladder, whose reference solves the drag after the half
-//! kick; the explicit schemes take it before the kick, and that splitting error dominates their
-//! trajectory: the drag solved at the default step is at 1.7e-8 m, closer than `precise`. Before
-//! session 11, against a reference with the drag before the kick: 2.7e-7 / 1.8e-7 / 6.3e-8 m.)
+//! its load stays within 2. Session 12's ladder: both the reference and the explicit schemes
+//! take the drag after the half kick. The wall times are single runs on a machine whose speed
+//! swung 2× within the hour. Session 11's, with the explicit drag before the kick: 3.5e-7 /
+//! 2.7e-7 / 1.6e-7 m.)
 //!
 //! The time step sets the energy balance (its error goes as the square of the step) and the
 //! trajectory error (about as the step). The solver tolerance does not matter at the default step

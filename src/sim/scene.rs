@@ -411,40 +411,32 @@ pub struct NumericsSpec {
     /// this; above it the corrected scheme takes over up to `corrected_drag_limit`, then the
     /// solve; 0 with `corrected_drag_limit` 0 always solves. At most 1 (1: the drag may stop a
     /// relative velocity within a step, never reverse it). Default 0.25: below it each pair's
-    /// drag alone was as accurate as the solve with the drag before the kick, above it less so
-    /// (`reports/tradeoff`, the 437-bead `wet-3d` against a fine solved run, centre-of-mass
-    /// RMS explicit / solved: 3.5e-7 / 4.4e-7 m at μ = 0.03 Pa·s, load ≤ 0.26; 1.5e-6 / 1.4e-7
-    /// at 0.05, ≤ 0.42; 6.1e-6 / 2.6e-7 at 0.109, ≤ 0.88; before session 11). The explicit
-    /// drag comes before the half kick, where a pressed pair creeps (1 + load/2) times too fast
-    /// (`drag_after_kick`): 0.35 % for P2 in water (load about 0.007), 12 % at 0.25.
+    /// drag alone is as accurate as the solve, the contacts' step error dominating (the 437-bead
+    /// `wet-3d` of `reports/tradeoff` at μ = 0.02 Pa·s, centre-of-mass RMS against a 160-step
+    /// solved run: per pair 1.2e-6 m, corrected 7.4e-7, solved 7.9e-7); at the ladder's
+    /// μ = 0.109 (load ≤ 0.96) it is 5.6e-6, against the corrected scheme's 8.4e-9.
     #[serde(default = "default_explicit_drag_limit")]
     pub explicit_drag_limit: f64,
     /// Above `explicit_drag_limit` and up to this load the drag stays explicit, corrected for the
-    /// coupling of the pairs (one more pass over the lubricated pairs a step: each pair's drag
-    /// as a predictor, then one fixed-point step of the coupled backward Euler), and is solved
-    /// only above it; at or below `explicit_drag_limit` it is off. At most 2 (the load, here of
-    /// the plain coefficients, bounds the spectral radius of dt M⁻¹C: the correction contracts
-    /// the predictor's error below 1, and its explicit part alone is stable to 2; see
-    /// `explicit_drag.rs`). Default 2: measured as accurate as the solve with the drag before
-    /// the kick (as every step took it until session 11) at every step tried, and cheaper where
-    /// the solve needs more than about one iteration a step; the solve with the drag after the
-    /// kick (`drag_after_kick`) is 16× closer on that `wet-3d` drop at 40 steps per contact
-    /// (1.7e-8 m against 2.7e-7, session 11's `reports/tradeoff`). Before session 11 (centre-of-mass
-    /// RMS against a 160-step solved reference, corrected / solved: the 437-bead `wet-3d` of
-    /// `reports/tradeoff`, 40 t₀, 1.8e-7 / 2.6e-7 m at 40 steps per contact (load ≤ 0.96), 2.3e-7
-    /// / 3.9e-7 at 30 (≤ 1.28), 2.7e-7 / 6.1e-7 at 20 (≤ 1.92); the 2,873-bead `wet-3d`, 6 t₀,
-    /// 4.55e-8 / 4.70e-8 at 40 (≤ 0.997; 0.85× the solve's loop time, which needs 1.54
-    /// iterations a step there), 5.7e-8 / 5.9e-8 at 30, 9.0e-8 / 9.6e-8 at 20 (≤ 1.995)).
+    /// coupling of the pairs (two more passes over the lubricated pairs a step: each pair's drag
+    /// as a predictor, then two fixed-point steps of the coupled backward Euler), and is solved
+    /// only above it; at or below `explicit_drag_limit` it is off. At most 2 (the load, of the
+    /// plain coefficients, bounds the spectral radius of dt M⁻¹C: the fixed-point steps contract
+    /// the predictor's error below 1, and their explicit part alone is stable to 2; see
+    /// `explicit_drag.rs`). Default 2: closer than the solve at the default step and cheaper
+    /// (centre-of-mass RMS against a 160-step solved reference, the ladder's drop: 8.4e-9 m at
+    /// 40 steps per contact, the solve 1.7e-8; 6.1e-8 at 20, loads to 1.9; 3.4e-9 at 80).
     #[serde(default = "default_corrected_drag_limit")]
     pub corrected_drag_limit: f64,
-    /// A solved step takes the drag after the first half kick, just before the drift (kick,
-    /// drag, drift, kick), instead of before the kick; the explicit schemes keep it before.
+    /// Every step takes the drag after the first half kick, just before the drift (kick, drag,
+    /// drift, kick), instead of before the kick.
     /// Default true: with the drag before the kick, the drift moved with a velocity the drag had
     /// not seen, and under a stiff drag (load ≫ 1) that error dominated. The 2D bounce
     /// (`bounce-2d`, load 34 at 40 steps per contact, solved) restores, seed 1 / seed 4, at 40,
     /// 80, 160, 320 steps per contact: after the kick 0.2064 / 0.1149, 0.2065 / 0.1148, 0.2066
     /// / 0.1148, 0.2066 / 0.1147; before it 0.129 / 0.086, 0.155 / 0.098, 0.176 / 0.105, 0.190
-    /// / 0.110, first order toward the same values. `false` gives the old order.
+    /// / 0.110, first order toward the same values. On the ladder's `wet-3d` drop the corrected
+    /// scheme before the kick is at 2.7e-7 m, after it at 8.4e-9. `false` gives the old order.
     #[serde(default = "default_drag_after_kick")]
     pub drag_after_kick: bool,
     /// Packing: the largest overlap left after relaxation, in r_p.

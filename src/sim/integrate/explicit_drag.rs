@@ -1,57 +1,49 @@
-//! The explicit lubrication pass: contacts and the drag of every lubricated pair in one walk over
-//! the neighbour list (the pairs within reach found once for both), and the wall's drag beside
-//! its contact.
+//! The explicit lubrication pass: contacts and the lubricated pairs in one walk over the
+//! neighbour list (the pairs within reach found once for both), and the wall beside its contact.
 //!
 //! Backward Euler makes the drag stable at any stiffness, but a solve costs a pass over the
 //! lubricated pairs per iteration on top of the pass that finds them. Where the drag is soft
-//! enough for the contacts' time step it needs neither: the pass computes each pair's drag for
-//! the next step (`drag`), and the step applies it as a velocity change where the solve would
-//! act, before the kick, its dissipation booked exactly (see `Simulation::step`). How soft is
-//! measured each pass by the drag's load, the Gershgorin bound of dt·λ_max for the drag rate
-//! matrix M⁻¹C, L = max_i dt (2 Σ_j c_ij + c_wall,i) / m_i: an explicit update damps every
-//! relative mode by (1 − dt λ) per step, which is stable below 2 and never reverses a velocity
-//! below 1. The step uses each pair's drag while L stays within `LubricationModel::explicit_limit`
-//! (at most 1; the scenes' default `numerics.explicit_drag_limit` is 0.25), the corrected scheme
-//! below up to `corrected_limit` (default 2), and is implicit otherwise. Each
-//! pair's own backward Euler misses the coupling of the pairs, second order in L: it is as
-//! accurate as the solve up to L ≈ 0.25 and an order of magnitude worse at 0.9 (figures in
-//! `scene.rs`). P2 beads in water at the contact step run at L ≈ 0.007, in 85 % glycerol
-//! (μ = 0.109 Pa·s) at 0.9.
+//! enough for the contacts' time step it needs neither. How soft is measured each pass by the
+//! drag's load, the Gershgorin bound of dt·λ_max for the drag rate matrix M⁻¹C,
+//! L = max_i dt (2 Σ_j c_ij + c_wall,i) / m_i: an explicit update damps every relative mode by
+//! (1 − dt λ) per step, which is stable below 2 and never reverses a velocity below 1. The
+//! step uses each pair's own backward Euler while L stays within
+//! `LubricationModel::explicit_limit` (at most 1; the scenes' default
+//! `numerics.explicit_drag_limit` is 0.25), the corrected scheme below up to `corrected_limit`
+//! (default 2), and is implicit otherwise. P2 beads in water at the contact step run at
+//! L ≈ 0.007, in 85 % glycerol (μ = 0.109 Pa·s) at 0.9–1.
 //!
-//! That error is the missing coupling, not the time level the drag is taken at (measured with
-//! `reports/tradeoff`'s ladder, 2.5 mm `wet-3d`, all rungs at `explicit_drag_limit=1`): the
-//! explicit run's centre-of-mass RMS is 6.0e-6 m at 40 steps per contact and 3.1e-6 at 80
-//! (first order, against the solve's 2.6e-7 and 8.3e-8), and neither evaluating the drag
-//! afresh at the start of the step, at the solve's exact positions and velocities (5.8e-6), nor
-//! predicting the step-start velocity from the last force (5.8e-6) moved it.
+//! **After the kick** (`LubricationModel::drag_after_kick`, the default). The pass keeps each
+//! lubricated pair: its partner, its weight w = c/|d|², its backward-Euler weight
+//! w/(1 + dt c/m*) and its line of centres at mid-step (x + (dt/2) v at the pass), and the
+//! wall's coefficient per particle; it adds up only the plain coefficients (the load, for both
+//! schemes), no drag. The
+//! step, after the half kick, takes the predictor v₁ = v − dt M⁻¹C_step v, each pair's
+//! backward Euler at the kicked velocities as if the pair were alone
+//! (`Simulation::apply_explicit_drag_after_kick`). The per-pair scheme takes v₁; the
+//! corrected scheme two fixed-point steps of the coupled backward Euler v′ = v − dt M⁻¹C v′
+//! from it. For a pair alone v₁ is that backward Euler already and the fixed-point steps leave
+//! it: a pressed pair creeps at F/c and the approach law is the solve's, at any dt c/m*. Where
+//! pairs couple, each fixed-point step multiplies the predictor's error by −dt M⁻¹C, whose
+//! spectral radius the load bounds: below 1 it contracts; up to 2 the steps' explicit part
+//! alone would still be stable (|1 − dt λ| ≤ 1). Beyond 1 this is measured, not proven (the
+//! property tests draw loads to 2). On `reports/tradeoff`'s drop (2.5 mm `wet-3d`, load ≤ 0.96)
+//! the centre-of-mass RMS against a 160-step solved reference is, at 40 steps per contact:
+//! corrected 8.4e-9 m (one fixed-point step: 1.4e-7), the solve 1.7e-8, each pair's drag alone
+//! (`explicit_drag_limit=1`) 5.6e-6, the coupling it misses; at 20 steps (loads to 1.9)
+//! corrected 6.1e-8 (one step: 5.9e-7). At loads below the default 0.25 the three schemes are
+//! alike: at μ = 0.02 Pa·s per pair 1.2e-6, corrected 7.4e-7, solved 7.9e-7 (the contacts'
+//! step error). Two fixed-point steps cost two passes over the kept pairs; the force pass no
+//! longer scatters a drag (on the 2,873-bead `wet-3d`, 3 t₀, one thread: the loop 0.97–1.18×
+//! the old corrected step's, four alternations).
 //!
-//! **The corrected scheme** restores the coupling with one more pass over the lubricated pairs
-//! and no solve, up to `LubricationModel::corrected_limit` (default 2). Its pass keeps each
-//! lubricated pair's weight and line of centres; the step predicts v₁ = v + dt D/m with the
-//! per-pair drag D, then takes one fixed-point step of the coupled backward Euler
-//! v′ = v − dt M⁻¹C v′ from it: v′ = v − dt M⁻¹C v₁. For a pair alone v₁ is that backward Euler
-//! already, and v′ = v₁: the approach law stays the solve's (the impulse is c at mid-step times
-//! the distance the drift then covers, at any dt c/m*). Where pairs couple, the predictor's error
-//! is multiplied by dt M⁻¹C, whose spectral radius the load bounds (the load of the plain
-//! coefficients): below 1 the step contracts it; up to 2 the step's explicit part alone, were
-//! the predictor to do nothing, would still be stable (|1 − dt λ| ≤ 1). Beyond 1 this is
-//! measured, not proven: with the ladder's drop (2.5 mm `wet-3d`) the centre-of-mass RMS against
-//! the 160-step solved reference is 1.75e-7 m at 40 steps per contact (load ≤ 0.96), 2.3e-7 at
-//! 30 (≤ 1.28) and 2.7e-7 at 20 (≤ 1.92), against the solve's 2.6e-7, 3.9e-7 and 6.1e-7 at the
-//! same steps, and 6.3e-8 against 8.3e-8 at 80; the property tests draw it up to 2. Heun's method
-//! on the drag (the average of D and −C v₁) was as costly and worse: 4.1e-7 and 1.7e-7, and 3 %
-//! off the approach law at 1 Pa·s, since its impulse no longer matches the drift's distance.
-//!
-//! **Against the solve after the kick.** The figures above are against references whose drag came
-//! before the half kick, as every step's did until session 11. Both schemes here still take it
-//! there: their drag is computed in the force pass, before the kick's forces are known, so the
-//! drift moves with a velocity the drag has not seen and a pressed pair creeps (1 + L/2) times
-//! too fast (`tests/sim_closed_forms.rs`). The solve now takes the drag after the kick
-//! (`LubricationModel::drag_after_kick`), and against it this splitting error is what remains:
-//! on the 2.5 mm `wet-3d` at 40 steps per contact the corrected scheme is at 2.7e-7 m, the solve
-//! after the kick at 1.7e-8, before it at 3.6e-7 (`reports/tradeoff`). Taking this drag after
-//! the kick would need the kicked velocities' relative speeds per pair: one more pass over the
-//! lubricated pairs after the force pass.
+//! **Before the kick** (`drag_after_kick = false`, the order until session 11): the pass
+//! computes each pair's drag D for the next step (`drag`), the step applies it as a velocity
+//! change before the kick, its dissipation booked exactly, and the corrected scheme takes
+//! v + dt D/m as the predictor and one fixed-point step from it. The drift then moves with a
+//! velocity the drag has not seen: a pressed pair creeps (1 + L) times too fast under each
+//! pair's drag, which saw neither half kick (`tests/sim_closed_forms.rs`); on the ladder's drop
+//! the corrected scheme is at 2.7e-7 m.
 
 use super::{
     each, each3, gather_row, pair_product, row_groups, sum2_each2, touching_force, wall_and_weight,
@@ -285,8 +277,9 @@ impl WallPass<'_> {
 
 impl Simulation {
     /// Contacts, the wall and gravity at the current positions and velocities into `force`
-    /// (`damping_force` the dashpot's share, with the dry limit on), and the drag of the next
-    /// step into `drag_force` (pairs and wall; not part of `force`, see `step`). Returns the
+    /// (`damping_force` the dashpot's share, with the dry limit on), and, with the drag before the
+    /// kick, the drag of the next step into `drag_force` (pairs and wall; not part of `force`,
+    /// see `step`). Returns the
     /// drag's load L (module doc). With `corrected`, the drag is [`corrected_drag`]'s (the predictor), and the
     /// lubricated pairs and the wall's coefficients are kept for its second (`apply_corrected_drag`).
     pub(super) fn explicit_pass(&mut self, corrected: bool) -> f64 {

@@ -153,6 +153,13 @@
 //! accurate than the corrected scheme on `reports/tradeoff`'s drop (1.7e-8 m against 2.7e-7),
 //! so the ratio the aim names is, at equal accuracy, the solve's.
 //!
+//! Session 12: both explicit schemes take the drag after the half kick, from the pairs' weights
+//! the force pass keeps (no drag scattered there), the corrected one with two fixed-point steps
+//! (three passes over the kept pairs a step against one; 32× closer on `reports/tradeoff`'s
+//! drop, 8.4e-9 m against 2.7e-7). `-- --quick nomatch`, fastest / median of 7 rounds: dry-3d
+//! 1 thread 1.51e7 / 1.08e7; wet-3d corrected 3.90× / 3.89×, solved 4.16× / 4.18×, each pair's
+//! drag alone 3.02× / 3.07×; 2 threads wet 4.55× / 4.33×.
+//!
 //! Before that: wet per step cost 2.6–3.9× dry on 1 thread (the target is < 2×; it was 4–5×): the implicit
 //! solve is still about two thirds of a wet step (its pair pass: a square root, a division and
 //! the preconditioner and drag sums per lubricated pair; then about 1.5 applications of A).

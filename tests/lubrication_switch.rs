@@ -51,11 +51,9 @@ fn run_at(
 #[test]
 fn switching_between_per_pair_explicit_and_solved_drag_agrees_with_always_solving() {
     // Each pair's own backward Euler is not the coupled solve where loads near 1: first order in
-    // dt, like the solve, with a larger constant (measured: 2.3e-3 m/s at 40 steps per contact
-    // and 1.4e-3 at 80, against the solve's own 1.4e-4 between the two steps). The drop is the
-    // corrected test's: the step takes both explicit schemes' drag after the kick from the load
-    // of the plain coefficients, which the pass computes for both.
-    switching_agrees_with_always_solving(MU_CORRECTED, ("1", "0"), 5e-3);
+    // dt, like the solve, with a larger constant (measured: 2.2e-3 m/s at 40 steps per contact,
+    // 1.4e-3 at 80, against the solve's own 1.7e-4 between the two steps).
+    switching_agrees_with_always_solving("0.14", ("1", "0"), 5e-3);
 }
 
 #[test]
@@ -63,8 +61,8 @@ fn switching_between_corrected_and_solved_drag_agrees_with_always_solving() {
     // The correction couples the pairs: the run is as far from a fine solved run as the solve
     // at the same step, and much closer to the solved run at its own step than that is to
     // itself at dt/2 (measured at μ = 0.11 Pa·s, where the load peaks at 1.0002 and 576 of
-    // 1,639 steps are solved: against 320 steps per contact 8.3e-5 m/s against the solve's
-    // 9.4e-5 at 40 steps per contact, 5.3e-5 against 4.4e-5 at 80; from the solved run 1.1e-5,
+    // 1,639 steps are solved: against 320 steps per contact 8.0e-5 m/s against the solve's
+    // 9.4e-5 at 40 steps per contact, 5.3e-5 against 4.4e-5 at 80; from the solved run 1.4e-5,
     // the solve from itself at dt/2 1.4e-4. With the drag before the kick and one fixed-point
     // step: 9.7e-5 and 6.3e-5 against 320 steps).
     switching_agrees_with_always_solving(MU_CORRECTED, ("0", "1"), 1e-3);

@@ -355,10 +355,8 @@ struct LubState {
     /// `active_start[i]..active_start[i + 1]`.
     active: Vec<LubPair>,
     active_start: Vec<u32>,
-    /// The corrected pass's per-pair backward-Euler weights w/(1 + dt c/m*), beside `active`
-    /// (serial) and by pair number (`w_step`, parallel): its predictor's, after the kick.
-    active_w_step: Vec<f64>,
-    w_step: Vec<f64>,
+    /// The velocities the explicit pass takes the drag at (after the kick: v + dt F/m).
+    drag_velocity: Vec<V3>,
     /// One row's pairs within reach: (pair number, x_i − x_j, its squared length).
     near: Vec<(u32, V3, f64)>,
     /// The explicit pass: the touching ones among them (indices into `near`), and their drags.
@@ -832,14 +830,13 @@ fn drag_term(c: f64, n: &V3, dp: V3) -> V3 {
 /// pair part of C p), and Σ p·out chunked as [`sum`]. Serially over the packed rows (`active`:
 /// the pairs and their row starts), in parallel from the pair-indexed weights and separations
 /// (`pairs`: w, 0 where unlubricated, and d) through `buffer`, each particle's sum gathered in
-/// the serial order: the same bits. `serial_w`, when given, replaces the packed pairs' w
-/// (`ws` is then the caller's matching pair-indexed weights).
+/// the serial order: the same bits.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn pair_product(
     par: bool,
     nl: &NeighbourList,
-    (act, active_start, serial_w): (&[LubPair], &[u32], Option<&[f64]>),
+    (act, active_start): (&[LubPair], &[u32]),
     (ws, ds): (&[f64], &[V3]),
     p: &[V3],
     out: &mut [V3],
@@ -855,21 +852,11 @@ fn pair_product(
         for i in 0..n {
             let pi = p[i];
             let mut acc = out[i];
-            let row = active_start[i] as usize..active_start[i + 1] as usize;
-            if let Some(sw) = serial_w {
-                for (a, &w) in act[row.clone()].iter().zip(&sw[row]) {
-                    let j = a.j as usize;
-                    let t = drag_term(w, &a.d, pi - p[j]);
-                    acc += t;
-                    out[j] -= t;
-                }
-            } else {
-                for a in &act[row] {
-                    let j = a.j as usize;
-                    let t = drag_term(a.w, &a.d, pi - p[j]);
-                    acc += t;
-                    out[j] -= t;
-                }
+            for a in &act[active_start[i] as usize..active_start[i + 1] as usize] {
+                let j = a.j as usize;
+                let t = drag_term(a.w, &a.d, pi - p[j]);
+                acc += t;
+                out[j] -= t;
             }
             let qi = finish(i, &pi, acc);
             out[i] = qi;
@@ -933,8 +920,7 @@ impl Simulation {
             start_term: Vec::new(),
             active: Vec::new(),
             active_start: Vec::new(),
-            active_w_step: Vec::new(),
-            w_step: Vec::new(),
+            drag_velocity: vec![V3::zeros(); n],
             near: Vec::new(),
             touching: Vec::new(),
             drags: Vec::new(),
@@ -1145,19 +1131,33 @@ impl Simulation {
         }
         let t2 = Instant::now();
         self.timing.lubrication_s += (t2 - t1).as_secs_f64();
-        let Simulation { particles, lub, force, damping_force, .. } = self;
-        // The removed velocity v_b − v_a: the solve keeps it per particle (its next starting
-        // guess), the explicit schemes in `q`.
+        let Simulation { particles, lub, force, damping_force, dissipated_lubrication_j, .. } = self;
         let st = lub.as_ref().expect("lubrication state");
-        let (rows, change) = (&st.rows, &st.q);
-        let Particles { velocity_m_s: v, position_m: x, .. } = particles;
-        let (v, f, fd) = (&*v, &*force, &*damping_force);
-        let (unused_work, _) = sum2_each(par, x, |i, x| {
-            *x += v[i] * dt;
-            let conservative = if fd.is_empty() { f[i] } else { f[i] - fd[i] };
-            let removed = if explicit { change[i] } else { rows[i].correction };
-            (h * conservative.dot(&-removed), 0.0)
-        });
+        let Particles { velocity_m_s: v, position_m: x, mass_kg: mass, .. } = particles;
+        let (f, fd) = (&*force, &*damping_force);
+        let conservative = |i: usize| if fd.is_empty() { f[i] } else { f[i] - fd[i] };
+        let unused_work = if explicit {
+            // The explicit schemes' result v_b is in `p`: it replaces v_a, whose kinetic energy
+            // it removed is booked, in the drift's pass.
+            let v_b = &st.p;
+            let (removed_ke, unused_work) = sum2_each2(par, v, x, |i, v, x| {
+                let before = v.norm_squared();
+                let removed = v_b[i] - *v;
+                *v = v_b[i];
+                *x += *v * dt;
+                (0.5 * mass[i] * (before - v.norm_squared()), h * conservative(i).dot(&-removed))
+            });
+            *dissipated_lubrication_j += removed_ke;
+            unused_work
+        } else {
+            // The solve keeps v_b − v_a per particle (its next starting guess).
+            let (rows, v) = (&st.rows, &*v);
+            sum2_each(par, x, |i, x| {
+                *x += v[i] * dt;
+                (h * conservative(i).dot(&-rows[i].correction), 0.0)
+            })
+            .0
+        };
         self.dissipated_lubrication_j -= unused_work;
         let t3 = Instant::now();
         self.timing.integration_s += (t3 - t2).as_secs_f64();
@@ -1254,7 +1254,6 @@ impl Simulation {
             pairs.drag_buffer.resize(np, V3::zeros());
             pairs.coefficient_buffer.resize(np, 0.0);
             st.w.resize(np, 0.0);
-            st.w_step.resize(np, 0.0);
             st.d.resize(np, V3::zeros());
             st.start_term.resize(np, V3::zeros());
         }
@@ -1277,22 +1276,7 @@ impl Simulation {
         let corrected_on = corrected > single;
         let from_solve = self.drag_step == DragScheme::Solved;
         let probe = !from_solve || self.probe_next || (self.steps + 1) % PROBE_INTERVAL_STEPS == 0;
-        let next = if (single > 0.0 || corrected_on) && probe && self.drag_after_kick() {
-            // Every pass keeps the lubricated pairs (both schemes take their drag from them
-            // after the kick); a step turns to a less stiff scheme only within
-            // `RETURN_FRACTION` of its limit.
-            let load = self.explicit_pass(true);
-            self.solver.largest_drag_load = self.solver.largest_drag_load.max(load);
-            let margin = |softer: bool| if softer { RETURN_FRACTION } else { 1.0 };
-            let last = self.drag_step;
-            if load <= margin(last != DragScheme::PerPair) * single {
-                DragScheme::PerPair
-            } else if corrected_on && load <= margin(from_solve) * corrected {
-                DragScheme::Corrected
-            } else {
-                DragScheme::Solved
-            }
-        } else if (single > 0.0 || corrected_on) && probe {
+        let next = if (single > 0.0 || corrected_on) && probe {
             // Handed over from the per-pair scheme, not returning from a stiff stretch.
             let handoff = std::mem::take(&mut self.probe_next);
             let corrected_pass = self.corrected_pass;
@@ -1438,8 +1422,7 @@ impl Simulation {
             start_term,
             active: act,
             active_start,
-            active_w_step: _,
-            w_step: _,
+            drag_velocity: _,
             near,
             touching: _,
             drags: _,
@@ -1632,7 +1615,7 @@ impl Simulation {
         let pc = &*precond;
         // q = A p with Σ p·q (chunked as `sum`).
         let apply = |p: &[V3], out: &mut [V3], buffer: &mut Vec<V3>| -> f64 {
-            pair_product(par, nl, (act, active_start, None), (ws, ds), p, out, buffer, finish)
+            pair_product(par, nl, (act, active_start), (ws, ds), p, out, buffer, finish)
         };
         let b_norm = b_norm2.sqrt();
         let tol = lm.tolerance * b_norm;

@@ -13,29 +13,32 @@
 //! (default 2), and is implicit otherwise. P2 beads in water at the contact step run at
 //! L ≈ 0.007, in 85 % glycerol (μ = 0.109 Pa·s) at 0.9–1.
 //!
-//! **After the kick** (`LubricationModel::drag_after_kick`, the default). The pass keeps each
-//! lubricated pair: its partner, its weight w = c/|d|², its backward-Euler weight
-//! w/(1 + dt c/m*) and its line of centres at mid-step (x + (dt/2) v at the pass), and the
-//! wall's coefficient per particle; it adds up only the plain coefficients (the load, for both
-//! schemes), no drag. The
-//! step, after the half kick, takes the predictor v₁ = v − dt M⁻¹C_step v, each pair's
-//! backward Euler at the kicked velocities as if the pair were alone
-//! (`Simulation::apply_explicit_drag_after_kick`). The per-pair scheme takes v₁; the
-//! corrected scheme two fixed-point steps of the coupled backward Euler v′ = v − dt M⁻¹C v′
-//! from it. For a pair alone v₁ is that backward Euler already and the fixed-point steps leave
-//! it: a pressed pair creeps at F/c and the approach law is the solve's, at any dt c/m*. Where
-//! pairs couple, each fixed-point step multiplies the predictor's error by −dt M⁻¹C, whose
-//! spectral radius the load bounds: below 1 it contracts; up to 2 the steps' explicit part
-//! alone would still be stable (|1 − dt λ| ≤ 1). Beyond 1 this is measured, not proven (the
-//! property tests draw loads to 2). On `reports/tradeoff`'s drop (2.5 mm `wet-3d`, load ≤ 0.96)
-//! the centre-of-mass RMS against a 160-step solved reference is, at 40 steps per contact:
-//! corrected 8.4e-9 m (one fixed-point step: 1.4e-7), the solve 1.7e-8, each pair's drag alone
-//! (`explicit_drag_limit=1`) 5.6e-6, the coupling it misses; at 20 steps (loads to 1.9)
-//! corrected 6.1e-8 (one step: 5.9e-7). At loads below the default 0.25 the three schemes are
-//! alike: at μ = 0.02 Pa·s per pair 1.2e-6, corrected 7.4e-7, solved 7.9e-7 (the contacts'
-//! step error). Two fixed-point steps cost two passes over the kept pairs; the force pass no
-//! longer scatters a drag (on the 2,873-bead `wet-3d`, 3 t₀, one thread: the loop 0.97–1.18×
-//! the old corrected step's, four alternations).
+//! **After the kick** (`LubricationModel::drag_after_kick`, the default). The pass computes each
+//! lubricated pair's drag D for the next step (`drag`): what backward Euler would give the pair
+//! alone over the step, c/(1 + dt c/m*) along the line of centres at mid-step, at the velocities
+//! the step will have after its first half kick. Those are v + dt F/m with the forces this very
+//! pass computes; it takes the last pass's F instead, an error of dt ΔF/m in the velocity the
+//! drag sees (second order), none for a pair pressed at a steady force. The step, after the
+//! kick, takes v₁ = v + dt D/m: the per-pair scheme stops there; the corrected scheme keeps each
+//! lubricated pair's weight w = c/|d|² and line of centres from the pass, and takes two
+//! fixed-point steps of the coupled backward Euler v′ = v − dt M⁻¹C v′ from v₁
+//! (`Simulation::apply_explicit_drag_after_kick`). For a pair alone v₁ is that backward Euler
+//! already and the fixed-point steps leave it: a pressed pair creeps at F/c, the approach law is
+//! the solve's at any dt c/m* (`tests/sim_closed_forms.rs`). Where pairs couple, each
+//! fixed-point step multiplies the predictor's error by −dt M⁻¹C, whose spectral radius the load
+//! (of the plain coefficients, for this scheme) bounds: below 1 it contracts; up to 2 the steps'
+//! explicit part alone would still be stable (|1 − dt λ| ≤ 1). Beyond 1 this is measured, not
+//! proven (the property tests draw loads to 2). On `reports/tradeoff`'s drop (2.5 mm `wet-3d`,
+//! load ≤ 0.96) the centre-of-mass RMS against a 160-step solved reference is, at 40 steps per
+//! contact: corrected 8.6e-9 m (one fixed-point step: 1.4e-7), the solve 1.7e-8, each pair's
+//! drag alone (`explicit_drag_limit=1`) 5.6e-6, the coupling it misses; at 20 steps (loads to
+//! 1.9) corrected 8.8e-8 (one step: 5.9e-7); at 80, 3.7e-9. At loads below the default 0.25 the
+//! three schemes are alike: at μ = 0.02 Pa·s per pair 1.2e-6, corrected 7.4e-7, solved 7.9e-7
+//! (the contacts' step error). The second fixed-point step is one more pass over the kept pairs
+//! (on the 2,873-bead `wet-3d`, 3 t₀, one thread, six alternations: the loop 1.11–1.19× the
+//! drag before the kick with one step; water's per-pair drag costs the same either side of the
+//! kick). Taking D afresh after the kick from kept weights instead cost a third pass over the
+//! pairs and was no closer (8.4e-9 m, 1.20×).
 //!
 //! **Before the kick** (`drag_after_kick = false`, the order until session 11): the pass
 //! computes each pair's drag D for the next step (`drag`), the step applies it as a velocity
@@ -46,7 +49,7 @@
 //! the corrected scheme is at 2.7e-7 m.
 
 use super::{
-    each, each3, gather_row, pair_product, row_groups, sum2_each2, touching_force, wall_and_weight,
+    each, each3, gather_row, pair_product, row_groups, sum2_each, touching_force, wall_and_weight,
     ExplicitConst, LubConst, LubPair, Simulation, WallConst, SUM_CHUNK, V3,
 };
 use crate::sim::effects::lubrication::Law;
@@ -79,29 +82,21 @@ fn drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> (V3, f6
 /// One pair's drag for the corrected scheme: [`drag`]'s D (each pair's backward Euler, the
 /// predictor), with the plain coefficient c in place of c/(1 + dt c/m*) (the load of the
 /// correction, whose contraction it bounds), and the pair's weight w = c/|d|² (0 beyond the
-/// cut-off), its backward-Euler weight w/(1 + dt c/m*) and its line of centres at mid-step `dm`,
-/// kept for the correction (and, after the kick, for the predictor).
+/// cut-off) and line of centres at mid-step `dm`, kept for the correction.
 #[inline(always)]
-fn corrected_drag<const DRAG: bool>(
-    d: V3,
-    dv: V3,
-    l: &LubConst,
-    e: &ExplicitConst,
-    half_dt: f64,
-) -> ((V3, f64), f64, f64, V3) {
+fn corrected_drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> ((V3, f64), f64, V3) {
     let dm = d + dv * half_dt;
     let dist2m = dm.norm_squared();
     if dist2m > 0.0 {
         let gap = dist2m.sqrt() - l.sum_radius_m;
         if gap >= l.law.cutoff_gap_m() {
-            return ((V3::zeros(), 0.0), 0.0, 0.0, dm);
+            return ((V3::zeros(), 0.0), 0.0, dm);
         }
         let w = l.law.weight_over_distance2(gap, dist2m);
         let w_step = l.law.weight_over_step(gap, dist2m, e.step_over_reduced_mass);
-        let g = if DRAG { dm * (-w_step * dm.dot(&dv)) } else { V3::zeros() };
-        ((g, w * dist2m), w, w_step, dm)
+        ((dm * (-w_step * dm.dot(&dv)), w * dist2m), w, dm)
     } else {
-        ((V3::zeros(), f64::INFINITY), 0.0, 0.0, dm)
+        ((V3::zeros(), f64::INFINITY), 0.0, dm)
     }
 }
 
@@ -112,14 +107,15 @@ type Near = (u32, V3, f64);
 /// as it goes. A row's pairs within reach, and among them the touching ones, are found first
 /// without a branch, then the drags, then the contacts: which pairs touch is unpredictable, and
 /// a mispredicted branch among them would serialise the square roots and divisions.
-/// Without `DRAG` (the drag after the kick, which takes it from the kept pairs) only the
-/// coefficient sums are added up, not the drags.
+/// The drags are taken at the velocities `vd` (the contacts' dashpot at `v`): after the kick,
+/// `v` plus the kick the last forces predict.
 /// With `CORRECTED`, the drag is [`corrected_drag`]'s and the lubricated pairs are packed into `active`
 /// by rows (`active_start`) for the second stage.
 #[allow(clippy::too_many_arguments)]
-fn serial<const DAMPED: bool, const CORRECTED: bool, const DRAG: bool>(
+fn serial<const DAMPED: bool, const CORRECTED: bool>(
     x: &[V3],
     v: &[V3],
+    vd: &[V3],
     nl: &NeighbourList,
     laws: &[LubConst],
     extra: &[ExplicitConst],
@@ -131,11 +127,10 @@ fn serial<const DAMPED: bool, const CORRECTED: bool, const DRAG: bool>(
     drag_out: &mut [V3],
     coefficient_sum: &mut [f64],
     half_dt: f64,
-    (active, active_start, active_w_step): (&mut Vec<LubPair>, &mut Vec<u32>, &mut Vec<f64>),
+    (active, active_start): (&mut Vec<LubPair>, &mut Vec<u32>),
 ) {
     if CORRECTED {
         active.clear();
-        active_w_step.clear();
         active_start.clear();
         active_start.push(0);
     }
@@ -144,7 +139,7 @@ fn serial<const DAMPED: bool, const CORRECTED: bool, const DRAG: bool>(
     drag_out.iter_mut().for_each(|f| *f = V3::zeros());
     coefficient_sum.iter_mut().for_each(|c| *c = 0.0);
     for i in 0..x.len() {
-        let (xi, vi) = (x[i], v[i]);
+        let (xi, vi, vdi) = (x[i], v[i], vd[i]);
         let row = nl.half_start[i] as usize..nl.half_start[i + 1] as usize;
         // Grown only, each on its own: the solve grows `near` alone.
         if near.len() < row.len() {
@@ -172,15 +167,14 @@ fn serial<const DAMPED: bool, const CORRECTED: bool, const DRAG: bool>(
         for (&(k, d, _), out) in near[..found].iter().zip(drags.iter_mut()) {
             let j = nl.half_index[k as usize] as usize;
             if CORRECTED {
-                let (g, w, w_step, dm) =
-                    corrected_drag::<DRAG>(d, vi - v[j], &laws[k as usize], &extra[k as usize], half_dt);
+                let (g, w, dm) =
+                    corrected_drag(d, vdi - vd[j], &laws[k as usize], &extra[k as usize], half_dt);
                 *out = g;
                 if w > 0.0 {
                     active.push(LubPair { j: j as u32, w, d: dm });
-                    active_w_step.push(w_step);
                 }
             } else {
-                *out = drag(d, vi - v[j], &laws[k as usize], &extra[k as usize], half_dt);
+                *out = drag(d, vdi - vd[j], &laws[k as usize], &extra[k as usize], half_dt);
             }
         }
         if CORRECTED {
@@ -189,16 +183,12 @@ fn serial<const DAMPED: bool, const CORRECTED: bool, const DRAG: bool>(
         let (mut gi, mut ci) = (drag_out[i], coefficient_sum[i]);
         for (&(k, _, _), &(g, c)) in near[..found].iter().zip(drags.iter()) {
             let j = nl.half_index[k as usize] as usize;
-            if DRAG {
-                gi += g;
-                drag_out[j] -= g;
-            }
+            gi += g;
+            drag_out[j] -= g;
             ci += c;
             coefficient_sum[j] += c;
         }
-        if DRAG {
-            drag_out[i] = gi;
-        }
+        drag_out[i] = gi;
         coefficient_sum[i] = ci;
         let (mut fi, mut di) = (force[i], if DAMPED { damping[i] } else { V3::zeros() });
         for &m in &touching[..touch] {
@@ -226,6 +216,8 @@ fn serial<const DAMPED: bool, const CORRECTED: bool, const DRAG: bool>(
 struct WallPass<'a> {
     x: &'a [V3],
     v: &'a [V3],
+    /// The velocities the drag acts on (see `serial`).
+    vd: &'a [V3],
     rad: &'a [f64],
     mass: &'a [f64],
     inverse_mass: &'a [f64],
@@ -244,7 +236,7 @@ impl WallPass<'_> {
     /// Particle i's gap to the wall at mid-step, where the drag is taken.
     #[inline(always)]
     fn half_step_gap(&self, i: usize) -> f64 {
-        self.x[i].z - self.rad[i] + self.half_dt * self.v[i].z
+        self.x[i].z - self.rad[i] + self.half_dt * self.vd[i].z
     }
 
     /// The wall's plain drag coefficient on particle i at mid-step.
@@ -268,7 +260,7 @@ impl WallPass<'_> {
         let fz = self.wall_and_weight(i).0;
         let tau = self.dt * self.inverse_mass[i];
         let cw = self.wall_law[i].coefficient_over_step(self.half_step_gap(i), tau);
-        let drag_z = -cw * self.v[i].z;
+        let drag_z = -cw * self.vd[i].z;
         f.z += fz;
         fg.z += drag_z;
         *load = tau * (2.0 * *load + if self.corrected { self.wall_c[i] } else { cw });
@@ -284,8 +276,7 @@ impl Simulation {
     /// lubricated pairs and the wall's coefficients are kept for its second (`apply_corrected_drag`).
     pub(super) fn explicit_pass(&mut self, corrected: bool) -> f64 {
         let par = self.parallel();
-        // Only a step before the kick uses the pass's drag.
-        let with_drag = !self.drag_after_kick();
+        let after_kick = self.drag_after_kick();
         let Simulation {
             model,
             particles,
@@ -308,18 +299,26 @@ impl Simulation {
         let (laws, extra) = (&pairs.lubrication, &pairs.explicit);
         let (dt, inverse_mass) = (model.dt_s, &*inverse_mass);
         let half_dt = 0.5 * dt;
+        // After the kick the drag acts on v + dt F/m, the kick of the forces this pass is about
+        // to compute; it takes the kick of the last ones, whose difference is the step's own
+        // change of F: a second-order error in the velocity the drag sees, none at all for a
+        // pair pressed at a steady force (module doc).
+        if after_kick {
+            let f = &*force;
+            each(par, &mut st.drag_velocity, |i, u| *u = v[i] + f[i] * (dt * inverse_mass[i]));
+        }
+        let vd: &[V3] = if after_kick { &st.drag_velocity } else { v };
         if !par {
-            let pass = match (damped, corrected, with_drag) {
-                (true, false, _) => serial::<true, false, true>,
-                (false, false, _) => serial::<false, false, true>,
-                (true, true, true) => serial::<true, true, true>,
-                (false, true, true) => serial::<false, true, true>,
-                (true, true, false) => serial::<true, true, false>,
-                (false, true, false) => serial::<false, true, false>,
+            let pass = match (damped, corrected) {
+                (true, false) => serial::<true, false>,
+                (false, false) => serial::<false, false>,
+                (true, true) => serial::<true, true>,
+                (false, true) => serial::<false, true>,
             };
             pass(
                 x,
                 v,
+                vd,
                 nl,
                 laws,
                 extra,
@@ -331,7 +330,7 @@ impl Simulation {
                 drag_force,
                 drag_load,
                 half_dt,
-                (&mut st.active, &mut st.active_start, &mut st.active_w_step),
+                (&mut st.active, &mut st.active_start),
             );
         } else {
             // Every pair's values (zero beyond reach), then each particle's sum over its full row
@@ -344,10 +343,7 @@ impl Simulation {
             } else {
                 groups.iter().map(|_| <&mut [V3]>::default()).collect()
             };
-            let weights = row_groups(nl, &mut st.w)
-                .into_iter()
-                .zip(row_groups(nl, &mut st.w_step))
-                .zip(row_groups(nl, &mut st.d));
+            let weights = row_groups(nl, &mut st.w).into_iter().zip(row_groups(nl, &mut st.d));
             groups
                 .into_par_iter()
                 .zip(drags)
@@ -357,7 +353,7 @@ impl Simulation {
                 .for_each(
                     |(
                         ((((rows, f_part), (_, g_part)), (_, c_part)), d_part),
-                        (((_, w_part), (_, ws_part)), (_, dm_part)),
+                        ((_, w_part), (_, dm_part)),
                     )| {
                         let base = nl.half_start[rows.start] as usize;
                         for i in rows {
@@ -370,21 +366,15 @@ impl Simulation {
                                 let (g, c) = if dist2 >= l.reach2_m2 {
                                     if corrected {
                                         w_part[m] = 0.0;
-                                        ws_part[m] = 0.0;
                                     }
                                     (V3::zeros(), 0.0)
                                 } else if corrected {
-                                    let (g, w, w_step, dm) = if with_drag {
-                                        corrected_drag::<true>(d, v[i] - v[j], l, e, half_dt)
-                                    } else {
-                                        corrected_drag::<false>(d, v[i] - v[j], l, e, half_dt)
-                                    };
+                                    let (g, w, dm) = corrected_drag(d, vd[i] - vd[j], l, e, half_dt);
                                     w_part[m] = w;
-                                    ws_part[m] = w_step;
                                     dm_part[m] = dm;
                                     g
                                 } else {
-                                    drag(d, v[i] - v[j], l, e, half_dt)
+                                    drag(d, vd[i] - vd[j], l, e, half_dt)
                                 };
                                 let (f, fd) =
                                     if dist2 < l.reach2_m2 && dist2 < l.sum_radius_m * l.sum_radius_m {
@@ -440,6 +430,7 @@ impl Simulation {
         let mut pass = WallPass {
             x,
             v,
+            vd,
             rad,
             mass,
             inverse_mass,
@@ -499,45 +490,24 @@ impl Simulation {
         let (d1, inv_m, v) = (&self.drag_force, &self.inverse_mass, &self.particles.velocity_m_s);
         each(par, &mut st.p, |i, v1| *v1 = v[i] + d1[i] * (dt * inv_m[i]));
         self.fixed_point_step(true);
-        self.commit_drag(false, par);
+        self.commit_drag(par);
     }
 
-    /// The explicit schemes after the half kick (`LubricationModel::drag_after_kick`). The
-    /// predictor v₁ is each pair's backward Euler taken afresh at the kicked velocities v,
-    /// v₁ = v − dt M⁻¹ C_step v, with the weights w/(1 + dt c/m*) the force pass kept beside
-    /// the pairs (the wall's c/(1 + dt c/m)). For a pair alone v₁ is the backward Euler of the
-    /// kicked velocity, which the fixed-point steps leave as it is: a pressed pair creeps at
-    /// F/c, as under the solve. The per-pair scheme takes v₁; the corrected scheme takes two
-    /// fixed-point steps of the coupled backward Euler from it, each multiplying the
-    /// predictor's coupling error by −dt M⁻¹C (measured on the 2.5 mm `wet-3d` at 40 steps per
-    /// contact, centre-of-mass RMS against the 160-step solved reference: one step 1.4e-7 m,
-    /// two 8.4e-9, the solve 1.7e-8; at 20 steps, loads to 1.9, 5.9e-7 and 6.1e-8). The
-    /// velocity change is left in `st.q` (see `kick_drag_drift`).
+    /// The explicit schemes after the half kick (`LubricationModel::drag_after_kick`): the
+    /// predictor v₁ = v + dt D/m with D the last force pass's per-pair drag, taken at the
+    /// velocities that pass predicted for after this kick (`explicit_pass`); the per-pair scheme
+    /// takes v₁, the corrected scheme two fixed-point steps of the coupled backward Euler from
+    /// it, each multiplying the predictor's error by −dt M⁻¹C (module doc). The result is left
+    /// in `st.p`, for `kick_drag_drift` to take and book.
     pub(super) fn apply_explicit_drag_after_kick(&mut self, corrected: bool, par: bool) {
         let dt = self.model.dt_s;
-        let Simulation { particles, neighbours, lub, pairs, inverse_mass, .. } = self;
-        let st = lub.as_mut().expect("lubrication state");
-        let (inv_m, wall_c) = (&*inverse_mass, &st.wall_c);
-        pair_product(
-            st.corrected_pairs_by_number,
-            neighbours,
-            (&st.active, &st.active_start, Some(&st.active_w_step)),
-            (&st.w_step, &st.d),
-            &particles.velocity_m_s,
-            &mut st.p,
-            &mut pairs.buffer,
-            |i, v, pair_part| {
-                let tau = dt * inv_m[i];
-                let mut d1 = -pair_part;
-                d1.z -= wall_c[i] / (1.0 + wall_c[i] * tau) * v.z;
-                v + d1 * tau
-            },
-        );
+        let st = self.lub.as_mut().expect("lubrication state");
+        let (d1, inv_m, v) = (&self.drag_force, &self.inverse_mass, &self.particles.velocity_m_s);
+        each(par, &mut st.p, |i, v1| *v1 = v[i] + d1[i] * (dt * inv_m[i]));
         if corrected {
             self.fixed_point_step(true);
             self.fixed_point_step(false);
         }
-        self.commit_drag(true, par);
     }
 
     /// One fixed-point step of the coupled backward Euler, v″ = v − dt M⁻¹C v′ with the drag of
@@ -553,7 +523,7 @@ impl Simulation {
         pair_product(
             st.corrected_pairs_by_number,
             neighbours,
-            (&st.active, &st.active_start, None),
+            (&st.active, &st.active_start),
             (&st.w, &st.d),
             from,
             to,
@@ -566,17 +536,15 @@ impl Simulation {
         );
     }
 
-    /// The velocities ← the scheme's result (in `st.p` if `in_p`, else `st.q`), the change left
-    /// in `st.q` and the kinetic energy it removes booked as dissipated.
-    fn commit_drag(&mut self, in_p: bool, par: bool) {
+    /// The velocities ← the corrected scheme's result before the kick (in `st.q`), the kinetic
+    /// energy it removes booked as dissipated.
+    fn commit_drag(&mut self, par: bool) {
         let Simulation { particles, lub, dissipated_lubrication_j, .. } = self;
         let st = lub.as_mut().expect("lubrication state");
-        let (mass, p) = (&particles.mass_kg, &st.p);
-        let (ke_change, _) = sum2_each2(par, &mut particles.velocity_m_s, &mut st.q, |i, vi, q| {
-            let new = if in_p { p[i] } else { *q };
+        let (mass, q) = (&particles.mass_kg, &st.q);
+        let (ke_change, _) = sum2_each(par, &mut particles.velocity_m_s, |i, vi| {
             let before = vi.norm_squared();
-            *q = new - *vi;
-            *vi = new;
+            *vi = q[i];
             (0.5 * mass[i] * (before - vi.norm_squared()), 0.0)
         });
         *dissipated_lubrication_j += ke_change;

@@ -18,8 +18,9 @@
 //!    the kick, the drift moves with the dragged velocity: a pressed pair creeps at F/c (see
 //!    `step` for the energy booking this needs).
 //!    Or, when the last force pass found the drag soft (its load within
-//!    `LubricationModel::explicit_limit`), each pair's backward Euler as if the pair were alone,
-//!    from the weights that pass kept, with no solve; or, up to
+//!    `LubricationModel::explicit_limit`), v + dt D/m with D the drag that pass computed: each
+//!    pair's backward Euler as if the pair were alone, at the velocities the kick of its forces
+//!    predicted, with no solve; or, up to
 //!    `LubricationModel::corrected_limit`, that as a predictor and then two fixed-point steps
 //!    v″ = v − dt M⁻¹C v′ of the coupled backward Euler (the corrected scheme; see
 //!    `explicit_drag.rs`).
@@ -27,8 +28,8 @@
 //! 4. neighbours  rebuild the Verlet list if a particle moved more than skin/2
 //! 5. forces      F(x, v) with the new positions and the half-step velocities (the dashpot);
 //!    with the drag explicit (or every `PROBE_INTERVAL_STEPS` steps when it is solved) the same
-//!    pass keeps the lubricated pairs' weights for the next step and its load, and decides
-//!    whether that step solves
+//!    pass computes the next step's D (and for the corrected scheme keeps the lubricated pairs'
+//!    weights) and its load, and decides whether that step solves
 //! 6. half kick   v ← v + (dt/2) F/m
 //!
 //! With `drag_after_kick = false` (the order until session 11) step 2 comes before step 1, and
@@ -108,16 +109,17 @@ pub struct LubricationModel {
     /// velocity within a step but never reverse it.
     pub explicit_limit: f64,
     /// Above `explicit_limit` and up to this load the drag is still explicit, by the corrected
-    /// scheme (each pair's drag as a predictor, then one fixed-point step of the coupled backward
-    /// Euler over the same pairs; see `explicit_drag.rs`), and solved only above it. At most 2
+    /// scheme (each pair's drag as a predictor, then fixed-point steps of the coupled backward
+    /// Euler over the same pairs: two after the kick, one before; see `explicit_drag.rs`), and
+    /// solved only above it. At most 2
     /// (the load bounds the spectral radius of dt M⁻¹C); at or below `explicit_limit` it is off.
     pub corrected_limit: f64,
     /// Every step takes the drag between the first half kick and the drift (kick, drag, drift,
     /// kick) instead of before the kick, so that the drift moves with the dragged velocity:
     /// under a stiff drag a pressed pair then creeps at F/c, where the drag before the kick let
     /// it drift at F/c + (dt/2) F/m*, (1 + dt c/2m*) times too fast (see `Simulation::step`).
-    /// The explicit schemes then take their drag from the pairs' weights the force pass kept,
-    /// at the kicked velocities; before the kick, from the drag that pass computed.
+    /// The explicit schemes then apply the drag the force pass computed at the velocities the
+    /// kick of the last forces predicts; before the kick, at the force pass's own velocities.
     pub drag_after_kick: bool,
 }
 
@@ -128,8 +130,8 @@ enum DragScheme {
     Solved,
     /// The explicit drag of the last force pass, each pair's backward Euler as if alone.
     PerPair,
-    /// The explicit drag of the last force pass as a predictor, corrected by one fixed-point
-    /// step of the coupled backward Euler.
+    /// The explicit drag of the last force pass as a predictor, corrected by fixed-point steps of
+    /// the coupled backward Euler (two after the kick, one before).
     Corrected,
 }
 
@@ -1038,7 +1040,8 @@ impl Simulation {
         // pair pressed through a stiff drag then creeps at F/c, and the 2D bounce's restored
         // energy is the same to 0.1 % at 40 and 320 steps per contact (`kick_drag_drift`, which
         // also books the energy so that the balance closes at second order). The explicit
-        // schemes take it from the weights the last force pass kept (`explicit_drag.rs`).
+        // schemes apply the drag the last force pass computed at the velocities the kick was
+        // predicted to give (`explicit_drag.rs`).
         // Without it, before the kick: the drift then moves with a velocity the drag has not
         // seen, and a pressed pair creeps (1 + load/2) times too fast. (Until session 11 every
         // step took it before the kick: the 2D bounce restored 0.129 at 40 steps per contact

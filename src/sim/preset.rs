@@ -13,9 +13,9 @@
 //!
 //! | preset | what it sets | wall time | COM RMS | energy balance error |
 //! |---|---|---|---|---|
-//! | `fast` | 20 steps per contact | 0.86 s | 6.1e-8 m (7× default) | 5.0e-5 |
-//! | `default` | the defaults (40 steps per contact, tolerance 1e-6) | 2.3 s | 8.4e-9 m | 1.2e-5 |
-//! | `precise` | 80 steps per contact | 3.30 s | 3.4e-9 m (0.41× default) | 3.2e-6 |
+//! | `fast` | 20 steps per contact | 1.19 s (0.54× default) | 8.8e-8 m (10× default) | 5.0e-5 |
+//! | `default` | the defaults (40 steps per contact, tolerance 1e-6) | 2.22 s | 8.6e-9 m | 1.2e-5 |
+//! | `precise` | 80 steps per contact | 4.23 s (1.9× default) | 3.7e-9 m (0.43× default) | 3.2e-6 |
 //!
 //! (At every one of these steps this drop's drag is explicit, corrected for the pairs' coupling:
 //! its load stays within 2. Session 12's ladder: both the reference and the explicit schemes

@@ -414,18 +414,19 @@ pub struct NumericsSpec {
     /// drag alone is as accurate as the solve, the contacts' step error dominating (the 437-bead
     /// `wet-3d` of `reports/tradeoff` at μ = 0.02 Pa·s, centre-of-mass RMS against a 160-step
     /// solved run: per pair 1.2e-6 m, corrected 7.4e-7, solved 7.9e-7); at the ladder's
-    /// μ = 0.109 (load ≤ 0.96) it is 5.6e-6, against the corrected scheme's 8.4e-9.
+    /// μ = 0.109 (load ≤ 0.96) it is 5.6e-6, against the corrected scheme's 8.6e-9.
     #[serde(default = "default_explicit_drag_limit")]
     pub explicit_drag_limit: f64,
     /// Above `explicit_drag_limit` and up to this load the drag stays explicit, corrected for the
-    /// coupling of the pairs (two more passes over the lubricated pairs a step: each pair's drag
-    /// as a predictor, then two fixed-point steps of the coupled backward Euler), and is solved
+    /// coupling of the pairs (two more passes over the lubricated pairs a step after the kick:
+    /// each pair's drag as a predictor, then two fixed-point steps of the coupled backward Euler;
+    /// one before it), and is solved
     /// only above it; at or below `explicit_drag_limit` it is off. At most 2 (the load, of the
     /// plain coefficients, bounds the spectral radius of dt M⁻¹C: the fixed-point steps contract
     /// the predictor's error below 1, and their explicit part alone is stable to 2; see
     /// `explicit_drag.rs`). Default 2: closer than the solve at the default step and cheaper
-    /// (centre-of-mass RMS against a 160-step solved reference, the ladder's drop: 8.4e-9 m at
-    /// 40 steps per contact, the solve 1.7e-8; 6.1e-8 at 20, loads to 1.9; 3.4e-9 at 80).
+    /// (centre-of-mass RMS against a 160-step solved reference, the ladder's drop: 8.6e-9 m at
+    /// 40 steps per contact, the solve 1.7e-8; 8.8e-8 at 20, loads to 1.9; 3.7e-9 at 80).
     #[serde(default = "default_corrected_drag_limit")]
     pub corrected_drag_limit: f64,
     /// Every step takes the drag after the first half kick, just before the drift (kick, drag,
@@ -436,7 +437,7 @@ pub struct NumericsSpec {
     /// 80, 160, 320 steps per contact: after the kick 0.2064 / 0.1149, 0.2065 / 0.1148, 0.2066
     /// / 0.1148, 0.2066 / 0.1147; before it 0.129 / 0.086, 0.155 / 0.098, 0.176 / 0.105, 0.190
     /// / 0.110, first order toward the same values. On the ladder's `wet-3d` drop the corrected
-    /// scheme before the kick is at 2.7e-7 m, after it at 8.4e-9. `false` gives the old order.
+    /// scheme before the kick is at 2.7e-7 m, after it at 8.6e-9. `false` gives the old order.
     #[serde(default = "default_drag_after_kick")]
     pub drag_after_kick: bool,
     /// Packing: the largest overlap left after relaxation, in r_p.

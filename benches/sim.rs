@@ -153,12 +153,15 @@
 //! accurate than the corrected scheme on `reports/tradeoff`'s drop (1.7e-8 m against 2.7e-7),
 //! so the ratio the aim names is, at equal accuracy, the solve's.
 //!
-//! Session 12: both explicit schemes take the drag after the half kick, from the pairs' weights
-//! the force pass keeps (no drag scattered there), the corrected one with two fixed-point steps
-//! (three passes over the kept pairs a step against one; 32× closer on `reports/tradeoff`'s
-//! drop, 8.4e-9 m against 2.7e-7). `-- --quick nomatch`, fastest / median of 7 rounds: dry-3d
-//! 1 thread 1.51e7 / 1.08e7; wet-3d corrected 3.90× / 3.89×, solved 4.16× / 4.18×, each pair's
-//! drag alone 3.02× / 3.07×; 2 threads wet 4.55× / 4.33×.
+//! Session 12: both explicit schemes take the drag after the half kick, the corrected one with
+//! two fixed-point steps (32× closer on `reports/tradeoff`'s drop, 8.6e-9 m against 2.7e-7).
+//! `-- --quick nomatch`, fastest / median of 7 rounds, one run each:
+//! - the drag taken afresh from weights the force pass kept (a predictor pass and two
+//!   fixed-point steps, not kept): dry-3d 1 thread 1.51e7 / 1.08e7; wet-3d corrected 3.90× /
+//!   3.89×, solved 4.16× / 4.18×, each pair's drag alone 3.02× / 3.07×; 2 threads 4.55× / 4.33×;
+//! - the force pass's drag at the predicted kick (kept): dry-3d 1 thread 1.24e7 / 1.01e7; wet-3d
+//!   corrected 3.72× / 3.62×, solved 3.64× / 3.91×, each pair's drag alone 2.78× / 2.31×;
+//!   2 threads 5.09× / 3.63×.
 //!
 //! Before that: wet per step cost 2.6–3.9× dry on 1 thread (the target is < 2×; it was 4–5×): the implicit
 //! solve is still about two thirds of a wet step (its pair pass: a square root, a division and

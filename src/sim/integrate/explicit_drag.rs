@@ -485,12 +485,17 @@ impl Simulation {
     /// from it, v′ = v − dt M⁻¹C v₁, the drag of the same pairs and wall at v₁; the kinetic
     /// energy this removes is booked as dissipated (as the solve's).
     pub(super) fn apply_corrected_drag(&mut self, par: bool) {
+        self.predict_drag(par);
+        self.fixed_point_step(true);
+        self.commit_drag(par);
+    }
+
+    /// The predictor v₁ = v + dt D/m into `st.p`, D the last force pass's per-pair drag.
+    fn predict_drag(&mut self, par: bool) {
         let dt = self.model.dt_s;
         let st = self.lub.as_mut().expect("lubrication state");
         let (d1, inv_m, v) = (&self.drag_force, &self.inverse_mass, &self.particles.velocity_m_s);
         each(par, &mut st.p, |i, v1| *v1 = v[i] + d1[i] * (dt * inv_m[i]));
-        self.fixed_point_step(true);
-        self.commit_drag(par);
     }
 
     /// The explicit schemes after the half kick (`LubricationModel::drag_after_kick`): the
@@ -500,10 +505,7 @@ impl Simulation {
     /// it, each multiplying the predictor's error by −dt M⁻¹C (module doc). The result is left
     /// in `st.p`, for `kick_drag_drift` to take and book.
     pub(super) fn apply_explicit_drag_after_kick(&mut self, corrected: bool, par: bool) {
-        let dt = self.model.dt_s;
-        let st = self.lub.as_mut().expect("lubrication state");
-        let (d1, inv_m, v) = (&self.drag_force, &self.inverse_mass, &self.particles.velocity_m_s);
-        each(par, &mut st.p, |i, v1| *v1 = v[i] + d1[i] * (dt * inv_m[i]));
+        self.predict_drag(par);
         if corrected {
             self.fixed_point_step(true);
             self.fixed_point_step(false);

@@ -58,6 +58,28 @@ fn shipped_scenes_resolve_and_say_which_effects_are_on() {
 }
 
 #[test]
+fn check_says_how_the_drag_is_integrated_only_where_there_is_one() {
+    let scenes = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/scenes");
+    let wet = scenes.join("wet-3d.toml");
+    let line = "drag: each pair's own to load 0.25, corrected to 2, solved above; after the half kick";
+    splashlab().arg("check").arg(&wet).assert().success().stdout(predicate::str::contains(line));
+    splashlab()
+        .args(["check", "--set", "numerics.drag_after_kick=false", "--set", "numerics.explicit_drag_limit=0"])
+        .arg(&wet)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "own to load 0, corrected to 2, solved above; before the half kick",
+        ));
+    splashlab()
+        .arg("check")
+        .arg(scenes.join("dry-3d.toml"))
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("drag:").not());
+}
+
+#[test]
 fn base_scene_is_valid_and_json_has_dt() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(&dir, "ok.toml", BASE);

@@ -1117,6 +1117,15 @@ impl ResolvedScene {
             nm.neighbour_skin_over_radius,
             nm.lubrication_cutoff_over_radius
         );
+        if self.has(Effect::Lubrication) {
+            let _ = writeln!(
+                o,
+                "             drag: each pair's own to load {}, corrected to {}, solved above; {} the half kick",
+                nm.explicit_drag_limit,
+                nm.corrected_drag_limit,
+                if nm.drag_after_kick { "after" } else { "before" }
+            );
+        }
         let _ = writeln!(o, "  time step  dt = {:.4e} s, limited by {}", self.dt_s, self.limiting_effect);
         for lim in &self.dt_limits {
             let _ = writeln!(o, "    {:<16} {:.4e} s  {}", lim.effect, lim.dt_s, lim.note);

@@ -24,6 +24,28 @@ fn model(dt: f64) -> Model {
     }
 }
 
+/// Lubrication between particles at `mu` and with the wall at `wall_mu` (R_l = 0.01 r_p, cut-off
+/// 0.5 r_p, a tight solve, the drag after the kick), the drag explicit up to the `limits`.
+fn lubrication(
+    geometry: Geometry,
+    mu: f64,
+    wall_mu: f64,
+    (explicit_limit, corrected_limit): (f64, f64),
+) -> LubricationModel {
+    LubricationModel {
+        geometry,
+        viscosity_pa_s: mu,
+        wall_viscosity_pa_s: wall_mu,
+        roughness_ratio: 0.01,
+        cutoff_ratio: 0.5,
+        tolerance: 1e-12,
+        max_iterations: 100,
+        explicit_limit,
+        corrected_limit,
+        drag_after_kick: true,
+    }
+}
+
 /// Two equal spheres on the x axis, far above the wall, closing at `v` with gap `gap`.
 fn pair(v: f64, gap: f64) -> Particles {
     let m = sphere_mass_kg(R, RHO);
@@ -170,18 +192,7 @@ fn approach_law_with(geometry: Geometry, (scheme, explicit_limit, corrected_limi
         // The time step a contact at this closing speed asks for (the stronger 2D law needs up to
         // 10 m/s to reach 0.05 r_p at 1 Pa·s).
         let mut m = model(contact_dt(v0.max(1.0)));
-        m.lubrication = Some(LubricationModel {
-            geometry,
-            viscosity_pa_s: mu,
-            wall_viscosity_pa_s: 0.0,
-            roughness_ratio: 0.01,
-            cutoff_ratio: 0.5,
-            tolerance: 1e-12,
-            max_iterations: 100,
-            explicit_limit,
-            corrected_limit,
-            drag_after_kick: true,
-        });
+        m.lubrication = Some(lubrication(geometry, mu, 0.0, (explicit_limit, corrected_limit)));
         let mut sim = Simulation::new(m, pair(v0, s0), Vec::new());
         let mut checked = 0;
         while closing(&sim.particles) > 0.05 * v0 {
@@ -265,16 +276,8 @@ fn restitution_falls_with_stokes(geometry: Geometry, stokes: &[f64]) {
         {
             let mut m = model(dt);
             m.lubrication = Some(LubricationModel {
-                geometry,
-                viscosity_pa_s: mu,
-                wall_viscosity_pa_s: mu,
-                roughness_ratio: 0.01,
                 cutoff_ratio: cutoff,
-                tolerance: 1e-12,
-                max_iterations: 100,
-                explicit_limit,
-                corrected_limit,
-                drag_after_kick: true,
+                ..lubrication(geometry, mu, mu, (explicit_limit, corrected_limit))
             });
             let mut p = Particles::default();
             p.push(Vector3::new(0.0, 0.0, R + 0.6 * R), Vector3::new(0.0, 0.0, -u), R, mass);
@@ -321,20 +324,12 @@ fn stiff_drag_creep_speed_is_weight_over_drag() {
     let (mass, g, dt) = (sphere_mass_kg(R, RHO), 9.81, contact_dt(1.0));
     let coefficient =
         |mu: f64, s: f64| lubrication::Law::wall(Geometry::Sphere, mu, R, 0.01, 0.5).coefficient(s);
-    let creep = |mu: f64, after_kick: bool, (explicit_limit, corrected_limit): (f64, f64)| {
+    let creep = |mu: f64, after_kick: bool, limits: (f64, f64)| {
         let mut m = model(dt);
         m.gravity_m_s2 = Some(g);
         m.lubrication = Some(LubricationModel {
-            geometry: Geometry::Sphere,
-            viscosity_pa_s: 0.0,
-            wall_viscosity_pa_s: mu,
-            roughness_ratio: 0.01,
-            cutoff_ratio: 0.5,
-            tolerance: 1e-12,
-            max_iterations: 100,
-            explicit_limit,
-            corrected_limit,
             drag_after_kick: after_kick,
+            ..lubrication(Geometry::Sphere, 0.0, mu, limits)
         });
         let mut p = Particles::default();
         p.push(Vector3::new(0.0, 0.0, R + 0.05 * R), Vector3::zeros(), R, mass);

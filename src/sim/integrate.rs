@@ -74,6 +74,15 @@ const SUM_CHUNK: usize = 1024;
 /// `simulate --threads 1|2` at 6,000 dry 8.6–8.9e6 / 7.8–7.9e6, wet 2.7–2.9e6 / 2.8e6, at
 /// 12,000 dry 7.5e6 / 8.4e6, wet 2.9e6 / 3.0e6.
 const PARALLEL_MIN_PARTICLES: usize = 8192;
+/// The same with lubrication on. Its threaded passes over the lubricated pairs (the corrected
+/// drag's fixed-point steps, the solve's products) keep the serial bits by writing every pair's
+/// term and gathering each particle's row in the serial order; on two threads each of those
+/// passes took twice the serial one. Measured (session 13, `simulate data/scenes/wet-3d.toml
+/// --set run.duration_t0=1 --threads 1|2`, three alternations, particle-steps/s): 9,498
+/// particles (`drop.diameter_m=7e-3`) 4.09–4.55e6 serially against 3.07–3.46e6 threaded, and
+/// 2.37–2.93e6 against 2.15–2.63e6 in a slower hour; 29,379 (`10.2e-3`) 2.46–3.07e6 against
+/// 2.66–2.82e6 (its lubrication 1.18–1.45 s serially, 2.30–2.43 s threaded).
+const PARALLEL_MIN_PARTICLES_LUBRICATED: usize = 32_768;
 /// The lubrication solve rebuilds its block-Jacobi preconditioner every this many solves and
 /// reuses it between: any symmetric positive definite preconditioner leaves the solution as it
 /// is (only the iteration count can change), and its set-up was a third of the solve's pair
@@ -1017,16 +1026,20 @@ impl Simulation {
 
     /// Run the parallel passes (true) or the serial ones (false) whatever the drop's size, or
     /// choose by size again (None): for benchmarks of the threaded path on drops below
-    /// `PARALLEL_MIN_PARTICLES` (8,192). Both give the same bits.
+    /// `PARALLEL_MIN_PARTICLES` (8,192; `PARALLEL_MIN_PARTICLES_LUBRICATED`, 32,768, with
+    /// lubrication on). Both give the same bits.
     pub fn force_parallel(&mut self, parallel: Option<bool>) {
         self.parallel_override = parallel;
     }
 
     /// Whether this step's loops run in parallel: on more than one thread of the current rayon
-    /// pool, for drops of at least `PARALLEL_MIN_PARTICLES`.
+    /// pool, for drops of at least `PARALLEL_MIN_PARTICLES` (`PARALLEL_MIN_PARTICLES_LUBRICATED`
+    /// with lubrication on).
     fn parallel(&self) -> bool {
         self.parallel_override.unwrap_or_else(|| {
-            self.particles.len() >= PARALLEL_MIN_PARTICLES && rayon::current_num_threads() > 1
+            let least =
+                if self.lub.is_some() { PARALLEL_MIN_PARTICLES_LUBRICATED } else { PARALLEL_MIN_PARTICLES };
+            self.particles.len() >= least && rayon::current_num_threads() > 1
         })
     }
 

@@ -32,9 +32,16 @@ fn simulate_writes_summary_timeseries_and_snapshots() {
         .args(["simulate", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "1"])
         .assert()
         .success()
-        .stderr(predicate::str::contains("Loop time of").and(predicate::str::contains("Neighbours")));
+        .stderr(
+            predicate::str::contains("Loop time of")
+                .and(predicate::str::contains("Neighbours"))
+                .and(predicate::str::contains("Setup time of")),
+        );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    // The packing's time, apart from the loop's: positive, and not counted in the loop's.
+    let setup = summary["setup_wall_time_s"].as_f64().expect("setup_wall_time_s");
+    assert!(setup > 0.0, "setup_wall_time_s {setup}");
     for key in [
         "particles",
         "dimensions",

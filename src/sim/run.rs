@@ -159,8 +159,12 @@ pub struct Summary {
     /// The accuracy preset the numerics came from (`numerics.preset`; explicit fields override it).
     #[serde(default)]
     pub numerics_preset: crate::sim::preset::Preset,
-    /// Wall-clock time of the run (s).
+    /// Wall-clock time of the run (s): the loop, from t = 0 to the end.
     pub wall_time_s: f64,
+    /// Wall-clock time of the set-up before it (s): packing the drop, the first neighbour list
+    /// and forces. Not in `wall_time_s`: for a large drop it is minutes of its own.
+    #[serde(default)]
+    pub setup_wall_time_s: f64,
     /// particles × steps / wall time.
     pub particle_steps_per_s: f64,
     /// (largest upward centre-of-mass velocity after the first wall contact / U₀)².
@@ -308,7 +312,20 @@ fn vertical_momentum_and_finite(velocity_m_s: &[Vector3<f64>], mass_kg: &[f64]) 
 }
 
 fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) -> Result<Outcome> {
-    let (mut sim, packing) = start(scene)?;
+    let setup_started = Instant::now();
+    // Packing a large drop takes minutes before the first step: say so meanwhile.
+    let packing_spinner = if options.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let spinner = indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::stderr());
+        spinner.set_message(format!("packing about {} particles", packing::expected_count(scene)));
+        spinner.enable_steady_tick(std::time::Duration::from_millis(200));
+        spinner
+    };
+    let started = start(scene);
+    packing_spinner.finish_and_clear();
+    let (mut sim, packing) = started?;
+    let setup_wall_time_s = setup_started.elapsed().as_secs_f64();
     let steps = scene.steps();
     let n = sim.particles.len();
     let u0 = scene.drop.speed_m_s;
@@ -513,6 +530,7 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
         limiting_effect: scene.limiting_effect.clone(),
         numerics_preset: scene.numerics.preset,
         wall_time_s,
+        setup_wall_time_s,
         particle_steps_per_s: n as f64 * sim.steps as f64 / wall_time_s.max(1e-9),
         restored_energy_ratio: restored,
         max_upward_com_velocity_m_s: max_up,
@@ -755,6 +773,11 @@ pub fn end_of_run_block(s: &Summary) -> String {
         s.steps as f64 / s.wall_time_s.max(1e-12),
         s.dt_s,
         s.limiting_effect
+    );
+    let _ = writeln!(
+        o,
+        "Setup time of {:.4}: packing ({} sweeps), the first neighbour list and forces",
+        s.setup_wall_time_s, s.packing.sweeps
     );
     let _ = writeln!(o, "Section     |  time (s)  | %total");
     let _ = writeln!(o, "------------+------------+-------");

@@ -2,7 +2,7 @@
 //! sweep through the sweep mechanism, written as run folders the comparison report reads.
 //!
 //! Run folders here hold `summary.json` and `timeseries.csv` only (no snapshots, no scene with
-//! absolute paths), and the summary leaves out the wall times (`wall_time_s`,
+//! absolute paths), and the summary leaves out the wall times (`wall_time_s`, `setup_wall_time_s`,
 //! `particle_steps_per_s`, `timing`, `threads`) so that the demo writes the same bits on every
 //! run; the wall times go to the demo's `timings.json`. The summary gains what the report needs
 //! to label a run and the simulator's summary does not carry: `particle`, `liquid`,
@@ -102,7 +102,7 @@ pub fn cases() -> Vec<SimCase> {
 pub fn report_summary(summary: &Summary, scene: &ResolvedScene) -> Result<Value> {
     let mut v = serde_json::to_value(summary).map_err(|e| Error::Failed(e.to_string()))?;
     let obj = v.as_object_mut().ok_or_else(|| Error::Failed("summary is not an object".into()))?;
-    for key in ["wall_time_s", "particle_steps_per_s", "timing", "threads"] {
+    for key in ["wall_time_s", "setup_wall_time_s", "particle_steps_per_s", "timing", "threads"] {
         obj.remove(key);
     }
     if let Some(p) = &scene.particle.name {

@@ -464,38 +464,45 @@ fn separate_once(
     // was a cache miss). With the grid kept across sweeps: a 97,103-particle drop packs in 157 s
     // instead of 248 s, 29,379 in 25.5–26.3 s instead of 33.1–33.8 s, 2,873 on one thread in
     // 1.69–1.73 s instead of 1.92–2.00 s (whole `simulate` runs of 0.01 t₀), the same bits.
+    //
+    // The overlapping candidates are found first without a branch (which ones overlap is
+    // unpredictable, and a mispredicted branch discarded the square roots and divisions in
+    // flight), into a buffer per task, then pushed in the same order.
     (0..packed.len())
         .into_par_iter()
         .with_min_len(256)
-        .map(|s| {
+        .map_init(Vec::new, |overlapping: &mut Vec<(u32, Vector3<f64>, f64, f64)>, s| {
             let [x, y, z, r] = packed[s];
             let xi = Vector3::new(x, y, z);
             let ri = r * scale;
-            let mut push = Vector3::zeros();
-            let mut worst = 0.0_f64;
+            let mut found = 0;
             grid.for_each_near_sorted(xi, |c| {
-                if c == s {
-                    return;
-                }
                 let [px, py, pz, rj] = packed[c];
                 let d = xi - Vector3::new(px, py, pz);
                 let dist2 = d.norm_squared();
                 let lim = ri + rj * scale;
-                if dist2 < lim * lim {
-                    let dist = dist2.sqrt();
-                    let ov = lim - dist;
-                    worst = worst.max(ov);
-                    let dir = if dist > 0.0 {
-                        d / dist
-                    } else {
-                        // Coincident centres: separate along a direction fixed by the indices.
-                        let (i, j) = (sorted[s] as f64, sorted[c] as f64);
-                        let a = (i * 0.618 + j * 0.382) * std::f64::consts::TAU;
-                        Vector3::new(a.cos(), 0.0, a.sin())
-                    };
-                    push += dir * (0.5 * ov);
+                if found == overlapping.len() {
+                    overlapping.push((0, Vector3::zeros(), 0.0, 0.0));
                 }
+                overlapping[found] = (c as u32, d, dist2, lim);
+                found += ((dist2 < lim * lim) & (c != s)) as usize;
             });
+            let mut push = Vector3::zeros();
+            let mut worst = 0.0_f64;
+            for &(c, d, dist2, lim) in &overlapping[..found] {
+                let dist = dist2.sqrt();
+                let ov = lim - dist;
+                worst = worst.max(ov);
+                let dir = if dist > 0.0 {
+                    d / dist
+                } else {
+                    // Coincident centres: separate along a direction fixed by the indices.
+                    let (i, j) = (sorted[s] as f64, sorted[c as usize] as f64);
+                    let a = (i * 0.618 + j * 0.382) * std::f64::consts::TAU;
+                    Vector3::new(a.cos(), 0.0, a.sin())
+                };
+                push += dir * (0.5 * ov);
+            }
             (push, worst)
         })
         .collect_into_vec(moves);

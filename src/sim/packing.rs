@@ -462,8 +462,9 @@ fn separate_once(
     // the particles are taken in does not change a bit of it: taken in cell order, neighbouring
     // particles read neighbouring cells (in index order, random in space, every candidate cell
     // was a cache miss). With the grid kept across sweeps: a 97,103-particle drop packs in 157 s
-    // instead of 248 s (141 s with the branchless search below), 29,379 in 25.5–26.3 s instead of 33.1–33.8 s, 2,873 on one thread in
-    // 1.69–1.73 s instead of 1.92–2.00 s (whole `simulate` runs of 0.01 t₀), the same bits.
+    // instead of 248 s (141 s with the branchless search below), 29,379 in 25.5–26.3 s instead
+    // of 33.1–33.8 s, 2,873 on one thread in 1.69–1.73 s instead of 1.92–2.00 s (whole
+    // `simulate` runs of 0.01 t₀), the same bits.
     //
     // The overlapping candidates are found first without a branch (which ones overlap is
     // unpredictable, and a mispredicted branch discarded the square roots and divisions in

@@ -55,6 +55,7 @@
 use crate::sim::effects::{dry_restitution, gravity, hertz, lubrication, ForceHook};
 use crate::sim::neighbours::NeighbourList;
 use crate::sim::particles::Particles;
+use crate::sim::team;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -62,6 +63,9 @@ use std::time::Instant;
 type V3 = Vector3<f64>;
 
 mod explicit_drag;
+mod row_blocks;
+
+use row_blocks::RowBlocks;
 
 /// Parallel tasks work on at least this many particles (or list rows).
 const MIN_LEN: usize = 256;
@@ -254,10 +258,8 @@ fn sym_mul(m: &Sym, r: &V3) -> V3 {
 /// streams a single array (it was four: the partner, r_i + r_j, K and the dashpot prefactor).
 #[derive(Debug, Clone, Copy, Default)]
 struct ContactConst {
-    /// The partner j > i (a copy of `half_index[k]`).
+    /// The partner j > i (a copy of `half_index[k]`, k the pair's number).
     j: u32,
-    /// The pair's number k in the half list.
-    k: u32,
     /// r_i + r_j.
     sum_radius_m: f64,
     /// Hertz stiffness K.
@@ -406,6 +408,8 @@ pub struct Simulation {
     /// included); empty when the dry limit is off.
     damping_force: Vec<V3>,
     pairs: PairCache,
+    /// The rows cut into blocks for the threaded pair passes (`row_blocks.rs`).
+    blocks: RowBlocks,
     wall: WallConst,
     lub: Option<LubState>,
     /// The explicit drag D of the last force pass (particles and wall; not part of `force`),
@@ -487,13 +491,13 @@ fn kick_work(
         s
     };
     let parts: Vec<f64> = match (par, drift) {
-        (true, None) => v.par_chunks_mut(SUM_CHUNK).enumerate().map(|(c, vs)| chunk(c, vs, None)).collect(),
-        (true, Some((x, dt))) => v
-            .par_chunks_mut(SUM_CHUNK)
-            .zip(x.par_chunks_mut(SUM_CHUNK))
-            .enumerate()
-            .map(|(c, (vs, xs))| chunk(c, vs, Some((xs, dt))))
-            .collect(),
+        (true, None) => team::for_each_part(v.chunks_mut(SUM_CHUNK).enumerate().collect(), |(c, vs)| {
+            chunk(c, vs, None)
+        }),
+        (true, Some((x, dt))) => team::for_each_part(
+            v.chunks_mut(SUM_CHUNK).zip(x.chunks_mut(SUM_CHUNK)).enumerate().collect(),
+            |(c, (vs, xs))| chunk(c, vs, Some((xs, dt))),
+        ),
         (false, None) => v.chunks_mut(SUM_CHUNK).enumerate().map(|(c, vs)| chunk(c, vs, None)).collect(),
         (false, Some((x, dt))) => v
             .chunks_mut(SUM_CHUNK)
@@ -509,7 +513,9 @@ fn kick_work(
 #[inline]
 fn each<T: Send>(par: bool, out: &mut [T], f: impl Fn(usize, &mut T) + Sync + Send) {
     if par {
-        out.par_iter_mut().with_min_len(MIN_LEN).enumerate().for_each(|(i, o)| f(i, o));
+        team::for_each_part(team::split_aligned(out, MIN_LEN), |(start, part)| {
+            part.iter_mut().enumerate().for_each(|(m, o)| f(start + m, o))
+        });
     } else {
         out.iter_mut().enumerate().for_each(|(i, o)| f(i, o));
     }
@@ -524,11 +530,10 @@ fn each2<T: Send, U: Send>(
     f: impl Fn(usize, &mut T, &mut U) + Sync + Send,
 ) {
     if par {
-        a.par_iter_mut()
-            .zip(b.par_iter_mut())
-            .with_min_len(MIN_LEN)
-            .enumerate()
-            .for_each(|(i, (x, y))| f(i, x, y));
+        let parts = team::split_aligned(a, MIN_LEN).into_iter().zip(team::split_aligned(b, MIN_LEN)).collect();
+        team::for_each_part(parts, |((start, pa), (_, pb))| {
+            pa.iter_mut().zip(pb).enumerate().for_each(|(m, (x, y))| f(start + m, x, y))
+        });
     } else {
         a.iter_mut().zip(b.iter_mut()).enumerate().for_each(|(i, (x, y))| f(i, x, y));
     }
@@ -544,12 +549,12 @@ fn each3<T: Send, U: Send, W: Send>(
     f: impl Fn(usize, &mut T, &mut U, &mut W) + Sync + Send,
 ) {
     if par {
-        a.par_iter_mut()
-            .zip(b.par_iter_mut())
-            .zip(c.par_iter_mut())
-            .with_min_len(MIN_LEN)
-            .enumerate()
-            .for_each(|(i, ((x, y), z))| f(i, x, y, z));
+        let (pa, pb, pc) =
+            (team::split_aligned(a, MIN_LEN), team::split_aligned(b, MIN_LEN), team::split_aligned(c, MIN_LEN));
+        let parts = pa.into_iter().zip(pb).zip(pc).collect();
+        team::for_each_part(parts, |(((start, pa), (_, pb)), (_, pc))| {
+            pa.iter_mut().zip(pb).zip(pc).enumerate().for_each(|(m, ((x, y), z))| f(start + m, x, y, z))
+        });
     } else {
         a.iter_mut()
             .zip(b.iter_mut())
@@ -571,8 +576,7 @@ fn sum(par: bool, n: usize, f: impl Fn(usize) -> f64 + Sync + Send) -> f64 {
     };
     let chunks = n.div_ceil(SUM_CHUNK);
     if par {
-        let parts: Vec<f64> = (0..chunks).into_par_iter().map(chunk).collect();
-        parts.iter().fold(0.0, |a, b| a + b)
+        team::map(chunks, chunk).iter().fold(0.0, |a, b| a + b)
     } else {
         (0..chunks).map(chunk).fold(0.0, |a, b| a + b)
     }
@@ -596,7 +600,7 @@ fn sum2_each<T: Send>(
         (s, t)
     };
     let parts: Vec<(f64, f64)> = if par {
-        out.par_chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect()
+        team::for_each_part(out.chunks_mut(SUM_CHUNK).enumerate().collect(), chunk)
     } else {
         out.chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect()
     };
@@ -635,12 +639,8 @@ fn sum2_each3<T: Send, U: Send, W: Send>(
         (s, t)
     };
     let parts: Vec<(f64, f64)> = if par {
-        a.par_chunks_mut(SUM_CHUNK)
-            .zip(b.par_chunks_mut(SUM_CHUNK))
-            .zip(c.par_chunks_mut(SUM_CHUNK))
-            .enumerate()
-            .map(chunk)
-            .collect()
+        let parts = a.chunks_mut(SUM_CHUNK).zip(b.chunks_mut(SUM_CHUNK)).zip(c.chunks_mut(SUM_CHUNK));
+        team::for_each_part(parts.enumerate().collect(), chunk)
     } else {
         a.chunks_mut(SUM_CHUNK)
             .zip(b.chunks_mut(SUM_CHUNK))
@@ -764,42 +764,73 @@ fn wall_and_weight(
     (fz, fdz)
 }
 
-/// The serial pair pass: each pair of the contact rows (`row_start`, see `PairCache::contact`)
-/// once, its force (and if `DAMPED` its dashpot's share, into `damping`) added to i and
-/// subtracted from j as it goes. Zero-force pairs are skipped: adding
-/// them changed nothing (no sum here can be −0), so the bits are those of the full sum.
+/// The pair pass over the contact rows `rows` (`row_start`, see `PairCache::contact`): each
+/// pair once, its force (and if `DAMPED` its dashpot's share, into `damping`) added to i and
+/// subtracted from j as it goes, into `force` and `damping` indexed from `rows.start`. A
+/// partner beyond them is left alone: a block of a threaded pass (`row_blocks.rs`) has it from
+/// the crossing pairs' pass. Zero-force pairs are skipped: adding them changed nothing (no sum
+/// here can be −0), so the bits are those of the full sum.
 /// (Finding a row's touching pairs first without a branch, as the explicit drag's pass does, was
 /// tried: 7 % faster on the falling drop, 20 % slower once it spreads, where most pairs touch.)
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn serial_pair_pass<const DAMPED: bool>(
+fn pair_rows<const DAMPED: bool>(
     x: &[V3],
     v: &[V3],
+    rows: std::ops::Range<usize>,
     row_start: &[u32],
     consts: &[ContactConst],
     force: &mut [V3],
     damping: &mut [V3],
 ) {
-    force.iter_mut().for_each(|f| *f = V3::zeros());
-    damping.iter_mut().for_each(|f| *f = V3::zeros());
-    for i in 0..x.len() {
+    let lo = rows.start;
+    for i in rows {
         let (xi, vi) = (x[i], v[i]);
-        let mut fi = force[i];
-        let mut di = if DAMPED { damping[i] } else { V3::zeros() };
+        let mut fi = force[i - lo];
+        let mut di = if DAMPED { damping[i - lo] } else { V3::zeros() };
         for c in &consts[row_start[i] as usize..row_start[i + 1] as usize] {
             let j = c.j as usize;
             if let Some((f, fd)) = contact::<DAMPED>(&xi, &vi, &x[j], &v[j], c) {
                 fi += f;
-                force[j] -= f;
+                if let Some(fj) = force.get_mut(j - lo) {
+                    *fj -= f;
+                }
                 if DAMPED {
                     di += fd;
-                    damping[j] -= fd;
+                    if let Some(dj) = damping.get_mut(j - lo) {
+                        *dj -= fd;
+                    }
                 }
             }
         }
-        force[i] = fi;
+        force[i - lo] = fi;
         if DAMPED {
-            damping[i] = di;
+            damping[i - lo] = di;
+        }
+    }
+}
+
+/// What the contact pairs that cross into a block from earlier ones (`crossing`: row, index into
+/// `consts`, in row order) subtract from their partners, into the block's `force` and `damping`
+/// indexed from `lo`: the start of its threaded pass (`row_blocks.rs`).
+#[allow(clippy::too_many_arguments)]
+fn crossing_contacts<const DAMPED: bool>(
+    x: &[V3],
+    v: &[V3],
+    crossing: &[(u32, u32)],
+    consts: &[ContactConst],
+    lo: usize,
+    force: &mut [V3],
+    damping: &mut [V3],
+) {
+    for &(i, e) in crossing {
+        let (i, c) = (i as usize, &consts[e as usize]);
+        let j = c.j as usize;
+        if let Some((f, fd)) = contact::<DAMPED>(&x[i], &v[i], &x[j], &v[j], c) {
+            force[j - lo] -= f;
+            if DAMPED {
+                damping[j - lo] -= fd;
+            }
         }
     }
 }
@@ -811,13 +842,13 @@ fn serial_pair_pass<const DAMPED: bool>(
 fn serial_wall_pass<const DAMPED: bool>(
     (x, v, rad, mass): (&[V3], &[V3], &[f64], &[f64]),
     g: Option<f64>,
-    wall: &WallConst,
+    (stiffness, dashpot): (&[f64], &[f64]),
     force: &mut [V3],
     damping: &mut [V3],
 ) {
     let particles = x.iter().zip(v).zip(rad).zip(mass);
     if DAMPED {
-        let walls = wall.stiffness.iter().zip(&wall.dashpot);
+        let walls = stiffness.iter().zip(dashpot);
         let outs = force.iter_mut().zip(damping.iter_mut());
         for (((((x, v), &r), &m), (&k, &eta)), (f, fd)) in particles.zip(walls).zip(outs) {
             let (fz, fdz) = wall_and_weight(k, Some(eta), r, x.z, v.z, m, g);
@@ -825,7 +856,7 @@ fn serial_wall_pass<const DAMPED: bool>(
             fd.z += fdz;
         }
     } else {
-        for (((((x, v), &r), &m), &k), f) in particles.zip(&wall.stiffness).zip(force.iter_mut()) {
+        for (((((x, v), &r), &m), &k), f) in particles.zip(stiffness).zip(force.iter_mut()) {
             f.z += wall_and_weight(k, None, r, x.z, v.z, m, g).0;
         }
     }
@@ -982,6 +1013,7 @@ impl Simulation {
             inverse_mass,
             damping_force,
             pairs: PairCache::default(),
+            blocks: RowBlocks::default(),
             wall: WallConst { stiffness, dashpot },
             lub,
             drag_force,
@@ -1039,7 +1071,7 @@ impl Simulation {
         self.parallel_override.unwrap_or_else(|| {
             let least =
                 if self.lub.is_some() { PARALLEL_MIN_PARTICLES_LUBRICATED } else { PARALLEL_MIN_PARTICLES };
-            self.particles.len() >= least && rayon::current_num_threads() > 1
+            self.particles.len() >= least && team::threads() > 1
         })
     }
 
@@ -1233,7 +1265,6 @@ impl Simulation {
                 if (x[i] - x[j]).norm_squared() < (lim + reach) * (lim + reach) {
                     pairs.contact.push(ContactConst {
                         j: j as u32,
-                        k: k as u32,
                         sum_radius_m: lim,
                         stiffness,
                         dashpot,
@@ -1337,82 +1368,42 @@ impl Simulation {
         next
     }
 
-    /// The contacts, the wall and gravity (no drag).
+    /// The contacts, the wall and gravity (no drag); threaded by blocks of rows
+    /// (`row_blocks.rs`), the same bits.
     fn contact_pass(&mut self) {
         let par = self.parallel();
-        let Simulation { model, particles, neighbours, force, damping_force, pairs, wall, .. } = self;
+        let Simulation { model, particles, neighbours, force, damping_force, pairs, wall, blocks, .. } = self;
         let (x, v, rad, mass) =
             (&particles.position_m, &particles.velocity_m_s, &particles.radius_m, &particles.mass_kg);
         let damped = model.dry_damping.is_some();
         let g = model.gravity_m_s2;
-        let nl = &*neighbours;
-        let PairCache { contact: consts, contact_start, force_buffer, damping_buffer, buffers_full, .. } =
-            pairs;
-        if par && *buffers_full {
-            force_buffer.iter_mut().for_each(|f| *f = V3::zeros());
-            damping_buffer.iter_mut().for_each(|f| *f = V3::zeros());
-            *buffers_full = false;
-        }
-        // The wall and gravity (z force, its damping share), added to a particle's pair sum.
-        let wall_and_gravity = |i: usize| -> (f64, f64) {
-            let eta = if damped { Some(wall.dashpot[i]) } else { None };
-            wall_and_weight(wall.stiffness[i], eta, rad[i], x[i].z, v[i].z, mass[i], g)
+        let PairCache { contact: consts, contact_start, .. } = &*pairs;
+        // A block's incoming crossing pairs, its rows, then its particles' wall and gravity (no
+        // later row touches them).
+        let block = |rows: std::ops::Range<usize>, crossing: &[(u32, u32)], f: &mut [V3], fd: &mut [V3]| {
+            f.iter_mut().for_each(|f| *f = V3::zeros());
+            fd.iter_mut().for_each(|f| *f = V3::zeros());
+            let here = (&x[rows.clone()], &v[rows.clone()], &rad[rows.clone()], &mass[rows.clone()]);
+            let dashpot = if damped { &wall.dashpot[rows.clone()] } else { &[][..] };
+            let walls = (&wall.stiffness[rows.clone()], dashpot);
+            if damped {
+                crossing_contacts::<true>(x, v, crossing, consts, rows.start, f, fd);
+                pair_rows::<true>(x, v, rows, contact_start, consts, f, fd);
+                serial_wall_pass::<true>(here, g, walls, f, fd);
+            } else {
+                crossing_contacts::<false>(x, v, crossing, consts, rows.start, f, fd);
+                pair_rows::<false>(x, v, rows, contact_start, consts, f, fd);
+                serial_wall_pass::<false>(here, g, walls, f, fd);
+            }
         };
         if !par {
-            if damped {
-                serial_pair_pass::<true>(x, v, contact_start, consts, force, damping_force);
-            } else {
-                serial_pair_pass::<false>(x, v, contact_start, consts, force, damping_force);
-            }
-            // In a pass of their own: called per particle inside the pair pass, it cost more.
-            let pass = if damped { serial_wall_pass::<true> } else { serial_wall_pass::<false> };
-            pass((x, v, rad, mass), g, wall, force, damping_force);
-        } else {
-            let pair = |c: &ContactConst, i: usize| {
-                let (j, zero) = (c.j as usize, (V3::zeros(), V3::zeros()));
-                if damped {
-                    contact::<true>(&x[i], &v[i], &x[j], &v[j], c).unwrap_or(zero)
-                } else {
-                    contact::<false>(&x[i], &v[i], &x[j], &v[j], c).unwrap_or(zero)
-                }
-            };
-            // Only the pairs that can touch are written; the others stay zero from the build.
-            let groups = row_groups(nl, force_buffer);
-            let damping_parts: Vec<&mut [V3]> = if damped {
-                row_groups(nl, damping_buffer).into_iter().map(|(_, part)| part).collect()
-            } else {
-                groups.iter().map(|_| <&mut [V3]>::default()).collect()
-            };
-            groups.into_par_iter().zip(damping_parts).for_each(|((rows, part), damping_part)| {
-                let base = nl.half_start[rows.start] as usize;
-                for i in rows {
-                    for c in &consts[contact_start[i] as usize..contact_start[i + 1] as usize] {
-                        let (f, fd) = pair(c, i);
-                        part[c.k as usize - base] = f;
-                        if damped {
-                            damping_part[c.k as usize - base] = fd;
-                        }
-                    }
-                }
-            });
-            let gather = |i: usize, buffer: &[V3]| gather_row(nl, i, buffer);
-            let (force_buffer, damping_buffer) = (&*force_buffer, &*damping_buffer);
-            // One parallel pass (rayon's overhead per pass is felt at a few thousand particles).
-            if damped {
-                each2(par, force, damping_force, |i, f, fd| {
-                    let (fz, fdz) = wall_and_gravity(i);
-                    *f = gather(i, force_buffer);
-                    f.z += fz;
-                    *fd = gather(i, damping_buffer);
-                    fd.z += fdz;
-                });
-            } else {
-                each(par, force, |i, f| {
-                    *f = gather(i, force_buffer);
-                    f.z += wall_and_gravity(i).0;
-                });
-            }
+            block(0..x.len(), &[], force, damping_force);
+            return;
         }
+        blocks.update(neighbours, pairs, pairs.build, team::threads());
+        let crossing = &blocks.crossing_contacts;
+        let parts = blocks.split(force).into_iter().zip(blocks.split(damping_force)).enumerate().collect();
+        team::for_each_part(parts, |(b, ((rows, f), (_, fd)))| block(rows, &crossing[b], f, fd));
     }
 
     /// Backward-Euler lubrication: solve (M + dt C) v′ = M v by preconditioned conjugate gradients.

@@ -12,6 +12,7 @@
 //! - [`surface`]: surface detection; [`effects::capillary`]: the capillary bridges;
 //! - [`render`]: PNG snapshots and filming a run through the synthetic camera;
 //! - [`vtp`]: ParaView snapshots;
+//! - [`team`]: the threads of a run's step passes;
 //! - [`run`]: running a scene ([`run_scene_file`], [`simulate`]).
 
 pub mod effects;
@@ -26,6 +27,7 @@ pub mod render;
 pub mod run;
 pub mod scene;
 pub mod surface;
+pub mod team;
 pub mod vtp;
 
 pub use run::{end_of_run_block, run_scene_file, simulate, Outcome, RenderOptions, RunOptions, Summary};

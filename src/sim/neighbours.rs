@@ -17,7 +17,7 @@
 //! and the implicit solver read directly, and its range must follow the effects that are on.
 
 use nalgebra::Vector3;
-use rayon::prelude::*;
+use crate::sim::team;
 
 /// A Verlet list in compressed rows (see the module comment for the two layouts).
 #[derive(Debug, Clone, Default)]
@@ -42,8 +42,8 @@ pub struct NeighbourList {
     pub builds: u64,
     /// The cell grid of the last build, kept for its memory.
     grid: Grid,
-    /// Whether builds and checks may run in parallel on the current rayon pool (the simulator
-    /// sets it per step; off by default).
+    /// Whether builds and checks may run in parallel on the calling thread's team (`team.rs`;
+    /// the simulator sets it per step; off by default).
     pub parallel: bool,
 }
 
@@ -92,7 +92,10 @@ impl NeighbourList {
         };
         const CHUNK: usize = 256;
         if self.parallel && position_m.len() >= 8192 {
-            position_m.par_chunks(CHUNK).with_min_len(16).zip(self.reference_m.par_chunks(CHUNK)).any(moved)
+            let n = position_m.len();
+            let part = |c: usize| c * CHUNK..((c + 1) * CHUNK).min(n);
+            let chunk = |c: usize| moved((&position_m[part(c)], &self.reference_m[part(c)]));
+            team::map(n.div_ceil(CHUNK), chunk).into_iter().any(|m| m)
         } else {
             position_m.chunks(CHUNK).zip(self.reference_m.chunks(CHUNK)).any(moved)
         }
@@ -160,10 +163,9 @@ impl NeighbourList {
             found
         };
         let found: Vec<[u32; 2]> = if self.parallel && n >= 2 * ROWS_PER_TASK {
-            let parts: Vec<Vec<[u32; 2]>> = (0..n.div_ceil(ROWS_PER_TASK))
-                .into_par_iter()
-                .map(|c| rows_found(c * ROWS_PER_TASK..((c + 1) * ROWS_PER_TASK).min(n)))
-                .collect();
+            let parts: Vec<Vec<[u32; 2]>> = team::map(n.div_ceil(ROWS_PER_TASK), |c| {
+                rows_found(c * ROWS_PER_TASK..((c + 1) * ROWS_PER_TASK).min(n))
+            });
             parts.concat()
         } else {
             rows_found(0..n)

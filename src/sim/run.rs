@@ -11,6 +11,7 @@ use crate::sim::integrate::{LubricationModel, Model, Simulation, SolverStats, Ti
 use crate::sim::observe::{self, Row};
 use crate::sim::packing::{self, PackingReport};
 use crate::sim::particles::Particles;
+use crate::sim::team;
 use crate::sim::render;
 use crate::sim::scene::{self, ResolvedScene};
 use crate::sim::vtp;
@@ -445,50 +446,59 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
         tracker.observe(sim.time_s, &x, &v, &p.radius_m);
     };
     observe_ejection(&sim, &mut tracker);
-    for _ in 0..steps {
-        sim.step();
-        let p = &sim.particles;
-        if impact_time.is_none() && p.position_m.iter().zip(&p.radius_m).any(|(x, r)| x.z < *r) {
-            impact_time = Some(sim.time_s);
-        }
-        let (momentum_z, finite) = vertical_momentum_and_finite(&p.velocity_m_s, &p.mass_kg);
-        if impact_time.is_some() {
-            max_up = max_up.max(momentum_z / total_mass);
-        }
-        if !finite {
-            return Err(Error::Failed(format!("the simulation went non-finite at step {}", sim.steps)));
-        }
-        let t = Instant::now();
-        take_pictures(&sim, &mut next_picture, &mut pictures, sim.steps == steps);
-        if let Some(f) = film.as_mut() {
-            // Label the state with the frame time it stands for (it is at most dt later).
-            while sim.time_s >= next_frame as f64 * frame_dt {
-                f.states.push(render::RecordedState {
-                    time_s: next_frame as f64 * frame_dt,
-                    positions: xyz_of(&sim.particles),
-                });
-                next_frame += 1;
+    // The loop's passes on the run's threads (`team.rs`: workers that spin between passes);
+    // packing above used rayon's pool, which the spinning workers would have slowed.
+    let (looped, team_note) = team::install(threads, || -> Result<()> {
+        for _ in 0..steps {
+            sim.step();
+            let p = &sim.particles;
+            if impact_time.is_none() && p.position_m.iter().zip(&p.radius_m).any(|(x, r)| x.z < *r) {
+                impact_time = Some(sim.time_s);
             }
-        }
-        sim.timing.output_s += t.elapsed().as_secs_f64();
-        let due_row = sim.steps % row_every == 0 || sim.steps == steps;
-        let due_snap = snap_every.is_some_and(|k| sim.steps % k == 0 || sim.steps == steps);
-        if due_row || due_snap {
+            let (momentum_z, finite) = vertical_momentum_and_finite(&p.velocity_m_s, &p.mass_kg);
+            if impact_time.is_some() {
+                max_up = max_up.max(momentum_z / total_mass);
+            }
+            if !finite {
+                return Err(Error::Failed(format!("the simulation went non-finite at step {}", sim.steps)));
+            }
             let t = Instant::now();
-            if due_row {
-                let (b, w) = record(&sim, &mut rows);
-                observe_ejection(&sim, &mut tracker);
-                max_err = max_err.max((b - e0).abs() / (e0.abs() + w.abs()).max(f64::MIN_POSITIVE));
-            }
-            if due_snap {
-                snapshot(&sim, &mut snaps)?;
+            take_pictures(&sim, &mut next_picture, &mut pictures, sim.steps == steps);
+            if let Some(f) = film.as_mut() {
+                // Label the state with the frame time it stands for (it is at most dt later).
+                while sim.time_s >= next_frame as f64 * frame_dt {
+                    f.states.push(render::RecordedState {
+                        time_s: next_frame as f64 * frame_dt,
+                        positions: xyz_of(&sim.particles),
+                    });
+                    next_frame += 1;
+                }
             }
             sim.timing.output_s += t.elapsed().as_secs_f64();
+            let due_row = sim.steps % row_every == 0 || sim.steps == steps;
+            let due_snap = snap_every.is_some_and(|k| sim.steps % k == 0 || sim.steps == steps);
+            if due_row || due_snap {
+                let t = Instant::now();
+                if due_row {
+                    let (b, w) = record(&sim, &mut rows);
+                    observe_ejection(&sim, &mut tracker);
+                    max_err = max_err.max((b - e0).abs() / (e0.abs() + w.abs()).max(f64::MIN_POSITIVE));
+                }
+                if due_snap {
+                    snapshot(&sim, &mut snaps)?;
+                }
+                sim.timing.output_s += t.elapsed().as_secs_f64();
+            }
+            if sim.steps % 256 == 0 {
+                progress.set_position(sim.steps);
+            }
         }
-        if sim.steps % 256 == 0 {
-            progress.set_position(sim.steps);
-        }
+        Ok(())
+    });
+    if let (Some(note), false) = (&team_note, options.quiet) {
+        eprintln!("warning: {note}");
     }
+    looped?;
     progress.finish_and_clear();
     if let Some(dir) = &options.snapshot_dir {
         if !snaps.is_empty() {

@@ -1,0 +1,168 @@
+//! The simulator's threads: a fork-join team whose workers wait by spinning (ForkUnion), so
+//! that the many short parallel passes of a step each cost a few microseconds to start.
+//!
+//! A step makes ten or so parallel passes of 50–300 µs each at a few thousand particles. On a
+//! rayon pool the worker that should take half of a pass has gone to sleep during the serial
+//! work between passes, and waking it cost 35–40 µs here, twice per pass (a `join` of two 50 µs
+//! halves with 100 µs of serial work between calls took 229 µs instead of 150; ForkUnion's
+//! dispatch took 155.5 µs, 2 µs for its worker to start, on this 2-core VM). The price: the
+//! workers spin while the team lives, so a run on n threads keeps n cores busy, as an MPI or
+//! OpenMP code with an active wait policy does.
+//!
+//! The team is installed for the calling thread ([`install`]), as rayon's pool is: the
+//! simulator's passes ask [`threads`] how many they may use, and split their work by
+//! [`map`] or [`for_each_part`]. Called inside a dispatched closure (on any thread) these run
+//! serially, so a pass never waits on itself. Every split is into contiguous, ordered parts and
+//! every result comes back in task order, so what a pass computes does not depend on the thread
+//! count (`integrate.rs` keeps the bits).
+
+use std::cell::RefCell;
+use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
+use std::sync::Mutex;
+
+thread_local! {
+    /// The team of the calling thread, taken out while one of its dispatches runs.
+    static TEAM: RefCell<Option<forkunion::ThreadPool>> = const { RefCell::new(None) };
+    /// The calling thread's team size (1 without one), kept while a dispatch runs.
+    static THREADS: std::cell::Cell<usize> = const { std::cell::Cell::new(1) };
+}
+
+/// Run `f` with a team of `threads` threads (the calling one included) for the passes it makes
+/// on this thread; with one thread, or if the team cannot be started, the passes run serially
+/// (the second of the result says why, if they do where more threads were asked for).
+pub fn install<R>(threads: usize, f: impl FnOnce() -> R) -> (R, Option<String>) {
+    let (pool, note) = if threads > 1 {
+        match forkunion::Topology::new()
+            .map_err(|e| format!("{e:?}"))
+            .and_then(|t| forkunion::ThreadPool::try_spawn(&t, threads).map_err(|e| format!("{e:?}")))
+        {
+            Ok(pool) => (Some(pool), None),
+            Err(e) => (None, Some(format!("cannot start {threads} simulator threads ({e}); running on one"))),
+        }
+    } else {
+        (None, None)
+    };
+    let size = pool.as_ref().map_or(1, |p| p.threads_count());
+    let previous = TEAM.with(|t| t.replace(pool));
+    let previous_size = THREADS.with(|s| s.replace(size));
+    // Restored on the way out even if `f` panics (the team's threads are joined by its drop).
+    struct Restore(Option<Option<forkunion::ThreadPool>>, usize);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            let previous = self.0.take().flatten();
+            TEAM.with(|t| drop(t.replace(previous)));
+            THREADS.with(|s| s.set(self.1));
+        }
+    }
+    let _restore = Restore(Some(previous), previous_size);
+    (f(), note)
+}
+
+/// The number of threads the calling thread's passes may use (1 without a team, and inside a
+/// dispatched closure).
+pub fn threads() -> usize {
+    THREADS.with(|s| s.get())
+}
+
+/// `f(task)` for every task in 0..`tasks`, the tasks cut into one contiguous run per thread;
+/// the results in task order. A panic in a task is raised again here once all have finished.
+pub fn map<R: Send>(tasks: usize, f: impl Fn(usize) -> R + Sync) -> Vec<R> {
+    let pool = TEAM.with(|t| t.borrow_mut().take());
+    let Some(mut pool) = pool.filter(|_| tasks > 1) else {
+        // No team, one task, or inside a dispatch (the team is out): serially.
+        let out = (0..tasks).map(&f).collect();
+        return out;
+    };
+    let size = THREADS.with(|s| s.replace(1));
+    let slots: Vec<Mutex<Option<std::thread::Result<R>>>> = (0..tasks).map(|_| Mutex::new(None)).collect();
+    let threads = pool.threads_count();
+    pool.broadcast(|thread, _| {
+        for task in thread * tasks / threads..(thread + 1) * tasks / threads {
+            let result = catch_unwind(AssertUnwindSafe(|| f(task)));
+            *slots[task].lock().unwrap_or_else(|e| e.into_inner()) = Some(result);
+        }
+    });
+    TEAM.with(|t| *t.borrow_mut() = Some(pool));
+    THREADS.with(|s| s.set(size));
+    slots
+        .into_iter()
+        .map(|slot| match slot.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            Some(Ok(r)) => r,
+            Some(Err(panic)) => resume_unwind(panic),
+            None => unreachable!("every task runs on exactly one thread"),
+        })
+        .collect()
+}
+
+/// `f(part)` for every part (parts such as disjoint `&mut` slices, which a shared closure cannot
+/// hand out by index), the parts cut as [`map`]'s tasks; the results in part order.
+pub fn for_each_part<T: Send, R: Send>(parts: Vec<T>, f: impl Fn(T) -> R + Sync) -> Vec<R> {
+    let cells: Vec<Mutex<Option<T>>> = parts.into_iter().map(|p| Mutex::new(Some(p))).collect();
+    map(cells.len(), |k| {
+        let part = cells[k].lock().unwrap_or_else(|e| e.into_inner()).take();
+        f(part.expect("each part is taken once"))
+    })
+}
+
+/// `s` cut into up to [`threads`] contiguous parts at multiples of `align` elements, each with
+/// the index of its first element.
+pub fn split_aligned<T>(mut s: &mut [T], align: usize) -> Vec<(usize, &mut [T])> {
+    let n = s.len();
+    let blocks = n.div_ceil(align.max(1));
+    let parts = threads().min(blocks).max(1);
+    let mut out = Vec::with_capacity(parts);
+    let mut start = 0;
+    for p in 0..parts {
+        let end = if p + 1 == parts { n } else { ((p + 1) * blocks / parts) * align };
+        let (head, tail) = std::mem::take(&mut s).split_at_mut(end - start);
+        out.push((start, head));
+        s = tail;
+        start = end;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tasks_come_back_in_order_on_any_team() {
+        for threads in [1, 2, 3] {
+            let (out, note) = install(threads, || map(10, |k| k * k));
+            assert_eq!(out, (0..10).map(|k| k * k).collect::<Vec<_>>(), "{threads} threads");
+            assert!(note.is_none(), "{note:?}");
+        }
+    }
+
+    #[test]
+    fn a_team_really_runs_tasks_on_its_other_threads() {
+        let (ids, _) = install(2, || map(2, |_| std::thread::current().id()));
+        assert_ne!(ids[0], ids[1]);
+        assert_eq!(threads(), 1, "the team is gone after install");
+    }
+
+    #[test]
+    fn nested_calls_run_serially_and_parts_are_disjoint() {
+        let (sums, _) = install(2, || {
+            let mut v: Vec<u64> = (0..1000).collect();
+            let parts = split_aligned(&mut v, 64);
+            assert_eq!(parts.len(), 2);
+            assert!(parts.iter().all(|(start, _)| start % 64 == 0));
+            for_each_part(parts, |(start, part)| {
+                assert_eq!(threads(), 1, "inside a dispatch");
+                let inner = map(3, |k| k as u64);
+                part.iter_mut().for_each(|x| *x += 1);
+                start as u64 + part.iter().sum::<u64>() + inner.iter().sum::<u64>()
+            })
+        });
+        assert_eq!(sums.len(), 2);
+    }
+
+    #[test]
+    fn a_panic_in_a_task_reaches_the_caller() {
+        let caught = catch_unwind(|| install(2, || map(4, |k| if k == 3 { panic!("task 3") } else { k })));
+        assert!(caught.is_err());
+        assert_eq!(threads(), 1);
+    }
+}

@@ -25,6 +25,7 @@ use splashlab::config::Override;
 use splashlab::materials::Materials;
 use splashlab::sim::integrate::Simulation;
 use splashlab::sim::scene::{load_scene, scene_from_toml};
+use splashlab::sim::team;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -34,35 +35,35 @@ fn scene_path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/scenes").join(name)
 }
 
-fn prepared(name: &str, count: Option<usize>, threads: usize) -> (Simulation, rayon::ThreadPool) {
+/// The scene packed and stepped 400 steps, to be stepped further inside [`on_two_threads`]: on
+/// its team of two when `threads` is 2 (the threaded passes forced, even below the size where
+/// a run would choose them), serially when it is 1.
+fn prepared(name: &str, count: Option<usize>, threads: usize) -> Simulation {
     prepared_with(name, count, threads, &[])
 }
 
 /// `prepared` with `--set`-style overrides of the scene.
-fn prepared_with(
-    name: &str,
-    count: Option<usize>,
-    threads: usize,
-    overrides: &[&str],
-) -> (Simulation, rayon::ThreadPool) {
+fn prepared_with(name: &str, count: Option<usize>, threads: usize, overrides: &[&str]) -> Simulation {
     let mut text = std::fs::read_to_string(scene_path(name)).unwrap();
     if let Some(n) = count {
         text = text.replace("diameter_m = 4.7e-3", &format!("particle_count = {n}"));
     }
     let overrides: Vec<Override> = overrides.iter().map(|o| Override::parse(o).unwrap()).collect();
     let scene = scene_from_toml(&text, &overrides).unwrap();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    let mut sim = pool.install(|| splashlab::sim::run::start(&scene).unwrap().0);
-    // On several threads, the threaded passes even below the size where a run would choose them.
-    if threads > 1 {
-        sim.force_parallel(Some(true));
+    let mut sim = splashlab::sim::run::start(&scene).unwrap().0;
+    sim.force_parallel(Some(threads > 1));
+    for _ in 0..400 {
+        sim.step();
     }
-    pool.install(|| {
-        for _ in 0..400 {
-            sim.step();
-        }
-    });
-    (sim, pool)
+    sim
+}
+
+/// Run `f` with a team of two simulator threads installed (`sim::team`), as `simulate --threads
+/// 2` runs its loop; the simulations forced serial ignore it.
+fn on_two_threads<R>(f: impl FnOnce() -> R) -> R {
+    let (r, note) = team::install(2, f);
+    assert!(note.is_none(), "{note:?}");
+    r
 }
 
 fn bench_scenes(c: &mut Criterion) {
@@ -70,16 +71,17 @@ fn bench_scenes(c: &mut Criterion) {
     g.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
     for name in ["dry-3d.toml", "wet-3d.toml"] {
         for threads in [1, 2] {
-            let (mut sim, pool) = prepared(name, None, threads);
-            g.throughput(Throughput::Elements(sim.particles.len() as u64 * STEPS_PER_ITER));
-            g.bench_function(BenchmarkId::new(name.trim_end_matches(".toml"), format!("{threads}t")), |b| {
-                b.iter(|| {
-                    pool.install(|| {
+            on_two_threads(|| {
+                let mut sim = prepared(name, None, threads);
+                g.throughput(Throughput::Elements(sim.particles.len() as u64 * STEPS_PER_ITER));
+                let id = BenchmarkId::new(name.trim_end_matches(".toml"), format!("{threads}t"));
+                g.bench_function(id, |b| {
+                    b.iter(|| {
                         for _ in 0..STEPS_PER_ITER {
                             sim.step();
                         }
                     })
-                })
+                });
             });
         }
     }
@@ -90,15 +92,13 @@ fn bench_sizes(c: &mut Criterion) {
     let mut g = c.benchmark_group("dry-3d-size");
     g.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
     for n in [300usize, 3_000, 30_000] {
-        let (mut sim, pool) = prepared("dry-3d.toml", Some(n), 1);
+        let mut sim = prepared("dry-3d.toml", Some(n), 1);
         g.throughput(Throughput::Elements(sim.particles.len() as u64 * STEPS_PER_ITER));
         g.bench_function(BenchmarkId::from_parameter(n), |b| {
             b.iter(|| {
-                pool.install(|| {
-                    for _ in 0..STEPS_PER_ITER {
-                        sim.step();
-                    }
-                })
+                for _ in 0..STEPS_PER_ITER {
+                    sim.step();
+                }
             })
         });
     }
@@ -119,21 +119,16 @@ fn bench_capillary(c: &mut Criterion) {
              [drop]\nshape = \"sphere\"\nparticle_count = 1000\nspeed_m_s = 1.0\n"
         );
         let scene = scene_from_toml(&text, &[]).unwrap();
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let mut sim = pool.install(|| splashlab::sim::run::start(&scene).unwrap().0);
-        pool.install(|| {
-            for _ in 0..400 {
-                sim.step();
-            }
-        });
+        let mut sim = splashlab::sim::run::start(&scene).unwrap().0;
+        for _ in 0..400 {
+            sim.step();
+        }
         g.throughput(Throughput::Elements(sim.particles.len() as u64 * STEPS_PER_ITER));
         g.bench_function(name, |b| {
             b.iter(|| {
-                pool.install(|| {
-                    for _ in 0..STEPS_PER_ITER {
-                        sim.step();
-                    }
-                })
+                for _ in 0..STEPS_PER_ITER {
+                    sim.step();
+                }
             })
         });
     }
@@ -175,22 +170,22 @@ fn print_wet_over_dry() {
         ("dry-3d", "dry-3d.toml", 2, &[]),
         ("wet-3d", "wet-3d.toml", 2, &[]),
     ];
-    let mut runs: Vec<_> = configs
-        .iter()
-        .map(|&(_, file, threads, overrides)| prepared_with(file, None, threads, overrides))
-        .collect();
     let mut rates = vec![Vec::new(); configs.len()];
-    for _ in 0..RATIO_ROUNDS {
-        for ((sim, pool), rate) in runs.iter_mut().zip(rates.iter_mut()) {
-            let t = std::time::Instant::now();
-            pool.install(|| {
+    on_two_threads(|| {
+        let mut runs: Vec<_> = configs
+            .iter()
+            .map(|&(_, file, threads, overrides)| prepared_with(file, None, threads, overrides))
+            .collect();
+        for _ in 0..RATIO_ROUNDS {
+            for (sim, rate) in runs.iter_mut().zip(rates.iter_mut()) {
+                let t = std::time::Instant::now();
                 for _ in 0..RATIO_STEPS {
                     sim.step();
                 }
-            });
-            rate.push((sim.particles.len() as u64 * RATIO_STEPS) as f64 / t.elapsed().as_secs_f64());
+                rate.push((sim.particles.len() as u64 * RATIO_STEPS) as f64 / t.elapsed().as_secs_f64());
+            }
         }
-    }
+    });
     let summary = |r: &Vec<f64>| {
         let mut r = r.clone();
         r.sort_by(f64::total_cmp);

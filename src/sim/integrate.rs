@@ -57,7 +57,6 @@ use crate::sim::neighbours::NeighbourList;
 use crate::sim::particles::Particles;
 use crate::sim::team;
 use nalgebra::Vector3;
-use rayon::prelude::*;
 use std::time::Instant;
 
 type V3 = Vector3<f64>;
@@ -71,22 +70,18 @@ use row_blocks::RowBlocks;
 const MIN_LEN: usize = 256;
 /// Sums over particles are taken in chunks of this size, then added in order.
 const SUM_CHUNK: usize = 1024;
-/// Fewer particles than this run every loop serially even on several threads: rayon's task
-/// overhead (about ten passes a step) costs more than the threads save. Both paths give the same
-/// bits. Measured on 2 cores, one thread against two (particle-steps/s): 2,873 particles
-/// (`cargo bench --bench sim`) dry 1.02–1.21e7 / 0.88–1.04e7, wet 2.9–3.9e6 / 2.5–2.6e6;
-/// `simulate --threads 1|2` at 6,000 dry 8.6–8.9e6 / 7.8–7.9e6, wet 2.7–2.9e6 / 2.8e6, at
-/// 12,000 dry 7.5e6 / 8.4e6, wet 2.9e6 / 3.0e6.
-const PARALLEL_MIN_PARTICLES: usize = 8192;
-/// The same with lubrication on. Its threaded passes over the lubricated pairs (the corrected
-/// drag's fixed-point steps, the solve's products) keep the serial bits by writing every pair's
-/// term and gathering each particle's row in the serial order; on two threads each of those
-/// passes took twice the serial one. Measured (session 13, `simulate data/scenes/wet-3d.toml
-/// --set run.duration_t0=1 --threads 1|2`, three alternations, particle-steps/s): 9,498
-/// particles (`drop.diameter_m=7e-3`) 4.09–4.55e6 serially against 3.07–3.46e6 threaded, and
-/// 2.37–2.93e6 against 2.15–2.63e6 in a slower hour; 29,379 (`10.2e-3`) 2.46–3.07e6 against
-/// 2.66–2.82e6 (its lubrication 1.18–1.45 s serially, 2.30–2.43 s threaded).
-const PARALLEL_MIN_PARTICLES_LUBRICATED: usize = 32_768;
+/// Fewer particles than this run every loop serially even on several threads: the team's
+/// dispatch (a few µs a pass, about ten passes a step, `team.rs`) and the crossing pairs that
+/// both blocks compute (`row_blocks.rs`) cost more than a second thread saves. Both paths give
+/// the same bits. Measured (session 14, `cargo bench --bench sim -- --quick nomatch`, 2,873
+/// particles, fastest / median of 7 rounds, particle-steps/s, one thread against two): dry
+/// 2.75e7 / 2.13e7 against 3.01e7 / 2.33e7; wet 7.00e6 / 6.81e6 against 1.11e7 / 1.05e7.
+/// (With rayon's pool, whose idle worker slept between passes, two threads lost below 8,192
+/// dry and 32,768 wet particles.)
+const PARALLEL_MIN_PARTICLES: usize = 2048;
+/// The same with lubrication on (the threaded passes pay more there: a wet step's pair passes
+/// are most of it).
+const PARALLEL_MIN_PARTICLES_LUBRICATED: usize = 1024;
 /// The lubrication solve rebuilds its block-Jacobi preconditioner every this many solves and
 /// reuses it between: any symmetric positive definite preconditioner leaves the solution as it
 /// is (only the iteration count can change), and its set-up was a third of the solve's pair
@@ -284,19 +279,8 @@ struct PairCache {
     /// pass's other constants.
     lubrication: Vec<LubConst>,
     explicit: Vec<ExplicitConst>,
-    /// Pair values for the parallel force pass (zero for the pairs that cannot touch).
-    force_buffer: Vec<V3>,
-    /// The dashpot's share of `force_buffer` (empty when the dry limit is off).
-    damping_buffer: Vec<V3>,
     /// Pair values for the parallel solver passes (A p).
     buffer: Vec<V3>,
-    /// The explicit pass's pair values in parallel: the drag, and its coefficient c (empty
-    /// when lubrication is off).
-    drag_buffer: Vec<V3>,
-    coefficient_buffer: Vec<f64>,
-    /// The explicit pass wrote every pair of `force_buffer` (and `damping_buffer`): the contact
-    /// pass, which writes only the pairs that can touch, must clear them first.
-    buffers_full: bool,
 }
 
 /// Per-particle constants of the wall contact (the radii and masses are fixed).
@@ -364,20 +348,18 @@ struct LubState {
     w: Vec<f64>,
     d: Vec<V3>,
     start_term: Vec<V3>,
-    /// The lubricated pairs of each half row in order (the serial passes), rows at
+    /// The lubricated pairs of each half row in order (the solve's serial passes), rows at
     /// `active_start[i]..active_start[i + 1]`.
     active: Vec<LubPair>,
     active_start: Vec<u32>,
     /// The velocities the explicit pass takes the drag at (after the kick: v + dt F/m).
     drag_velocity: Vec<V3>,
-    /// One row's pairs within reach: (pair number, x_i − x_j, its squared length).
+    /// The solve's serial pass: one row's pairs within reach (pair number, x_i − x_j, its
+    /// squared length).
     near: Vec<(u32, V3, f64)>,
-    /// The explicit pass: the touching ones among them (indices into `near`), and their drags.
-    touching: Vec<u32>,
-    drags: Vec<(V3, f64)>,
-    /// The last corrected pass ran in parallel: its pairs are in `w` and `d`, not `active` (the
-    /// passes may switch between a pass and the next step, as after `Simulation::new`).
-    corrected_pairs_by_number: bool,
+    /// The explicit pass's blocks of rows (one when serial), with the pairs the corrected
+    /// scheme keeps.
+    blocks: Vec<explicit_drag::ExplicitBlock>,
     /// Per particle: the wall's law and its coefficient this step.
     wall_law: Vec<lubrication::Law>,
     wall_c: Vec<f64>,
@@ -491,9 +473,9 @@ fn kick_work(
         s
     };
     let parts: Vec<f64> = match (par, drift) {
-        (true, None) => team::for_each_part(v.chunks_mut(SUM_CHUNK).enumerate().collect(), |(c, vs)| {
-            chunk(c, vs, None)
-        }),
+        (true, None) => {
+            team::for_each_part(v.chunks_mut(SUM_CHUNK).enumerate().collect(), |(c, vs)| chunk(c, vs, None))
+        }
         (true, Some((x, dt))) => team::for_each_part(
             v.chunks_mut(SUM_CHUNK).zip(x.chunks_mut(SUM_CHUNK)).enumerate().collect(),
             |(c, (vs, xs))| chunk(c, vs, Some((xs, dt))),
@@ -530,37 +512,13 @@ fn each2<T: Send, U: Send>(
     f: impl Fn(usize, &mut T, &mut U) + Sync + Send,
 ) {
     if par {
-        let parts = team::split_aligned(a, MIN_LEN).into_iter().zip(team::split_aligned(b, MIN_LEN)).collect();
+        let parts =
+            team::split_aligned(a, MIN_LEN).into_iter().zip(team::split_aligned(b, MIN_LEN)).collect();
         team::for_each_part(parts, |((start, pa), (_, pb))| {
             pa.iter_mut().zip(pb).enumerate().for_each(|(m, (x, y))| f(start + m, x, y))
         });
     } else {
         a.iter_mut().zip(b.iter_mut()).enumerate().for_each(|(i, (x, y))| f(i, x, y));
-    }
-}
-
-/// [`each`] over three slices of the same length, `f(i, &mut a[i], &mut b[i], &mut c[i])`.
-#[inline]
-fn each3<T: Send, U: Send, W: Send>(
-    par: bool,
-    a: &mut [T],
-    b: &mut [U],
-    c: &mut [W],
-    f: impl Fn(usize, &mut T, &mut U, &mut W) + Sync + Send,
-) {
-    if par {
-        let (pa, pb, pc) =
-            (team::split_aligned(a, MIN_LEN), team::split_aligned(b, MIN_LEN), team::split_aligned(c, MIN_LEN));
-        let parts = pa.into_iter().zip(pb).zip(pc).collect();
-        team::for_each_part(parts, |(((start, pa), (_, pb)), (_, pc))| {
-            pa.iter_mut().zip(pb).zip(pc).enumerate().for_each(|(m, ((x, y), z))| f(start + m, x, y, z))
-        });
-    } else {
-        a.iter_mut()
-            .zip(b.iter_mut())
-            .zip(c.iter_mut())
-            .enumerate()
-            .for_each(|(i, ((x, y), z))| f(i, x, y, z));
     }
 }
 
@@ -669,21 +627,6 @@ fn row_groups<'a, T>(nl: &NeighbourList, mut buf: &'a mut [T]) -> Vec<(std::ops:
     out
 }
 
-/// Particle i's sum of a per-pair buffer over its full row, in the serial pass's order: the
-/// partners below i (their pair values count against i), then its own half row.
-#[inline(always)]
-fn gather_row(nl: &NeighbourList, i: usize, buffer: &[V3]) -> V3 {
-    let (row, own) = (nl.start[i] as usize, nl.start[i + 1] as usize - nl.half_row(i).len());
-    let mut s = V3::zeros();
-    for k in row..own {
-        s -= buffer[nl.pair[k] as usize];
-    }
-    for b in &buffer[nl.half_start[i] as usize..nl.half_start[i + 1] as usize] {
-        s += b;
-    }
-    s
-}
-
 fn dot(par: bool, a: &[V3], b: &[V3]) -> f64 {
     sum(par, a.len(), |i| a[i].dot(&b[i]))
 }
@@ -774,7 +717,7 @@ fn wall_and_weight(
 /// tried: 7 % faster on the falling drop, 20 % slower once it spreads, where most pairs touch.)
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn pair_rows<const DAMPED: bool>(
+fn pair_rows<const DAMPED: bool, const BLOCKED: bool>(
     x: &[V3],
     v: &[V3],
     rows: std::ops::Range<usize>,
@@ -783,7 +726,8 @@ fn pair_rows<const DAMPED: bool>(
     force: &mut [V3],
     damping: &mut [V3],
 ) {
-    let lo = rows.start;
+    // Serially (one block from row 0) the offsets vanish at compile time.
+    let lo = if BLOCKED { rows.start } else { 0 };
     for i in rows {
         let (xi, vi) = (x[i], v[i]);
         let mut fi = force[i - lo];
@@ -910,7 +854,7 @@ fn pair_product(
         }
         total
     } else {
-        row_groups(nl, buffer).into_par_iter().for_each(|(rows, part)| {
+        team::for_each_part(row_groups(nl, buffer), |(rows, part)| {
             let base = nl.half_start[rows.start] as usize;
             for i in rows {
                 let pi = p[i];
@@ -923,7 +867,7 @@ fn pair_product(
             }
         });
         let buffer = &*buffer;
-        out.par_iter_mut().with_min_len(MIN_LEN).enumerate().for_each(|(i, o)| {
+        each(true, out, |i, o| {
             let own = nl.start[i + 1] as usize - nl.half_row(i).len();
             let mut acc = V3::zeros();
             for k in nl.start[i] as usize..own {
@@ -964,9 +908,7 @@ impl Simulation {
             active_start: Vec::new(),
             drag_velocity: vec![V3::zeros(); n],
             near: Vec::new(),
-            touching: Vec::new(),
-            drags: Vec::new(),
-            corrected_pairs_by_number: false,
+            blocks: Vec::new(),
             wall_law: particles
                 .radius_m
                 .iter()
@@ -1263,12 +1205,7 @@ impl Simulation {
                     None => 0.0,
                 };
                 if (x[i] - x[j]).norm_squared() < (lim + reach) * (lim + reach) {
-                    pairs.contact.push(ContactConst {
-                        j: j as u32,
-                        sum_radius_m: lim,
-                        stiffness,
-                        dashpot,
-                    });
+                    pairs.contact.push(ContactConst { j: j as u32, sum_radius_m: lim, stiffness, dashpot });
                 }
                 if let Some(l) = lm {
                     let law = lubrication::Law::pair(
@@ -1289,17 +1226,8 @@ impl Simulation {
             }
             pairs.contact_start.push(pairs.contact.len() as u32);
         }
-        pairs.force_buffer.clear();
-        pairs.force_buffer.resize(np, V3::zeros());
-        pairs.buffer.resize(np, V3::zeros());
-        if model.dry_damping.is_some() {
-            pairs.damping_buffer.clear();
-            pairs.damping_buffer.resize(np, V3::zeros());
-        }
-        pairs.buffers_full = false;
         if let Some(st) = lub.as_mut() {
-            pairs.drag_buffer.resize(np, V3::zeros());
-            pairs.coefficient_buffer.resize(np, 0.0);
+            pairs.buffer.resize(np, V3::zeros());
             st.w.resize(np, 0.0);
             st.d.resize(np, V3::zeros());
             st.start_term.resize(np, V3::zeros());
@@ -1381,18 +1309,25 @@ impl Simulation {
         // A block's incoming crossing pairs, its rows, then its particles' wall and gravity (no
         // later row touches them).
         let block = |rows: std::ops::Range<usize>, crossing: &[(u32, u32)], f: &mut [V3], fd: &mut [V3]| {
+            let (lo, blocked) = (rows.start, par);
             f.iter_mut().for_each(|f| *f = V3::zeros());
             fd.iter_mut().for_each(|f| *f = V3::zeros());
             let here = (&x[rows.clone()], &v[rows.clone()], &rad[rows.clone()], &mass[rows.clone()]);
             let dashpot = if damped { &wall.dashpot[rows.clone()] } else { &[][..] };
             let walls = (&wall.stiffness[rows.clone()], dashpot);
+            let pass = match (damped, blocked) {
+                (true, false) => pair_rows::<true, false>,
+                (false, false) => pair_rows::<false, false>,
+                (true, true) => pair_rows::<true, true>,
+                (false, true) => pair_rows::<false, true>,
+            };
             if damped {
-                crossing_contacts::<true>(x, v, crossing, consts, rows.start, f, fd);
-                pair_rows::<true>(x, v, rows, contact_start, consts, f, fd);
+                crossing_contacts::<true>(x, v, crossing, consts, lo, f, fd);
+                pass(x, v, rows, contact_start, consts, f, fd);
                 serial_wall_pass::<true>(here, g, walls, f, fd);
             } else {
-                crossing_contacts::<false>(x, v, crossing, consts, rows.start, f, fd);
-                pair_rows::<false>(x, v, rows, contact_start, consts, f, fd);
+                crossing_contacts::<false>(x, v, crossing, consts, lo, f, fd);
+                pass(x, v, rows, contact_start, consts, f, fd);
                 serial_wall_pass::<false>(here, g, walls, f, fd);
             }
         };
@@ -1431,9 +1366,7 @@ impl Simulation {
             active_start,
             drag_velocity: _,
             near,
-            touching: _,
-            drags: _,
-            corrected_pairs_by_number: _,
+            blocks: _,
             wall_law,
             wall_c,
             midpoint: xm,
@@ -1540,28 +1473,26 @@ impl Simulation {
             }
             !act.is_empty() || wall_c.iter().any(|&c| c > 0.0)
         } else {
-            row_groups(nl, ws)
-                .into_par_iter()
-                .zip(row_groups(nl, ds))
-                .zip(row_groups(nl, start_term))
-                .for_each(|(((rows, w_part), (_, d_part)), (_, t_part))| {
-                    let base = nl.half_start[rows.start] as usize;
-                    for i in rows {
-                        for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                            let j = nl.half_index[k] as usize;
-                            let m = k - base;
-                            match lubricated(k, i, j) {
-                                Some((w, d)) => {
-                                    w_part[m] = w;
-                                    d_part[m] = d;
-                                    t_part[m] = drag_term(w, &d, p0[i] - p0[j]);
-                                }
-                                None => w_part[m] = 0.0,
+            let groups =
+                row_groups(nl, ws).into_iter().zip(row_groups(nl, ds)).zip(row_groups(nl, start_term));
+            team::for_each_part(groups.collect(), |(((rows, w_part), (_, d_part)), (_, t_part))| {
+                let base = nl.half_start[rows.start] as usize;
+                for i in rows {
+                    for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
+                        let j = nl.half_index[k] as usize;
+                        let m = k - base;
+                        match lubricated(k, i, j) {
+                            Some((w, d)) => {
+                                w_part[m] = w;
+                                d_part[m] = d;
+                                t_part[m] = drag_term(w, &d, p0[i] - p0[j]);
                             }
+                            None => w_part[m] = 0.0,
                         }
                     }
-                });
-            ws.par_iter().any(|&c| c > 0.0) || wall_c.par_iter().any(|&c| c > 0.0)
+                }
+            });
+            ws.iter().any(|&c| c > 0.0) || wall_c.iter().any(|&c| c > 0.0)
         };
         if !active {
             rows.iter_mut().for_each(|r| r.correction = V3::zeros());
@@ -1705,7 +1636,10 @@ impl Simulation {
             (el, contacts, wall, worst)
         };
         let per: Vec<(f64, usize, usize, f64)> = if self.parallel() {
-            (0..p.len()).into_par_iter().with_min_len(MIN_LEN).map(per_particle).collect()
+            let chunk = |c: usize| {
+                (c * MIN_LEN..((c + 1) * MIN_LEN).min(p.len())).map(per_particle).collect::<Vec<_>>()
+            };
+            team::map(p.len().div_ceil(MIN_LEN), chunk).concat()
         } else {
             (0..p.len()).map(per_particle).collect()
         };
@@ -1772,8 +1706,7 @@ mod tests {
             dt_s: 5e-8,
             skin_m: 0.2 * 138e-6,
         };
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-        pool.install(|| {
+        team::install(2, || {
             let mut sim = Simulation::new(model, p, Vec::new());
             sim.parallel_override = Some(parallel);
             for _ in 0..300 {
@@ -1785,6 +1718,7 @@ mod tests {
             }
             (bits, sim.solver.clone())
         })
+        .0
     }
 
     /// The serial scatter and the parallel gather sum every pair in the same order.

@@ -16,8 +16,8 @@
 //! Hand-written rather than taken from a crate: the list must be the CSR layout the force loops
 //! and the implicit solver read directly, and its range must follow the effects that are on.
 
-use nalgebra::Vector3;
 use crate::sim::team;
+use nalgebra::Vector3;
 
 /// A Verlet list in compressed rows (see the module comment for the two layouts).
 #[derive(Debug, Clone, Default)]

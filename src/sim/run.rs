@@ -11,9 +11,9 @@ use crate::sim::integrate::{LubricationModel, Model, Simulation, SolverStats, Ti
 use crate::sim::observe::{self, Row};
 use crate::sim::packing::{self, PackingReport};
 use crate::sim::particles::Particles;
-use crate::sim::team;
 use crate::sim::render;
 use crate::sim::scene::{self, ResolvedScene};
+use crate::sim::team;
 use crate::sim::vtp;
 use crate::video::synth::{SynthCamera, View};
 use nalgebra::Vector3;

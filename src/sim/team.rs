@@ -77,9 +77,10 @@ pub fn map<R: Send>(tasks: usize, f: impl Fn(usize) -> R + Sync) -> Vec<R> {
     let slots: Vec<Mutex<Option<std::thread::Result<R>>>> = (0..tasks).map(|_| Mutex::new(None)).collect();
     let threads = pool.threads_count();
     pool.broadcast(|thread, _| {
-        for task in thread * tasks / threads..(thread + 1) * tasks / threads {
+        let run = thread * tasks / threads..(thread + 1) * tasks / threads;
+        for (task, slot) in run.clone().zip(&slots[run]) {
             let result = catch_unwind(AssertUnwindSafe(|| f(task)));
-            *slots[task].lock().unwrap_or_else(|e| e.into_inner()) = Some(result);
+            *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(result);
         }
     });
     TEAM.with(|t| *t.borrow_mut() = Some(pool));

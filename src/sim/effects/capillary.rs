@@ -57,8 +57,8 @@ use crate::sim::neighbours::NeighbourList;
 use crate::sim::particles::Particles;
 use crate::sim::scene::ResolvedScene;
 use crate::sim::surface::{detect_surface, CellGrid, SurfaceDetection, SurfaceField};
+use crate::sim::team;
 use nalgebra::Vector3;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Whether a bridge may form after the start.
@@ -560,7 +560,7 @@ impl ForceHook for CapillaryHook {
         let (x, r) = (&particles.position_m, &particles.radius_m);
         let law = &self.effect.law;
         let bridges = &self.effect.bridges;
-        force.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, f)| {
+        let add = |i: usize, f: &mut Vector3<f64>| {
             for &j in bridges.partners_of(i) {
                 let j = j as usize;
                 let d = x[i] - x[j];
@@ -571,7 +571,15 @@ impl ForceHook for CapillaryHook {
                     *f -= d * (law.force_n(s, pair_radius(r[i], r[j])) / dist);
                 }
             }
-        });
+        };
+        // Each particle's own sum: the same bits on any thread count.
+        if team::threads() > 1 && force.len() >= 1024 {
+            team::for_each_part(team::split_aligned(force, 256), |(start, part)| {
+                part.iter_mut().enumerate().for_each(|(m, f)| add(start + m, f))
+            });
+        } else {
+            force.iter_mut().enumerate().for_each(|(i, f)| add(i, f));
+        }
     }
 
     fn energy_j(&self, particles: &Particles, _neighbours: &NeighbourList) -> f64 {

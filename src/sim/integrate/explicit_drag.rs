@@ -48,13 +48,14 @@
 //! pair's drag, which saw neither half kick (`tests/sim_closed_forms.rs`); on the ladder's drop
 //! the corrected scheme is at 2.7e-7 m.
 
+use super::row_blocks::blocks_of;
 use super::{
-    each, each3, gather_row, pair_product, row_groups, sum2_each, touching_force, wall_and_weight,
-    ExplicitConst, LubConst, LubPair, Simulation, WallConst, SUM_CHUNK, V3,
+    drag_term, each, sum2_each, team, touching_force, wall_and_weight, ExplicitConst, LubConst, LubPair,
+    Simulation, WallConst, V3,
 };
 use crate::sim::effects::lubrication::Law;
 use crate::sim::neighbours::NeighbourList;
-use rayon::prelude::*;
+use std::ops::Range;
 
 /// One pair's drag D on i for the next step and its coefficient c. `d` = x_i − x_j inside the
 /// pair's reach, `dv` = v_i − v_j, `half_dt` = dt/2.
@@ -101,47 +102,157 @@ fn corrected_drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) 
 }
 
 /// A pair within reach: (pair number, x_i − x_j, its squared length).
-type Near = (u32, V3, f64);
+pub(super) type Near = (u32, V3, f64);
 
-/// The serial pass: each lubricated pair once, added to i and subtracted from j (c added to both)
-/// as it goes. A row's pairs within reach, and among them the touching ones, are found first
-/// without a branch, then the drags, then the contacts: which pairs touch is unpredictable, and
-/// a mispredicted branch among them would serialise the square roots and divisions.
-/// The drags are taken at the velocities `vd` (the contacts' dashpot at `v`): after the kick,
-/// `v` plus the kick the last forces predict.
-/// With `CORRECTED`, the drag is [`corrected_drag`]'s and the lubricated pairs are packed into `active`
-/// by rows (`active_start`) for the second stage.
-#[allow(clippy::too_many_arguments)]
-fn serial<const DAMPED: bool, const CORRECTED: bool>(
-    x: &[V3],
-    v: &[V3],
-    vd: &[V3],
-    nl: &NeighbourList,
-    laws: &[LubConst],
-    extra: &[ExplicitConst],
-    near: &mut Vec<Near>,
-    touching: &mut Vec<u32>,
-    drags: &mut Vec<(V3, f64)>,
+/// One block of rows of the explicit pass (all rows when serial, `row_blocks.rs` when
+/// threaded): its scratch, and the lubricated pairs it keeps for the corrected scheme.
+#[derive(Debug, Default)]
+pub(super) struct ExplicitBlock {
+    /// The rows.
+    pub rows: Range<usize>,
+    /// One row's pairs within reach, the touching ones among them (indices into `near`), and
+    /// their drags.
+    near: Vec<Near>,
+    touching: Vec<u32>,
+    drags: Vec<(V3, f64)>,
+    /// The lubricated pairs of each row in order, rows at `active_start[i - rows.start]..`.
+    pub active: Vec<LubPair>,
+    pub active_start: Vec<u32>,
+    /// The kept pairs whose partner lies beyond the block: (row, index into `active`), in order.
+    pub crossing: Vec<(u32, u32)>,
+}
+
+/// A block's per-particle outputs, indexed from its first row: the forces, the dashpot's
+/// share (empty without the dry limit), the drag, the coefficient sum then load, and the
+/// wall's plain drag coefficient (the corrected scheme's).
+type BlockOut<'a> = (&'a mut [V3], &'a mut [V3], &'a mut [V3], &'a mut [f64], &'a mut [f64]);
+
+/// What the explicit pass reads: the particles, the list and its pair constants, the wall.
+struct Inputs<'a> {
+    x: &'a [V3],
+    v: &'a [V3],
+    /// The velocities the drag acts on (after the kick: `v` plus the kick the last forces
+    /// predict).
+    vd: &'a [V3],
+    nl: &'a NeighbourList,
+    laws: &'a [LubConst],
+    extra: &'a [ExplicitConst],
+    half_dt: f64,
+    wall: WallPass<'a>,
+}
+
+impl Inputs<'_> {
+    /// Pair k = (i, j)'s drag and coefficient (zero beyond reach: `None`), and its contact
+    /// force and dashpot share if it touches.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn crossing_pair<const DAMPED: bool, const CORRECTED: bool>(
+        &self,
+        i: usize,
+        k: usize,
+    ) -> Option<((V3, f64), Option<(V3, V3)>)> {
+        let j = self.nl.half_index[k] as usize;
+        let d = self.x[i] - self.x[j];
+        let dist2 = d.norm_squared();
+        let (l, e) = (&self.laws[k], &self.extra[k]);
+        if dist2 >= l.reach2_m2 {
+            return None;
+        }
+        let dv = self.vd[i] - self.vd[j];
+        let g = if CORRECTED {
+            corrected_drag(d, dv, l, e, self.half_dt).0
+        } else {
+            drag(d, dv, l, e, self.half_dt)
+        };
+        let touch = (dist2 < l.sum_radius_m * l.sum_radius_m).then(|| {
+            touching_force::<DAMPED>(d, dist2, self.v[i] - self.v[j], l.sum_radius_m, e.stiffness, e.dashpot)
+        });
+        Some((g, touch))
+    }
+
+    /// One block: its outputs zeroed, the pairs that cross into it from earlier blocks
+    /// (`crossing`, in row order), its rows ([`rows`]), then each of its particles' wall and
+    /// gravity. Returns the block's largest load.
+    fn block<const DAMPED: bool, const CORRECTED: bool, const BLOCKED: bool>(
+        &self,
+        crossing: &[(u32, u32)],
+        scratch: &mut ExplicitBlock,
+        (force, damping, drag_out, load, wall_c): BlockOut,
+    ) -> f64 {
+        // Serially (one block from row 0) the offsets vanish at compile time.
+        let lo = if BLOCKED { scratch.rows.start } else { 0 };
+        force.iter_mut().for_each(|f| *f = V3::zeros());
+        damping.iter_mut().for_each(|f| *f = V3::zeros());
+        drag_out.iter_mut().for_each(|f| *f = V3::zeros());
+        load.iter_mut().for_each(|c| *c = 0.0);
+        // The partners' side of the incoming pairs, in the serial pass's order per array.
+        for &(i, k) in crossing {
+            let j = self.nl.half_index[k as usize] as usize - lo;
+            if let Some(((g, c), touch)) = self.crossing_pair::<DAMPED, CORRECTED>(i as usize, k as usize) {
+                drag_out[j] -= g;
+                load[j] += c;
+                if let Some((f, fd)) = touch {
+                    force[j] -= f;
+                    if DAMPED {
+                        damping[j] -= fd;
+                    }
+                }
+            }
+        }
+        rows::<DAMPED, CORRECTED, BLOCKED>(self, scratch, force, damping, drag_out, load);
+        let w = &self.wall;
+        let mut largest = 0.0_f64;
+        // Zipped, not indexed: no bounds checks in a loop over every particle.
+        let outs = force.iter_mut().zip(drag_out.iter_mut()).zip(load.iter_mut()).zip(wall_c.iter_mut());
+        for (i, (((f, g), c), wc)) in scratch.rows.clone().zip(outs) {
+            let c_plain = if CORRECTED { w.wall_coefficient(i) } else { 0.0 };
+            if CORRECTED {
+                *wc = c_plain;
+            }
+            w.add(i, c_plain, f, g, c);
+            // A maximum is exact in any order.
+            largest = largest.max(*c);
+        }
+        if DAMPED {
+            for (i, fd) in scratch.rows.clone().zip(damping.iter_mut()) {
+                fd.z += w.wall_and_weight(i).1;
+            }
+        }
+        largest
+    }
+}
+
+/// The rows of one block: each lubricated pair once, added to i and subtracted from j (c
+/// added to both) as it goes, into outputs indexed from the block's first row; a partner
+/// beyond the block is left to its own block (`row_blocks.rs`). A row's pairs within reach,
+/// and among them the touching ones, are found first without a branch, then the drags, then
+/// the contacts: which pairs touch is unpredictable, and a mispredicted branch among them would
+/// serialise the square roots and divisions.
+/// The drags are taken at the velocities `vd` (the contacts' dashpot at `v`).
+/// With `CORRECTED`, the drag is [`corrected_drag`]'s and the lubricated pairs are packed into
+/// `active` by rows (`active_start`) for the fixed-point steps.
+#[inline(always)]
+fn rows<const DAMPED: bool, const CORRECTED: bool, const BLOCKED: bool>(
+    input: &Inputs,
+    scratch: &mut ExplicitBlock,
     force: &mut [V3],
     damping: &mut [V3],
     drag_out: &mut [V3],
     coefficient_sum: &mut [f64],
-    half_dt: f64,
-    (active, active_start): (&mut Vec<LubPair>, &mut Vec<u32>),
 ) {
+    let Inputs { x, v, vd, nl, laws, extra, half_dt, .. } = *input;
+    let ExplicitBlock { rows, near, touching, drags, active, active_start, crossing } = scratch;
+    let (lo, hi) = (if BLOCKED { rows.start } else { 0 }, rows.end);
     if CORRECTED {
         active.clear();
         active_start.clear();
         active_start.push(0);
+        crossing.clear();
     }
-    force.iter_mut().for_each(|f| *f = V3::zeros());
-    damping.iter_mut().for_each(|f| *f = V3::zeros());
-    drag_out.iter_mut().for_each(|f| *f = V3::zeros());
-    coefficient_sum.iter_mut().for_each(|c| *c = 0.0);
-    for i in 0..x.len() {
+    for i in rows.clone() {
         let (xi, vi, vdi) = (x[i], v[i], vd[i]);
         let row = nl.half_start[i] as usize..nl.half_start[i + 1] as usize;
-        // Grown only, each on its own: the solve grows `near` alone.
+        // Grown only, each on its own.
         if near.len() < row.len() {
             near.resize(row.len(), (0, V3::zeros(), 0.0));
         }
@@ -171,6 +282,9 @@ fn serial<const DAMPED: bool, const CORRECTED: bool>(
                     corrected_drag(d, vdi - vd[j], &laws[k as usize], &extra[k as usize], half_dt);
                 *out = g;
                 if w > 0.0 {
+                    if BLOCKED && j >= hi {
+                        crossing.push((i as u32, active.len() as u32));
+                    }
                     active.push(LubPair { j: j as u32, w, d: dm });
                 }
             } else {
@@ -180,17 +294,19 @@ fn serial<const DAMPED: bool, const CORRECTED: bool>(
         if CORRECTED {
             active_start.push(active.len() as u32);
         }
-        let (mut gi, mut ci) = (drag_out[i], coefficient_sum[i]);
+        let (mut gi, mut ci) = (drag_out[i - lo], coefficient_sum[i - lo]);
         for (&(k, _, _), &(g, c)) in near[..found].iter().zip(drags.iter()) {
-            let j = nl.half_index[k as usize] as usize;
+            let j = nl.half_index[k as usize] as usize - lo;
             gi += g;
-            drag_out[j] -= g;
             ci += c;
-            coefficient_sum[j] += c;
+            if !BLOCKED || j < hi - lo {
+                drag_out[j] -= g;
+                coefficient_sum[j] += c;
+            }
         }
-        drag_out[i] = gi;
-        coefficient_sum[i] = ci;
-        let (mut fi, mut di) = (force[i], if DAMPED { damping[i] } else { V3::zeros() });
+        drag_out[i - lo] = gi;
+        coefficient_sum[i - lo] = ci;
+        let (mut fi, mut di) = (force[i - lo], if DAMPED { damping[i - lo] } else { V3::zeros() });
         for &m in &touching[..touch] {
             let (k, d, dist2) = near[m as usize];
             let j = nl.half_index[k as usize] as usize;
@@ -198,16 +314,59 @@ fn serial<const DAMPED: bool, const CORRECTED: bool>(
             let (f, fd) =
                 touching_force::<DAMPED>(d, dist2, vi - v[j], l.sum_radius_m, e.stiffness, e.dashpot);
             fi += f;
-            force[j] -= f;
+            if let Some(fj) = force.get_mut(j - lo) {
+                *fj -= f;
+            }
             if DAMPED {
                 di += fd;
-                damping[j] -= fd;
+                if let Some(dj) = damping.get_mut(j - lo) {
+                    *dj -= fd;
+                }
             }
         }
-        force[i] = fi;
+        force[i - lo] = fi;
         if DAMPED {
-            damping[i] = di;
+            damping[i - lo] = di;
         }
+    }
+}
+
+/// Block b's part `out` (indexed from its first row) of a fixed-point step from `p`: the kept
+/// pairs that cross into it from earlier blocks, then its rows, each pair's term added to i and
+/// subtracted from j as it goes, each row finished by `finish(i, p_i, its pair sum)`: the serial
+/// product's order (`pair_product`, `row_blocks.rs`).
+fn fixed_point_block<const BLOCKED: bool>(
+    blocks: &[ExplicitBlock],
+    b: usize,
+    p: &[V3],
+    out: &mut [V3],
+    finish: &(impl Fn(usize, &V3, V3) -> V3 + Sync),
+) {
+    let ExplicitBlock { rows, active, active_start, .. } = &blocks[b];
+    // Serially (one block from row 0) the offsets vanish at compile time.
+    let lo = if BLOCKED { rows.start } else { 0 };
+    out.iter_mut().for_each(|o| *o = V3::zeros());
+    for earlier in &blocks[..b] {
+        for &(i, a) in &earlier.crossing {
+            let pair = &earlier.active[a as usize];
+            let j = pair.j as usize;
+            if rows.contains(&j) {
+                out[j - lo] -= drag_term(pair.w, &pair.d, p[i as usize] - p[j]);
+            }
+        }
+    }
+    for i in rows.clone() {
+        let pi = p[i];
+        let mut acc = out[i - lo];
+        for a in &active[active_start[i - lo] as usize..active_start[i - lo + 1] as usize] {
+            let j = a.j as usize;
+            let t = drag_term(a.w, &a.d, pi - p[j]);
+            acc += t;
+            if let Some(o) = out.get_mut(j - lo) {
+                *o -= t;
+            }
+        }
+        out[i - lo] = finish(i, &pi, acc);
     }
 }
 
@@ -223,8 +382,6 @@ struct WallPass<'a> {
     inverse_mass: &'a [f64],
     wall: &'a WallConst,
     wall_law: &'a [Law],
-    /// The wall's plain coefficients at mid-step (the corrected scheme's; empty otherwise).
-    wall_c: &'a [f64],
     damped: bool,
     corrected: bool,
     g: Option<f64>,
@@ -254,16 +411,17 @@ impl WallPass<'_> {
     }
 
     /// The wall's contact and gravity added to particle i's force `f`, the wall's drag to its
-    /// drag `fg`, and its load from its pairs' coefficient sum `load` (module doc).
+    /// drag `fg`, and its load from its pairs' coefficient sum `load` (module doc), with the
+    /// wall's plain coefficient `c_plain` for the corrected scheme.
     #[inline(always)]
-    fn add(&self, i: usize, f: &mut V3, fg: &mut V3, load: &mut f64) {
+    fn add(&self, i: usize, c_plain: f64, f: &mut V3, fg: &mut V3, load: &mut f64) {
         let fz = self.wall_and_weight(i).0;
         let tau = self.dt * self.inverse_mass[i];
         let cw = self.wall_law[i].coefficient_over_step(self.half_step_gap(i), tau);
         let drag_z = -cw * self.vd[i].z;
         f.z += fz;
         fg.z += drag_z;
-        *load = tau * (2.0 * *load + if self.corrected { self.wall_c[i] } else { cw });
+        *load = tau * (2.0 * *load + if self.corrected { c_plain } else { cw });
     }
 }
 
@@ -286,6 +444,7 @@ impl Simulation {
             drag_force,
             drag_load,
             pairs,
+            blocks,
             wall,
             lub,
             inverse_mass,
@@ -296,7 +455,6 @@ impl Simulation {
         let nl = &*neighbours;
         let damped = model.dry_damping.is_some();
         let st = lub.as_mut().expect("lubrication state");
-        let (laws, extra) = (&pairs.lubrication, &pairs.explicit);
         let (dt, inverse_mass) = (model.dt_s, &*inverse_mass);
         let half_dt = 0.5 * dt;
         // After the kick the drag acts on v + dt F/m, the kick of the forces this pass is about
@@ -308,175 +466,65 @@ impl Simulation {
             each(par, &mut st.drag_velocity, |i, u| *u = v[i] + f[i] * (dt * inverse_mass[i]));
         }
         let vd: &[V3] = if after_kick { &st.drag_velocity } else { v };
-        if !par {
-            let pass = match (damped, corrected) {
-                (true, false) => serial::<true, false>,
-                (false, false) => serial::<false, false>,
-                (true, true) => serial::<true, true>,
-                (false, true) => serial::<false, true>,
-            };
-            pass(
-                x,
-                v,
-                vd,
-                nl,
-                laws,
-                extra,
-                &mut st.near,
-                &mut st.touching,
-                &mut st.drags,
-                force,
-                damping_force,
-                drag_force,
-                drag_load,
-                half_dt,
-                (&mut st.active, &mut st.active_start),
-            );
+        // One block of all rows serially; threaded, a block per thread (`row_blocks.rs`).
+        let ranges: Vec<Range<usize>> = if par {
+            blocks.update(nl, pairs, pairs.build, team::threads());
+            (0..blocks.len()).map(|b| blocks.block(b)).collect()
         } else {
-            // Every pair's values (zero beyond reach), then each particle's sum over its full row
-            // in the serial pass's order: the same bits.
-            let groups = row_groups(nl, &mut pairs.force_buffer);
-            let drags = row_groups(nl, &mut pairs.drag_buffer);
-            let coefficients = row_groups(nl, &mut pairs.coefficient_buffer);
-            let dampings: Vec<&mut [V3]> = if damped {
-                row_groups(nl, &mut pairs.damping_buffer).into_iter().map(|(_, p)| p).collect()
-            } else {
-                groups.iter().map(|_| <&mut [V3]>::default()).collect()
-            };
-            let weights = row_groups(nl, &mut st.w).into_iter().zip(row_groups(nl, &mut st.d));
-            groups
-                .into_par_iter()
-                .zip(drags)
-                .zip(coefficients)
-                .zip(dampings)
-                .zip(weights.collect::<Vec<_>>())
-                .for_each(
-                    |(
-                        ((((rows, f_part), (_, g_part)), (_, c_part)), d_part),
-                        ((_, w_part), (_, dm_part)),
-                    )| {
-                        let base = nl.half_start[rows.start] as usize;
-                        for i in rows {
-                            let row = nl.half_start[i] as usize..nl.half_start[i + 1] as usize;
-                            for ((k, l), e) in row.clone().zip(&laws[row.clone()]).zip(&extra[row]) {
-                                let j = nl.half_index[k] as usize;
-                                let d = x[i] - x[j];
-                                let dist2 = d.norm_squared();
-                                let m = k - base;
-                                let (g, c) = if dist2 >= l.reach2_m2 {
-                                    if corrected {
-                                        w_part[m] = 0.0;
-                                    }
-                                    (V3::zeros(), 0.0)
-                                } else if corrected {
-                                    let (g, w, dm) = corrected_drag(d, vd[i] - vd[j], l, e, half_dt);
-                                    w_part[m] = w;
-                                    dm_part[m] = dm;
-                                    g
-                                } else {
-                                    drag(d, vd[i] - vd[j], l, e, half_dt)
-                                };
-                                let (f, fd) =
-                                    if dist2 < l.reach2_m2 && dist2 < l.sum_radius_m * l.sum_radius_m {
-                                        let (dv, r, k) = (v[i] - v[j], l.sum_radius_m, e.stiffness);
-                                        if damped {
-                                            touching_force::<true>(d, dist2, dv, r, k, e.dashpot)
-                                        } else {
-                                            touching_force::<false>(d, dist2, dv, r, k, e.dashpot)
-                                        }
-                                    } else {
-                                        (V3::zeros(), V3::zeros())
-                                    };
-                                f_part[m] = f;
-                                g_part[m] = g;
-                                c_part[m] = c;
-                                if damped {
-                                    d_part[m] = fd;
-                                }
-                            }
-                        }
-                    },
-                );
-            pairs.buffers_full = true;
-            let (fb, gb, cb, db) =
-                (&pairs.force_buffer, &pairs.drag_buffer, &pairs.coefficient_buffer, &pairs.damping_buffer);
-            let gather = |i: usize, buffer: &[V3]| gather_row(nl, i, buffer);
-            // The coefficients count for both particles of a pair.
-            let gather_sum = |i: usize| {
-                let (row, own) = (nl.start[i] as usize, nl.start[i + 1] as usize - nl.half_row(i).len());
-                let mut s = 0.0;
-                for k in row..own {
-                    s += cb[nl.pair[k] as usize];
-                }
-                for b in &cb[nl.half_start[i] as usize..nl.half_start[i + 1] as usize] {
-                    s += b;
-                }
-                s
-            };
-            each3(par, force, drag_force, drag_load, |i, f, g, c| {
-                *f = gather(i, fb);
-                *g = gather(i, gb);
-                *c = gather_sum(i);
-            });
-            if damped {
-                each(par, damping_force, |i, fd| *fd = gather(i, db));
-            }
-        }
-        // The wall (contact, drag as for a pair, its mass m_i) and gravity, and each particle's load.
-        let g = model.gravity_m_s2;
-        if corrected {
-            st.corrected_pairs_by_number = par;
-        }
-        let mut pass = WallPass {
+            std::iter::once(0..x.len()).collect()
+        };
+        st.blocks.resize_with(ranges.len(), ExplicitBlock::default);
+        st.blocks.iter_mut().zip(&ranges).for_each(|(b, r)| b.rows = r.clone());
+        let input = Inputs {
             x,
             v,
             vd,
-            rad,
-            mass,
-            inverse_mass,
-            wall,
-            wall_law: &st.wall_law,
-            wall_c: &[],
-            damped,
-            corrected,
-            g,
-            dt,
+            nl,
+            laws: &pairs.lubrication,
+            extra: &pairs.explicit,
             half_dt,
+            wall: WallPass {
+                x,
+                v,
+                vd,
+                rad,
+                mass,
+                inverse_mass,
+                wall,
+                wall_law: &st.wall_law,
+                damped,
+                corrected,
+                g: model.gravity_m_s2,
+                dt,
+                half_dt,
+            },
         };
-        // Serially in plain loops: as closures called from `each`/`each3`, which call them from
-        // two places, these were not inlined (4 % of the samples of a serial 6 t₀ `wet-3d` run,
-        // packing included; 2.5 % inlined).
-        if corrected {
-            if par {
-                each(par, &mut st.wall_c, |i, c| *c = pass.wall_coefficient(i));
-            } else {
-                st.wall_c.iter_mut().enumerate().for_each(|(i, c)| *c = pass.wall_coefficient(i));
-            }
-        }
-        pass.wall_c = &st.wall_c;
-        if par {
-            each3(par, force, drag_force, drag_load, |i, f, fg, load| pass.add(i, f, fg, load));
-        } else {
-            let outs = force.iter_mut().zip(drag_force.iter_mut()).zip(drag_load.iter_mut());
-            outs.enumerate().for_each(|(i, ((f, fg), load))| pass.add(i, f, fg, load));
-        }
-        if damped {
-            // The wall dashpot's share (the dry limit and lubrication together are rare).
-            each(par, damping_force, |i, fd| fd.z += pass.wall_and_weight(i).1);
-        }
-        // A maximum is exact in any order; in chunks as the sums.
-        let loads = &*drag_load;
-        let chunk_max = |c: usize| {
-            loads[c * SUM_CHUNK..((c + 1) * SUM_CHUNK).min(loads.len())]
-                .iter()
-                .fold(0.0, |a: f64, &b| a.max(b))
+        let block = match (damped, corrected, par) {
+            (true, false, false) => Inputs::block::<true, false, false>,
+            (false, false, false) => Inputs::block::<false, false, false>,
+            (true, true, false) => Inputs::block::<true, true, false>,
+            (false, true, false) => Inputs::block::<false, true, false>,
+            (true, false, true) => Inputs::block::<true, false, true>,
+            (false, false, true) => Inputs::block::<false, false, true>,
+            (true, true, true) => Inputs::block::<true, true, true>,
+            (false, true, true) => Inputs::block::<false, true, true>,
         };
-        let chunks = loads.len().div_ceil(SUM_CHUNK);
-        if par {
-            (0..chunks).into_par_iter().map(chunk_max).reduce(|| 0.0, f64::max)
+        let none: Vec<Vec<(u32, u32)>> = vec![Vec::new()];
+        let crossing = if par { &blocks.crossing_pairs } else { &none };
+        let outs = blocks_of(&ranges, force)
+            .into_iter()
+            .zip(blocks_of(&ranges, damping_force))
+            .zip(blocks_of(&ranges, drag_force))
+            .zip(blocks_of(&ranges, drag_load))
+            .zip(blocks_of(&ranges, &mut st.wall_c))
+            .map(|((((f, fd), g), c), wc)| (f, fd, g, c, wc));
+        let parts: Vec<_> = st.blocks.iter_mut().zip(outs).enumerate().collect();
+        let largest = if par {
+            team::for_each_part(parts, |(b, (scratch, out))| block(&input, &crossing[b], scratch, out))
         } else {
-            (0..chunks).map(chunk_max).fold(0.0, f64::max)
-        }
+            parts.into_iter().map(|(b, (scratch, out))| block(&input, &crossing[b], scratch, out)).collect()
+        };
+        largest.into_iter().fold(0.0, f64::max)
     }
 
     /// The corrected scheme's drag over the step, before the kick: the predictor
@@ -513,29 +561,28 @@ impl Simulation {
     }
 
     /// One fixed-point step of the coupled backward Euler, v″ = v − dt M⁻¹C v′ with the drag of
-    /// the kept pairs and the wall at v′: from `st.p` into `st.q` (`from_p`), or back.
+    /// the kept pairs and the wall at v′: from `st.p` into `st.q` (`from_p`), or back; by the
+    /// explicit pass's blocks (threaded when it was), the same bits.
     fn fixed_point_step(&mut self, from_p: bool) {
         let dt = self.model.dt_s;
-        let Simulation { particles, neighbours, lub, pairs, inverse_mass, .. } = self;
+        let Simulation { particles, lub, inverse_mass, .. } = self;
         let st = lub.as_mut().expect("lubrication state");
         let (inv_m, wall_c, v) = (&*inverse_mass, &st.wall_c, &particles.velocity_m_s);
         let (from, to) = if from_p { (&st.p, &mut st.q) } else { (&st.q, &mut st.p) };
-        // D = −C v′, the wall's −c_w v′_z included, over the pairs as the pass left them (both
-        // ways give the same bits).
-        pair_product(
-            st.corrected_pairs_by_number,
-            neighbours,
-            (&st.active, &st.active_start),
-            (&st.w, &st.d),
-            from,
-            to,
-            &mut pairs.buffer,
-            |i, v1, pair_part| {
-                let mut d = -pair_part;
-                d.z -= wall_c[i] * v1.z;
-                v[i] + d * (dt * inv_m[i])
-            },
-        );
+        // D = −C v′, the wall's −c_w v′_z included.
+        let finish = |i: usize, v1: &V3, pair_part: V3| {
+            let mut d = -pair_part;
+            d.z -= wall_c[i] * v1.z;
+            v[i] + d * (dt * inv_m[i])
+        };
+        let blocks = &st.blocks;
+        let ranges: Vec<Range<usize>> = blocks.iter().map(|b| b.rows.clone()).collect();
+        let parts: Vec<_> = blocks_of(&ranges, to).into_iter().enumerate().collect();
+        if parts.len() == 1 {
+            parts.into_iter().for_each(|(b, out)| fixed_point_block::<false>(blocks, b, from, out, &finish));
+        } else {
+            team::for_each_part(parts, |(b, out)| fixed_point_block::<true>(blocks, b, from, out, &finish));
+        }
     }
 
     /// The velocities ← the corrected scheme's result before the kick (in `st.q`), the kinetic

@@ -87,18 +87,23 @@ impl RowBlocks {
         self.bounds[b]..self.bounds[b + 1]
     }
 
-    /// A per-particle slice cut into the blocks' parts, each with its rows; an empty slice (the
-    /// array of an effect that is off) into empty parts.
-    pub fn split<'a, T>(&self, mut s: &'a mut [T]) -> Vec<(Range<usize>, &'a mut [T])> {
-        let empty = s.is_empty();
-        (0..self.len())
-            .map(|b| {
-                let rows = self.block(b);
-                let len = if empty { 0 } else { rows.len() };
-                let (head, tail) = std::mem::take(&mut s).split_at_mut(len);
-                s = tail;
-                (rows, head)
-            })
-            .collect()
+    /// A per-particle slice cut into the blocks' parts, each with its rows.
+    pub fn split<'a, T>(&self, s: &'a mut [T]) -> Vec<(Range<usize>, &'a mut [T])> {
+        let ranges: Vec<Range<usize>> = (0..self.len()).map(|b| self.block(b)).collect();
+        ranges.iter().cloned().zip(blocks_of(&ranges, s)).collect()
     }
+}
+
+/// A per-particle slice cut at the blocks `ranges` (contiguous, from 0); an empty slice (the
+/// array of an effect that is off) into empty parts.
+pub(super) fn blocks_of<'a, T>(ranges: &[Range<usize>], mut s: &'a mut [T]) -> Vec<&'a mut [T]> {
+    let empty = s.is_empty();
+    ranges
+        .iter()
+        .map(|rows| {
+            let (head, tail) = std::mem::take(&mut s).split_at_mut(if empty { 0 } else { rows.len() });
+            s = tail;
+            head
+        })
+        .collect()
 }

@@ -45,12 +45,16 @@
 //! **Pairs once, same bits on any thread count.** Pair forces, the preconditioner and the
 //! solver's matrix–vector product walk the half neighbour list (each pair once, Newton's third
 //! law). On one thread (or for small drops) a pass adds each pair's value to i and subtracts it
-//! from j as it goes; on several threads it writes the pair values to a buffer and then gathers
-//! each particle's sum over its full row, whose order is that serial accumulation's order (see
-//! `neighbours.rs`), so both give the same bits. Every sum over particles is taken in fixed
-//! chunks added in order. Pair constants that depend only on the radii and masses (the contact
-//! stiffness, the dashpot prefactor, the lubrication law) are cached per pair at each rebuild of
-//! the list; the radii and masses must not change after [`Simulation::new`].
+//! from j as it goes. On several, the force passes and the corrected drag's fixed-point steps
+//! cut the rows into one block per thread; each block first takes the pairs that cross into it
+//! from earlier blocks, then its own rows, so every particle's sum is added in the serial order
+//! (`row_blocks.rs`). The solve's passes write the pair values to a buffer and gather each
+//! particle's sum over its full row, whose order is that serial accumulation's order (see
+//! `neighbours.rs`). Both give the same bits as one thread. Every sum over particles is taken in
+//! fixed chunks added in order. The passes run on the calling thread's team (`team.rs`), whose
+//! workers spin between passes. Pair constants that depend only on the radii and masses (the
+//! contact stiffness, the dashpot prefactor, the lubrication law) are cached per pair at each
+//! rebuild of the list; the radii and masses must not change after [`Simulation::new`].
 
 use crate::sim::effects::{dry_restitution, gravity, hertz, lubrication, ForceHook};
 use crate::sim::neighbours::NeighbourList;
@@ -1000,15 +1004,16 @@ impl Simulation {
 
     /// Run the parallel passes (true) or the serial ones (false) whatever the drop's size, or
     /// choose by size again (None): for benchmarks of the threaded path on drops below
-    /// `PARALLEL_MIN_PARTICLES` (8,192; `PARALLEL_MIN_PARTICLES_LUBRICATED`, 32,768, with
-    /// lubrication on). Both give the same bits.
+    /// `PARALLEL_MIN_PARTICLES` (2,048; `PARALLEL_MIN_PARTICLES_LUBRICATED`, 1,024, with
+    /// lubrication on). Both give the same bits. The parallel passes use the calling thread's
+    /// team (`sim::team::install`); without one they run their parts in turn.
     pub fn force_parallel(&mut self, parallel: Option<bool>) {
         self.parallel_override = parallel;
     }
 
-    /// Whether this step's loops run in parallel: on more than one thread of the current rayon
-    /// pool, for drops of at least `PARALLEL_MIN_PARTICLES` (`PARALLEL_MIN_PARTICLES_LUBRICATED`
-    /// with lubrication on).
+    /// Whether this step's loops run in parallel: on more than one thread of the calling
+    /// thread's team (`team.rs`), for drops of at least `PARALLEL_MIN_PARTICLES`
+    /// (`PARALLEL_MIN_PARTICLES_LUBRICATED` with lubrication on).
     fn parallel(&self) -> bool {
         self.parallel_override.unwrap_or_else(|| {
             let least =

@@ -11,7 +11,8 @@
 //!   ascending order, then i's own half row in its order, with `pair[k]` naming the half-list
 //!   entry. That is exactly the order in which a serial pass over the half rows (adding to i,
 //!   subtracting from j) accumulates each particle's sum, so a parallel pass that gathers over the
-//!   full rows gives the same bits: results do not depend on the thread count.
+//!   full rows (the lubrication solve's) gives the same bits: results do not depend on the thread
+//!   count. (The force passes keep the same order by blocks of rows instead, `row_blocks.rs`.)
 //!
 //! Hand-written rather than taken from a crate: the list must be the CSR layout the force loops
 //! and the implicit solver read directly, and its range must follow the effects that are on.

@@ -27,15 +27,36 @@ thread_local! {
     static THREADS: std::cell::Cell<usize> = const { std::cell::Cell::new(1) };
 }
 
+/// What the team may use of ForkUnion's capabilities: all but placing threads (and memory) on
+/// cores. A pinned worker could not move off a core that another process (or another test of
+/// `cargo test`) was using, and waited there a whole time slice at a time: with the other core
+/// busy, `dry-3d` on two pinned threads ran 3× slower than on one. Pinning also stayed with the
+/// calling thread after the team was gone.
+const UNPINNED: forkunion::Capabilities = forkunion::Capabilities(
+    forkunion::Capabilities::ALL.0
+        & !(forkunion::Capabilities::PLACE_THREADS_BY_AFFINITY.0
+            | forkunion::Capabilities::PLACE_THREADS_BY_CORE_CLASS.0
+            | forkunion::Capabilities::RESCHEDULE_THREADS_BY_CLASS.0
+            | forkunion::Capabilities::PLACE_MEMORY_ON_DOMAIN.0
+            | forkunion::Capabilities::PLACE_HUGE_PAGES_ON_DOMAIN.0
+            | forkunion::Capabilities::COLOCATE_POOLS_ON_DOMAIN.0),
+);
+
 /// Run `f` with a team of `threads` threads (the calling one included) for the passes it makes
 /// on this thread; with one thread, or if the team cannot be started, the passes run serially
 /// (the second of the result says why, if they do where more threads were asked for).
 pub fn install<R>(threads: usize, f: impl FnOnce() -> R) -> (R, Option<String>) {
     let (pool, note) = if threads > 1 {
-        match forkunion::Topology::new()
+        match forkunion::Topology::new().map_err(|e| format!("{e:?}")).and_then(|t| {
+            forkunion::ThreadPool::try_named_spawn_with_capabilities(
+                &t,
+                Some("splashlab-sim"),
+                threads,
+                forkunion::CallerExclusivity::Inclusive,
+                UNPINNED,
+            )
             .map_err(|e| format!("{e:?}"))
-            .and_then(|t| forkunion::ThreadPool::try_spawn(&t, threads).map_err(|e| format!("{e:?}")))
-        {
+        }) {
             Ok(pool) => (Some(pool), None),
             Err(e) => (None, Some(format!("cannot start {threads} simulator threads ({e}); running on one"))),
         }

@@ -42,26 +42,34 @@ const UNPINNED: forkunion::Capabilities = forkunion::Capabilities(
             | forkunion::Capabilities::COLOCATE_POOLS_ON_DOMAIN.0),
 );
 
-/// Run `f` with a team of `threads` threads (the calling one included) for the passes it makes
-/// on this thread; with one thread, or if the team cannot be started, the passes run serially
-/// (the second of the result says why, if they do where more threads were asked for).
+/// Run `f` with a team of `threads` threads (the calling one included, at most one per core)
+/// for the passes it makes on this thread; with one thread, or if the team cannot be started,
+/// the passes run serially. The second of the result says so where fewer threads run than were
+/// asked for.
 pub fn install<R>(threads: usize, f: impl FnOnce() -> R) -> (R, Option<String>) {
-    let (pool, note) = if threads > 1 {
+    // Spinning workers beyond the cores would take turns with the thread that waits on them.
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let team_size = threads.min(cores);
+    let capped = (team_size < threads)
+        .then(|| format!("{threads} threads asked for, {team_size} used: the machine has {cores} cores"));
+    let (pool, note) = if team_size > 1 {
         match forkunion::Topology::new().map_err(|e| format!("{e:?}")).and_then(|t| {
             forkunion::ThreadPool::try_named_spawn_with_capabilities(
                 &t,
                 Some("splashlab-sim"),
-                threads,
+                team_size,
                 forkunion::CallerExclusivity::Inclusive,
                 UNPINNED,
             )
             .map_err(|e| format!("{e:?}"))
         }) {
-            Ok(pool) => (Some(pool), None),
-            Err(e) => (None, Some(format!("cannot start {threads} simulator threads ({e}); running on one"))),
+            Ok(pool) => (Some(pool), capped),
+            Err(e) => {
+                (None, Some(format!("cannot start {team_size} simulator threads ({e}); running on one")))
+            }
         }
     } else {
-        (None, None)
+        (None, capped)
     };
     let size = pool.as_ref().map_or(1, |p| p.threads_count());
     let previous = TEAM.with(|t| t.replace(pool));
@@ -150,10 +158,12 @@ mod tests {
 
     #[test]
     fn tasks_come_back_in_order_on_any_team() {
-        for threads in [1, 2, 3] {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        for threads in [1, 2, 3, cores + 1] {
             let (out, note) = install(threads, || map(10, |k| k * k));
             assert_eq!(out, (0..10).map(|k| k * k).collect::<Vec<_>>(), "{threads} threads");
-            assert!(note.is_none(), "{note:?}");
+            // More threads than cores are capped, and said so.
+            assert_eq!(note.is_some(), threads > cores, "{threads} threads on {cores} cores: {note:?}");
         }
     }
 

@@ -9,13 +9,13 @@
 //!
 //! `cargo bench --bench sim -- --quick` for a short run (`-- --quick capillary` for the last).
 //!
-//! Latest figures (session 13, 2026-12-14, 9f9fa87; `-- --quick nomatch`, 7 rounds taking
+//! Latest figures (session 14, 2026-12-18, a fast hour; `-- --quick nomatch`, 7 rounds taking
 //! turns, fastest / median):
-//! - dry-3d (2,873 particles) 1 thread 1.25e7 / 9.5e6 particle-steps/s;
-//! - wet-3d per step against dry's: the default (corrected) drag 3.93× / 3.23×, the drag solved
-//!   4.33× / 3.66×, each pair's drag alone 2.83× / 2.27× (the aim: under 2×);
-//! - 2 threads (the threaded passes forced, which a run of this size does not choose): dry
-//!   1.10e7 / 9.7e6, wet 4.20× / 3.81× dry's step.
+//! - dry-3d (2,873 particles) 1 thread 2.83e7 / 2.15e7 particle-steps/s;
+//! - wet-3d per step against dry's: the default (corrected) drag 3.98× / 3.09×, the drag solved
+//!   4.32× / 3.61×, each pair's drag alone 2.64× / 2.07× (the aim: under 2×);
+//! - 2 threads (on the simulator's team, `sim::team`): dry 3.08e7 / 2.37e7, wet 1.17e7 /
+//!   1.13e7 (1.65× / 1.63× its one-thread rate), 2.64× / 2.09× dry's step.
 //!
 //! Where a wet step goes, what each session tried to make it cheaper and what that measured:
 //! `docs/performance-log.md`.

@@ -75,16 +75,21 @@ const MIN_LEN: usize = 256;
 /// Sums over particles are taken in chunks of this size, then added in order.
 const SUM_CHUNK: usize = 1024;
 /// Fewer particles than this run every loop serially even on several threads: the team's
-/// dispatch (a few µs a pass, about ten passes a step, `team.rs`) and the crossing pairs that
-/// both blocks compute (`row_blocks.rs`) cost more than a second thread saves. Both paths give
-/// the same bits. Measured (session 14, `cargo bench --bench sim -- --quick nomatch`, 2,873
-/// particles, fastest / median of 7 rounds, particle-steps/s, one thread against two): dry
-/// 2.75e7 / 2.13e7 against 3.01e7 / 2.33e7; wet 7.00e6 / 6.81e6 against 1.11e7 / 1.05e7.
-/// (With rayon's pool, whose idle worker slept between passes, two threads lost below 8,192
-/// dry and 32,768 wet particles.)
-const PARALLEL_MIN_PARTICLES: usize = 2048;
-/// The same with lubrication on (the threaded passes pay more there: a wet step's pair passes
-/// are most of it).
+/// dispatch (a few µs a pass, about ten passes a step, `team.rs`), the crossing pairs that
+/// both blocks compute (`row_blocks.rs`) and, on this VM most of all, the particles' data moving
+/// between the cores' caches from pass to pass cost more than a second thread saves (a serial
+/// kick after a threaded force pass took 17 µs instead of 5 at 2,873 particles). Both paths give
+/// the same bits. Measured (session 14, `simulate data/scenes/dry-3d.toml --set
+/// run.snapshot_interval_t0=0 --threads 1|2`, two alternations, particle-steps/s, one thread
+/// against two): 2,873 particles over 6 t₀ 2.26–2.30e7 against 1.97–2.26e7 (over 20 t₀, 0.97 s
+/// against 1.34 s); 5,136 (`drop.diameter_m=5.7e-3`) 1.91–1.93e7 against 2.56–2.60e7; 9,498
+/// (`7e-3`, 1 t₀) 1.42–1.46e7 against 2.05–2.18e7. (With rayon's pool, whose idle worker slept
+/// between passes, two threads lost below 8,192 dry and 32,768 wet particles.)
+const PARALLEL_MIN_PARTICLES: usize = 4096;
+/// The same with lubrication on, where a step's pair passes are most of it and threads pay
+/// sooner: `wet-3d` over 6 t₀ at 1,191 particles (`drop.diameter_m=3.5e-3`) 7.74–7.79e6
+/// against 9.65–9.92e6, at 2,873 (`cargo bench --bench sim -- --quick nomatch`, fastest /
+/// median of 7 rounds) 7.10e6 / 6.96e6 against 1.17e7 / 1.13e7.
 const PARALLEL_MIN_PARTICLES_LUBRICATED: usize = 1024;
 /// The lubrication solve rebuilds its block-Jacobi preconditioner every this many solves and
 /// reuses it between: any symmetric positive definite preconditioner leaves the solution as it
@@ -1004,7 +1009,7 @@ impl Simulation {
 
     /// Run the parallel passes (true) or the serial ones (false) whatever the drop's size, or
     /// choose by size again (None): for benchmarks of the threaded path on drops below
-    /// `PARALLEL_MIN_PARTICLES` (2,048; `PARALLEL_MIN_PARTICLES_LUBRICATED`, 1,024, with
+    /// `PARALLEL_MIN_PARTICLES` (4,096; `PARALLEL_MIN_PARTICLES_LUBRICATED`, 1,024, with
     /// lubrication on). Both give the same bits. The parallel passes use the calling thread's
     /// team (`sim::team::install`); without one they run their parts in turn.
     pub fn force_parallel(&mut self, parallel: Option<bool>) {

@@ -1,5 +1,6 @@
 //! Same scene and seed on the same thread count: the same bits (and, by construction, the same
-//! bits on any thread count, since every parallel loop gathers and every sum is chunked).
+//! bits on any thread count: every threaded pair pass adds each particle's sum in the serial
+//! order, and every sum is chunked).
 
 use splashlab::sim::scene::scene_from_toml;
 use splashlab::sim::{simulate, RunOptions};
@@ -67,6 +68,25 @@ fn same_seed_same_threads_same_bits_and_across_thread_counts() {
     assert!(sa.impact_time_s.is_some(), "the drop should reach the wall: {sa:?}");
     // Too stiff for each pair's own backward Euler (the default limit 0.25): the corrected scheme.
     assert!(sa.solver.corrected_steps > 0, "{:?}", sa.solver);
+}
+
+/// A drop large enough for the threaded passes on two threads (lubricated drops from 1,024
+/// particles, on a machine with two cores or more): the blocks and their crossing pairs give
+/// the serial bits, through the corrected drag's fixed-point steps and a solved stretch.
+#[test]
+fn a_threaded_drop_gives_the_serial_bits() {
+    for numerics in ["", "corrected_drag_limit = 0"] {
+        let text = SCENE
+            .replace("particle_count = 150", "particle_count = 1200")
+            .replace("duration_t0 = 1.5", "duration_t0 = 0.6")
+            .replace("[run]", &format!("[numerics]\n{numerics}\n[run]"));
+        let (a, sa) = bits_of(&text, 2);
+        let (b, _) = bits_of(&text, 1);
+        assert!(a == b, "1 and 2 threads differ ({numerics:?})");
+        assert!(sa.particles >= 1024 && sa.impact_time_s.is_some(), "{sa:?}");
+        assert!(numerics.is_empty() || sa.solver.iterations > 0, "a solved stretch: {:?}", sa.solver);
+        assert!(!numerics.is_empty() || sa.solver.corrected_steps > 0, "the corrected drag: {:?}", sa.solver);
+    }
 }
 
 /// The scene with `numerics` lines added: two runs on 2 threads and one on 1 give the same bits.

@@ -23,7 +23,7 @@ use std::sync::Mutex;
 thread_local! {
     /// The team of the calling thread, taken out while one of its dispatches runs.
     static TEAM: RefCell<Option<forkunion::ThreadPool>> = const { RefCell::new(None) };
-    /// The calling thread's team size (1 without one), kept while a dispatch runs.
+    /// The calling thread's team size (1 without one, and while one of its dispatches runs).
     static THREADS: std::cell::Cell<usize> = const { std::cell::Cell::new(1) };
 }
 
@@ -96,11 +96,11 @@ pub fn threads() -> usize {
 /// `f(task)` for every task in 0..`tasks`, the tasks cut into one contiguous run per thread;
 /// the results in task order. A panic in a task is raised again here once all have finished.
 pub fn map<R: Send>(tasks: usize, f: impl Fn(usize) -> R + Sync) -> Vec<R> {
-    let pool = TEAM.with(|t| t.borrow_mut().take());
-    let Some(mut pool) = pool.filter(|_| tasks > 1) else {
+    // One task needs no team (and taking the team out for it would drop it).
+    let pool = if tasks > 1 { TEAM.with(|t| t.borrow_mut().take()) } else { None };
+    let Some(mut pool) = pool else {
         // No team, one task, or inside a dispatch (the team is out): serially.
-        let out = (0..tasks).map(&f).collect();
-        return out;
+        return (0..tasks).map(&f).collect();
     };
     let size = THREADS.with(|s| s.replace(1));
     let slots: Vec<Mutex<Option<std::thread::Result<R>>>> = (0..tasks).map(|_| Mutex::new(None)).collect();
@@ -189,6 +189,15 @@ mod tests {
             })
         });
         assert_eq!(sums.len(), 2);
+    }
+
+    #[test]
+    fn a_single_task_leaves_the_team_in_place() {
+        let (ids, _) = install(2, || {
+            let _ = map(1, |k| k);
+            map(2, |_| std::thread::current().id())
+        });
+        assert_ne!(ids[0], ids[1], "the team is still there after a one-task call");
     }
 
     #[test]

@@ -72,10 +72,12 @@ fn same_seed_same_threads_same_bits_and_across_thread_counts() {
 
 /// A drop large enough for the threaded passes on two threads (lubricated drops from 1,024
 /// particles, on a machine with two cores or more): the blocks and their crossing pairs give
-/// the serial bits, through the corrected drag's fixed-point steps and a solved stretch.
+/// the serial bits, with the corrected drag's fixed-point steps and with each pair's drag alone.
+/// (Solved steps run threaded only from 32,768 particles; the unit test
+/// `serial_and_parallel_passes_give_the_same_bits` forces them.)
 #[test]
 fn a_threaded_drop_gives_the_serial_bits() {
-    for numerics in ["", "corrected_drag_limit = 0"] {
+    for numerics in ["", "explicit_drag_limit = 1\ncorrected_drag_limit = 0"] {
         let text = SCENE
             .replace("particle_count = 150", "particle_count = 1200")
             .replace("duration_t0 = 1.5", "duration_t0 = 0.6")
@@ -84,8 +86,15 @@ fn a_threaded_drop_gives_the_serial_bits() {
         let (b, _) = bits_of(&text, 1);
         assert!(a == b, "1 and 2 threads differ ({numerics:?})");
         assert!(sa.particles >= 1024 && sa.impact_time_s.is_some(), "{sa:?}");
-        assert!(numerics.is_empty() || sa.solver.iterations > 0, "a solved stretch: {:?}", sa.solver);
-        assert!(!numerics.is_empty() || sa.solver.corrected_steps > 0, "the corrected drag: {:?}", sa.solver);
+        let s = &sa.solver;
+        if numerics.is_empty() {
+            assert!(s.corrected_steps > 0, "the corrected drag: {s:?}");
+        } else {
+            assert!(
+                s.explicit_steps > s.corrected_steps && s.corrected_steps == 0,
+                "each pair's drag: {s:?}"
+            );
+        }
     }
 }
 

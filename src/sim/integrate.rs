@@ -91,6 +91,15 @@ const PARALLEL_MIN_PARTICLES: usize = 4096;
 /// against 9.65–9.92e6, at 2,873 (`cargo bench --bench sim -- --quick nomatch`, fastest /
 /// median of 7 rounds) 7.10e6 / 6.96e6 against 1.17e7 / 1.13e7.
 const PARALLEL_MIN_PARTICLES_LUBRICATED: usize = 1024;
+/// A step whose drag is solved runs threaded only from this many particles: the solve's passes
+/// still write every pair's term and gather each row in the serial order (`pair_product`), about
+/// ten dispatches an iteration, and the particles' data moves between the cores' caches from
+/// the solve to the other passes. Measured (session 14, `simulate data/scenes/bounce-2d.toml
+/// --set drop.diameter_m=11e-3 --set run.duration_t0=3 --set run.snapshot_interval_t0=0`, 1,267
+/// discs solved every step, particle-steps/s): 5.92e6 on one thread, 3.39e6 on two with every
+/// pass threaded, 3.55–4.74e6 with all but the solve threaded. The threshold is session 13's
+/// for all lubricated drops, where two threads broke even at 29,379 particles.
+const PARALLEL_MIN_PARTICLES_SOLVED: usize = 32_768;
 /// The lubrication solve rebuilds its block-Jacobi preconditioner every this many solves and
 /// reuses it between: any symmetric positive definite preconditioner leaves the solution as it
 /// is (only the iteration count can change), and its set-up was a third of the solve's pair
@@ -1018,11 +1027,15 @@ impl Simulation {
 
     /// Whether this step's loops run in parallel: on more than one thread of the calling
     /// thread's team (`team.rs`), for drops of at least `PARALLEL_MIN_PARTICLES`
-    /// (`PARALLEL_MIN_PARTICLES_LUBRICATED` with lubrication on).
+    /// (`PARALLEL_MIN_PARTICLES_LUBRICATED` with lubrication on, `PARALLEL_MIN_PARTICLES_SOLVED`
+    /// when this step solves the drag).
     fn parallel(&self) -> bool {
         self.parallel_override.unwrap_or_else(|| {
-            let least =
-                if self.lub.is_some() { PARALLEL_MIN_PARTICLES_LUBRICATED } else { PARALLEL_MIN_PARTICLES };
+            let least = match (&self.lub, self.drag_step) {
+                (None, _) => PARALLEL_MIN_PARTICLES,
+                (Some(_), DragScheme::Solved) => PARALLEL_MIN_PARTICLES_SOLVED,
+                (Some(_), _) => PARALLEL_MIN_PARTICLES_LUBRICATED,
+            };
             self.particles.len() >= least && team::threads() > 1
         })
     }

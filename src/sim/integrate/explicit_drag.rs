@@ -102,7 +102,7 @@ fn corrected_drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) 
 }
 
 /// A pair within reach: (pair number, x_i − x_j, its squared length).
-pub(super) type Near = (u32, V3, f64);
+type Near = (u32, V3, f64);
 
 /// One block of rows of the explicit pass (all rows when serial, `row_blocks.rs` when
 /// threaded): its scratch, and the lubricated pairs it keeps for the corrected scheme.

@@ -76,9 +76,10 @@ const MIN_LEN: usize = 256;
 const SUM_CHUNK: usize = 1024;
 /// Fewer particles than this run every loop serially even on several threads: the team's
 /// dispatch (a few µs a pass, about ten passes a step, `team.rs`), the crossing pairs that
-/// both blocks compute (`row_blocks.rs`) and, on this VM most of all, the particles' data moving
-/// between the cores' caches from pass to pass cost more than a second thread saves (a serial
-/// kick after a threaded force pass took 17 µs instead of 5 at 2,873 particles). Both paths give
+/// both blocks compute (`row_blocks.rs`) and, most of all on this VM, what a pass pays for
+/// inputs the other core just wrote (likely their cache lines moving: a serial kick after a
+/// threaded force pass took 17 µs instead of 5 at 2,873 particles, however the kick was split)
+/// cost more than a second thread saves. Both paths give
 /// the same bits. Measured (session 14, `simulate data/scenes/dry-3d.toml --set
 /// run.snapshot_interval_t0=0 --threads 1|2`, two alternations, particle-steps/s, one thread
 /// against two): 2,873 particles over 6 t₀ 2.26–2.30e7 against 1.97–2.26e7 (over 20 t₀, 0.97 s

@@ -79,8 +79,7 @@ const SUM_CHUNK: usize = 1024;
 /// both blocks compute (`row_blocks.rs`) and, most of all on this VM, what a pass pays for
 /// inputs the other core just wrote (likely their cache lines moving: a serial kick after a
 /// threaded force pass took 17 µs instead of 5 at 2,873 particles, however the kick was split)
-/// cost more than a second thread saves. Both paths give
-/// the same bits. Measured (session 14, `simulate data/scenes/dry-3d.toml --set
+/// cost more than a second thread saves. Both paths give the same bits. Measured (session 14, `simulate data/scenes/dry-3d.toml --set
 /// run.snapshot_interval_t0=0 --threads 1|2`, two alternations, particle-steps/s, one thread
 /// against two): 2,873 particles over 6 t₀ 2.26–2.30e7 against 1.97–2.26e7 (over 20 t₀, 0.97 s
 /// against 1.34 s); 5,136 (`drop.diameter_m=5.7e-3`) 1.91–1.93e7 against 2.56–2.60e7; 9,498
@@ -94,8 +93,8 @@ const PARALLEL_MIN_PARTICLES: usize = 4096;
 const PARALLEL_MIN_PARTICLES_LUBRICATED: usize = 1024;
 /// A step whose drag is solved runs threaded only from this many particles: the solve's passes
 /// still write every pair's term and gather each row in the serial order (`pair_product`), about
-/// ten dispatches an iteration, and the particles' data moves between the cores' caches from
-/// the solve to the other passes. Measured (session 14, `simulate data/scenes/bounce-2d.toml
+/// ten dispatches an iteration, and the other passes then pay for inputs the solve wrote on
+/// the other core (as a small dry drop's do, above). Measured (session 14, `simulate data/scenes/bounce-2d.toml
 /// --set drop.diameter_m=11e-3 --set run.duration_t0=3 --set run.snapshot_interval_t0=0`, 1,267
 /// discs solved every step, particle-steps/s): 5.92e6 on one thread, 3.39e6 on two with every
 /// pass threaded, 3.55–4.74e6 with all but the solve threaded. The threshold is session 13's
@@ -1359,7 +1358,7 @@ impl Simulation {
             block(0..x.len(), &[], force, damping_force);
             return;
         }
-        blocks.update(neighbours, pairs, pairs.build, team::threads());
+        blocks.update(neighbours, pairs, team::threads());
         let crossing = &blocks.crossing_contacts;
         let parts = blocks.split(force).into_iter().zip(blocks.split(damping_force)).enumerate().collect();
         team::for_each_part(parts, |(b, ((rows, f), (_, fd)))| block(rows, &crossing[b], f, fd));

@@ -468,7 +468,7 @@ impl Simulation {
         let vd: &[V3] = if after_kick { &st.drag_velocity } else { v };
         // One block of all rows serially; threaded, a block per thread (`row_blocks.rs`).
         let ranges: Vec<Range<usize>> = if par {
-            blocks.update(nl, pairs, pairs.build, team::threads());
+            blocks.update(nl, pairs, team::threads());
             (0..blocks.len()).map(|b| blocks.block(b)).collect()
         } else {
             std::iter::once(0..x.len()).collect()

@@ -36,13 +36,13 @@ pub(super) struct RowBlocks {
 }
 
 impl RowBlocks {
-    /// Cut the rows of the list `nl` (build `build`) into `blocks` blocks of about as many half
-    /// pairs each, unless already cut so.
-    pub fn update(&mut self, nl: &NeighbourList, pairs: &PairCache, build: u64, blocks: usize) {
-        if self.key == (build, blocks) && !self.bounds.is_empty() {
+    /// Cut the rows of the list `nl` (whose pair constants are `pairs`) into `blocks` blocks of
+    /// about as many half pairs each, unless already cut so.
+    pub fn update(&mut self, nl: &NeighbourList, pairs: &PairCache, blocks: usize) {
+        if self.key == (pairs.build, blocks) && !self.bounds.is_empty() {
             return;
         }
-        self.key = (build, blocks);
+        self.key = (pairs.build, blocks);
         let n = nl.half_start.len().saturating_sub(1);
         let total = nl.pairs();
         self.bounds.clear();

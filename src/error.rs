@@ -20,20 +20,13 @@ pub enum Error {
     /// A command-line value is wrong (no file involved).
     #[error("{option}: {message}")]
     Usage { option: String, message: String },
-    /// An input file could not be opened or read.
-    #[error("{}: {source}", path.display())]
-    Read {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// An output could not be written.
-    #[error("{}: cannot write: {source}", path.display())]
-    Write {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    /// An input file could not be opened or read. The reason is in the message and not a
+    /// `source`: `main` prints the whole chain, which would say it twice.
+    #[error("{}: {reason}", path.display())]
+    Read { path: PathBuf, reason: std::io::Error },
+    /// An output could not be written (the reason in the message, as for `Read`).
+    #[error("{}: cannot write: {reason}", path.display())]
+    Write { path: PathBuf, reason: std::io::Error },
     /// A computation failed for a reason that is not the input's fault.
     #[error("{0}")]
     Failed(String),
@@ -52,12 +45,12 @@ impl Error {
 
     /// A read failure on an input file.
     pub fn read(path: impl AsRef<Path>, source: std::io::Error) -> Self {
-        Error::Read { path: path.as_ref().to_path_buf(), source }
+        Error::Read { path: path.as_ref().to_path_buf(), reason: source }
     }
 
     /// A write failure on an output file.
     pub fn write(path: impl AsRef<Path>, source: std::io::Error) -> Self {
-        Error::Write { path: path.as_ref().to_path_buf(), source }
+        Error::Write { path: path.as_ref().to_path_buf(), reason: source }
     }
 
     /// Whether this is the user's input at fault (exit status 2) rather than a failure (1).

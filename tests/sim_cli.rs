@@ -107,6 +107,24 @@ fn bad_override_exits_2_and_writes_nothing() {
 }
 
 #[test]
+fn a_missing_scene_exits_2_naming_the_file_and_the_reason_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("no-such-scene.toml");
+    let out = dir.path().join("run");
+    let assert = Command::cargo_bin("splashlab")
+        .unwrap()
+        .args(["simulate", scene.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+    assert!(stderr.contains("no-such-scene.toml"), "{stderr}");
+    // The reason once: the chain `main` prints must not repeat the I/O error's text.
+    let reason = std::fs::read(&scene).unwrap_err().to_string();
+    assert_eq!(stderr.matches(reason.as_str()).count(), 1, "{stderr}");
+    assert!(!out.exists());
+}
+
+#[test]
 fn quiet_prints_no_end_of_run_block() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("s.toml");

@@ -253,7 +253,7 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
 
 /// A small wet drop above its splash onset: P2 in water with capillary bridges at α = 95, the
 /// 4-seed calibration (`reports/calibration`: We_p* ≈ 14 on this drop; the 8-seed refit gives
-/// 51), hit at 2.5 m/s (We_p ≈ 68), 20 t₀ so
+/// 51), hit at 2.5 m/s (We_p ≈ 46), 20 t₀ so
 /// the ejecta fly clear. A few of its ~222 particles leave, as a few blobs in either view.
 const WET_SPLASH: &str = r#"
 dimensions = 3

@@ -390,7 +390,11 @@ pub fn run_demo(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<DemoOutcom
         name: "render",
         status: StageStatus::Done,
         detail: format!(
-            "the simulated {} filmed from the side through the synthetic camera (<code>RunOptions.render</code>,              as <code>simulate --render side</code>), written as 16-bit .cine videos, read back and analysed: {analysed}              of {} films analysed; the analysis beside the simulation's figures under <a href=\"#films\">Rendered              films, analysed</a>. Per film <code>inputs/render/RUN/summary.json</code> and <code>frames.csv</code>.",
+            "the simulated {} filmed from the side through the synthetic camera \
+             (<code>RunOptions.render</code>, as <code>simulate --render side</code>), written as 16-bit \
+             .cine videos, read back and analysed: {analysed} of {} films analysed; the analysis beside \
+             the simulation's figures under <a href=\"#films\">Rendered films, analysed</a>. Per film \
+             <code>inputs/render/RUN/summary.json</code> and <code>frames.csv</code>.",
             films.iter().map(|f| format!("<code>{}</code>", esc(&f.name))).collect::<Vec<_>>().join(", "),
             films.len()
         ),
@@ -492,8 +496,9 @@ fn insert_stages(page: &str, stages: &[Stage], after: &str) -> String {
 /// The simulation stage's sentence: what ran and what came out, the 2D bounce plainly.
 fn simulation_detail(sims: &[SimResult]) -> String {
     let mut s = format!(
-        "the particle simulator (<code>splashlab::sim</code>), seed 1 (the splash: seed {}, α = {} as \
-         calibrated), no snapshots; runs and scenes in <code>inputs/sim/</code>: ",
+        "the particle simulator (<code>splashlab::sim</code>), seed 1 (the splash: seed {}, α = {}, the \
+         8-seed calibration in <code>reports/calibration</code>), no snapshots; runs and scenes in \
+         <code>inputs/sim/</code>: ",
         demo_sim::SPLASH_SEED,
         demo_sim::SPLASH_ALPHA
     );

@@ -60,13 +60,13 @@ pub const DROP_2D_DIAMETER_M: f64 = 2.0e-3;
 pub const STOKES_2D: [f64; 3] = [0.25, 2.0, 20.0];
 pub const BETAS_2D: [f64; 2] = [0.0, 0.1];
 /// The splash: the calibration's drop (`onset-water-3d`, P2 in water with capillary bridges,
-/// 2.0 mm, about 222 particles) at the α its 4-seed calibration fitted for We_p* = 14 on it
-/// (`reports/calibration`; the 8-seed refit gives 51, within the onset's scatter; not re-tuned),
-/// hit at 2.5 m/s (We_p ≈ 68) and run 20 t₀ so the ejecta fly clear:
-/// a few particles leave, a real splash and not the fragmentation of a dry drop.
-pub const SPLASH_ALPHA: f64 = 95.0;
+/// 2.0 mm, about 222 particles) at the α its 8-seed calibration fitted for We_p* = 14 on it
+/// (`reports/calibration`: 50.8), hit at 2.0 m/s (We_p ≈ 29, twice the onset) and run 20 t₀ so
+/// the ejecta fly clear: a few particles leave (seeds 1–3: 2, 4, 5), a real splash and not the
+/// fragmentation of a dry drop (at 2.5 m/s, We_p ≈ 46, 23–67 of them leave).
+pub const SPLASH_ALPHA: f64 = 50.8;
 /// Impact speed of the splash (m/s).
-pub const SPLASH_SPEED_M_S: f64 = 2.5;
+pub const SPLASH_SPEED_M_S: f64 = 2.0;
 /// Duration of the splash (t₀).
 pub const SPLASH_DURATION_T0: f64 = 20.0;
 /// Seed of the splash's packing.

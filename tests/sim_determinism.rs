@@ -73,8 +73,7 @@ fn same_seed_same_threads_same_bits_and_across_thread_counts() {
 /// A drop large enough for the threaded passes on two threads (lubricated drops from 1,024
 /// particles, on a machine with two cores or more): the blocks and their crossing pairs give
 /// the serial bits, with the corrected drag's fixed-point steps and with each pair's drag alone.
-/// (Solved steps run threaded only from 32,768 particles; the unit test
-/// `serial_and_parallel_passes_give_the_same_bits` forces them.)
+/// (Solved steps run threaded only from 12,000 pairs: the next test.)
 #[test]
 fn a_threaded_drop_gives_the_serial_bits() {
     for numerics in ["", "explicit_drag_limit = 1\ncorrected_drag_limit = 0"] {
@@ -96,6 +95,25 @@ fn a_threaded_drop_gives_the_serial_bits() {
             );
         }
     }
+}
+
+/// A drop whose list holds more than the 12,000 pairs from which solved steps run threaded (2,300
+/// particles hold about 13,000), solved every step: the solve's blocks (`solve_blocks.rs`) give
+/// the serial bits. (The unit test `serial_and_parallel_passes_give_the_same_bits` forces every
+/// threaded pass on a small drop.)
+#[test]
+fn a_threaded_solve_gives_the_serial_bits() {
+    let text = SCENE
+        .replace("particle_count = 150", "particle_count = 2300")
+        .replace("duration_t0 = 1.5", "duration_t0 = 0.3")
+        .replace("[run]", "[numerics]\nexplicit_drag_limit = 0\ncorrected_drag_limit = 0\n[run]");
+    let (a, sa) = bits_of(&text, 2);
+    let (b, _) = bits_of(&text, 1);
+    assert!(a == b, "1 and 2 threads differ with the drag solved");
+    assert!(
+        sa.impact_time_s.is_some() && sa.solver.iterations > 0 && sa.solver.explicit_steps == 0,
+        "{sa:?}"
+    );
 }
 
 /// The scene with `numerics` lines added: two runs on 2 threads and one on 1 give the same bits.

@@ -45,12 +45,11 @@
 //! **Pairs once, same bits on any thread count.** Pair forces, the preconditioner and the
 //! solver's matrix–vector product walk the half neighbour list (each pair once, Newton's third
 //! law). On one thread (or for small drops) a pass adds each pair's value to i and subtracts it
-//! from j as it goes. On several, the force passes and the corrected drag's fixed-point steps
-//! cut the rows into one block per thread; each block first takes the pairs that cross into it
-//! from earlier blocks, then its own rows, so every particle's sum is added in the serial order
-//! (`row_blocks.rs`). The solve's passes write the pair values to a buffer and gather each
-//! particle's sum over its full row, whose order is that serial accumulation's order (see
-//! `neighbours.rs`). Both give the same bits as one thread. Every sum over particles is taken in
+//! from j as it goes. On several, every pair pass (the forces, the corrected drag's fixed-point
+//! steps, the solve's set-up and product) cuts the rows into one block per thread; each block
+//! first takes the pairs that cross into it from earlier blocks, then its own rows, so every
+//! particle's sum is added in the serial order (`row_blocks.rs`, `solve_blocks.rs`): the same
+//! bits as one thread. Every sum over particles is taken in
 //! fixed chunks added in order. The passes run on the calling thread's team (`team.rs`), whose
 //! workers spin between passes. Pair constants that depend only on the radii and masses (the
 //! contact stiffness, the dashpot prefactor, the lubrication law) are cached per pair at each
@@ -67,6 +66,7 @@ type V3 = Vector3<f64>;
 
 mod explicit_drag;
 mod row_blocks;
+mod solve_blocks;
 
 use row_blocks::RowBlocks;
 
@@ -91,15 +91,17 @@ const PARALLEL_MIN_PARTICLES: usize = 4096;
 /// against 9.65–9.92e6, at 2,873 (`cargo bench --bench sim -- --quick nomatch`, fastest /
 /// median of 7 rounds) 7.10e6 / 6.96e6 against 1.17e7 / 1.13e7.
 const PARALLEL_MIN_PARTICLES_LUBRICATED: usize = 1024;
-/// A step whose drag is solved runs threaded only from this many particles: the solve's passes
-/// still write every pair's term and gather each row in the serial order (`pair_product`), about
-/// ten dispatches an iteration, and the other passes then pay for inputs the solve wrote on
-/// the other core (as a small dry drop's do, above). Measured (session 14, `simulate data/scenes/bounce-2d.toml
-/// --set drop.diameter_m=11e-3 --set run.duration_t0=3 --set run.snapshot_interval_t0=0`, 1,267
-/// discs solved every step, particle-steps/s): 5.92e6 on one thread, 3.39e6 on two with every
-/// pass threaded, 3.55–4.74e6 with all but the solve threaded. The threshold is session 13's
-/// for all lubricated drops, where two threads broke even at 29,379 particles.
-const PARALLEL_MIN_PARTICLES_SOLVED: usize = 32_768;
+/// A step whose drag is solved runs threaded only from this many pairs in the neighbour list's
+/// half (not particles: the solve's conjugate-gradient iterations have three passes over
+/// particles to one over the pairs, and a 2D drop has about half the pairs per particle of a 3D
+/// one). Both paths give the same bits. Measured (session 15, `simulate
+/// data/scenes/wet-3d.toml --set numerics.corrected_drag_limit=0 --set
+/// numerics.explicit_drag_limit=0` and `data/scenes/bounce-2d.toml`, solved every step, two
+/// alternations, particle-steps/s, one thread against two): 3D, 1,191 particles (6,641 pairs)
+/// 6.51–6.66e6 against 6.41–6.58e6; 1,906 (10,846) 6.13–6.27e6 against 6.85–8.14e6; 2D, 1,267
+/// discs (3,579) 5.91e6 against 3.73e6; 3,020 (8,603) 5.03–5.08e6 against 5.09–5.17e6; 6,029
+/// (17,296) 4.71–4.73e6 against 8.26–8.50e6.
+const PARALLEL_MIN_PAIRS_SOLVED: usize = 12_000;
 /// The lubrication solve rebuilds its block-Jacobi preconditioner every this many solves and
 /// reuses it between: any symmetric positive definite preconditioner leaves the solution as it
 /// is (only the iteration count can change), and its set-up was a third of the solve's pair
@@ -297,8 +299,6 @@ struct PairCache {
     /// pass's other constants.
     lubrication: Vec<LubConst>,
     explicit: Vec<ExplicitConst>,
-    /// Pair values for the parallel solver passes (A p).
-    buffer: Vec<V3>,
 }
 
 /// Per-particle constants of the wall contact (the radii and masses are fixed).
@@ -361,22 +361,10 @@ struct CgRow {
 }
 
 struct LubState {
-    /// Per pair: the weight w (0 beyond the cut-off), x_i − x_j at mid-step, and its drag term
-    /// on the start of the solve (the parallel passes, which index pairs by their number).
-    w: Vec<f64>,
-    d: Vec<V3>,
-    start_term: Vec<V3>,
-    /// The lubricated pairs of each half row in order (the solve's serial passes), rows at
-    /// `active_start[i]..active_start[i + 1]`.
-    active: Vec<LubPair>,
-    active_start: Vec<u32>,
     /// The velocities the explicit pass takes the drag at (after the kick: v + dt F/m).
     drag_velocity: Vec<V3>,
-    /// The solve's serial pass: one row's pairs within reach (pair number, x_i − x_j, its
-    /// squared length).
-    near: Vec<(u32, V3, f64)>,
-    /// The explicit pass's blocks of rows (one when serial), with the pairs the corrected
-    /// scheme keeps.
+    /// The explicit pass's or the solve's blocks of rows (one when serial), with the pairs the
+    /// corrected scheme or the solve keeps (the last pass's: a step either solves or not).
     blocks: Vec<explicit_drag::ExplicitBlock>,
     /// Per particle: the wall's law and its coefficient this step.
     wall_law: Vec<lubrication::Law>,
@@ -628,23 +616,6 @@ fn sum2_each3<T: Send, U: Send, W: Send>(
     parts.iter().fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d))
 }
 
-/// The rows 0..n in groups of `MIN_LEN`, each with its part of a per-pair buffer (a group's
-/// pairs are contiguous in the half list), for parallel passes that write pair values.
-fn row_groups<'a, T>(nl: &NeighbourList, mut buf: &'a mut [T]) -> Vec<(std::ops::Range<usize>, &'a mut [T])> {
-    let n = nl.half_start.len().saturating_sub(1);
-    let mut out = Vec::with_capacity(n.div_ceil(MIN_LEN));
-    let mut lo = 0;
-    while lo < n {
-        let hi = (lo + MIN_LEN).min(n);
-        let len = (nl.half_start[hi] - nl.half_start[lo]) as usize;
-        let (head, tail) = std::mem::take(&mut buf).split_at_mut(len);
-        out.push((lo..hi, head));
-        buf = tail;
-        lo = hi;
-    }
-    out
-}
-
 fn dot(par: bool, a: &[V3], b: &[V3]) -> f64 {
     sum(par, a.len(), |i| a[i].dot(&b[i]))
 }
@@ -831,24 +802,20 @@ fn drag_term(c: f64, n: &V3, dp: V3) -> V3 {
 }
 
 /// out_i = finish(i, p_i, Σ_j c_ij n nᵀ (p_i − p_j)) over particle i's lubricated pairs (the
-/// pair part of C p), and Σ p·out chunked as [`sum`]. Serially over the packed rows (`active`:
-/// the pairs and their row starts), in parallel from the pair-indexed weights and separations
-/// (`pairs`: w, 0 where unlubricated, and d) through `buffer`, each particle's sum gathered in
-/// the serial order: the same bits.
+/// pair part of C p), and Σ p·out chunked as [`sum`]. Over the pairs the solve's set-up kept in
+/// `blocks` (`solve_blocks.rs`): serially one block, its p·out summed as it goes; threaded, a
+/// block per thread as the fixed-point steps (`explicit_drag::fixed_point_block`). The same bits.
 #[inline]
-#[allow(clippy::too_many_arguments)]
 fn pair_product(
     par: bool,
-    nl: &NeighbourList,
-    (act, active_start): (&[LubPair], &[u32]),
-    (ws, ds): (&[f64], &[V3]),
+    blocks: &[explicit_drag::ExplicitBlock],
     p: &[V3],
     out: &mut [V3],
-    buffer: &mut [V3],
     finish: impl Fn(usize, &V3, V3) -> V3 + Sync + Send,
 ) -> f64 {
     let n = p.len();
     if !par {
+        let (act, active_start) = (&blocks[0].active, &blocks[0].active_start);
         out.iter_mut().for_each(|o| *o = V3::zeros());
         // Row i's value is final once its row is done (later rows touch only j > i), so p·out
         // is summed as it goes, in `sum`'s chunks.
@@ -872,34 +839,10 @@ fn pair_product(
         }
         total
     } else {
-        team::for_each_part(row_groups(nl, buffer), |(rows, part)| {
-            let base = nl.half_start[rows.start] as usize;
-            for i in rows {
-                let pi = p[i];
-                for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                    let w = ws[k];
-                    if w > 0.0 {
-                        part[k - base] = drag_term(w, &ds[k], pi - p[nl.half_index[k] as usize]);
-                    }
-                }
-            }
-        });
-        let buffer = &*buffer;
-        each(true, out, |i, o| {
-            let own = nl.start[i + 1] as usize - nl.half_row(i).len();
-            let mut acc = V3::zeros();
-            for k in nl.start[i] as usize..own {
-                let pk = nl.pair[k] as usize;
-                if ws[pk] > 0.0 {
-                    acc -= buffer[pk];
-                }
-            }
-            for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                if ws[k] > 0.0 {
-                    acc += buffer[k];
-                }
-            }
-            *o = finish(i, &p[i], acc);
+        let ranges: Vec<std::ops::Range<usize>> = blocks.iter().map(|b| b.rows.clone()).collect();
+        let parts: Vec<_> = row_blocks::blocks_of(&ranges, out).into_iter().enumerate().collect();
+        team::for_each_part(parts, |(b, part)| {
+            explicit_drag::fixed_point_block::<true>(blocks, b, p, part, &finish)
         });
         dot(par, p, out)
     }
@@ -919,13 +862,7 @@ impl Simulation {
         }
         let neighbours = NeighbourList::new(range, model.skin_m);
         let lub = model.lubrication.as_ref().map(|l| LubState {
-            w: Vec::new(),
-            d: Vec::new(),
-            start_term: Vec::new(),
-            active: Vec::new(),
-            active_start: Vec::new(),
             drag_velocity: vec![V3::zeros(); n],
-            near: Vec::new(),
             blocks: Vec::new(),
             wall_law: particles
                 .radius_m
@@ -1027,16 +964,16 @@ impl Simulation {
 
     /// Whether this step's loops run in parallel: on more than one thread of the calling
     /// thread's team (`team.rs`), for drops of at least `PARALLEL_MIN_PARTICLES`
-    /// (`PARALLEL_MIN_PARTICLES_LUBRICATED` with lubrication on, `PARALLEL_MIN_PARTICLES_SOLVED`
-    /// when this step solves the drag).
+    /// (`PARALLEL_MIN_PARTICLES_LUBRICATED` with lubrication on), or with at least
+    /// `PARALLEL_MIN_PAIRS_SOLVED` pairs when this step solves the drag.
     fn parallel(&self) -> bool {
         self.parallel_override.unwrap_or_else(|| {
-            let least = match (&self.lub, self.drag_step) {
-                (None, _) => PARALLEL_MIN_PARTICLES,
-                (Some(_), DragScheme::Solved) => PARALLEL_MIN_PARTICLES_SOLVED,
-                (Some(_), _) => PARALLEL_MIN_PARTICLES_LUBRICATED,
+            let large = match (&self.lub, self.drag_step) {
+                (None, _) => self.particles.len() >= PARALLEL_MIN_PARTICLES,
+                (Some(_), DragScheme::Solved) => self.neighbours.pairs() >= PARALLEL_MIN_PAIRS_SOLVED,
+                (Some(_), _) => self.particles.len() >= PARALLEL_MIN_PARTICLES_LUBRICATED,
             };
-            self.particles.len() >= least && team::threads() > 1
+            large && team::threads() > 1
         })
     }
 
@@ -1202,10 +1139,9 @@ impl Simulation {
 
     /// The per-pair constants of the list just built.
     fn cache_pairs(&mut self) {
-        let Simulation { model, particles, neighbours: nl, pairs, lub, .. } = self;
+        let Simulation { model, particles, neighbours: nl, pairs, .. } = self;
         let (x, rad, mass) = (&particles.position_m, &particles.radius_m, &particles.mass_kg);
         let e = model.youngs_modulus_pa;
-        let np = nl.pairs();
         // A margin over the skin for round-off in the distances.
         let reach = 1.01 * nl.skin_m;
         pairs.contact.clear();
@@ -1248,12 +1184,6 @@ impl Simulation {
                 }
             }
             pairs.contact_start.push(pairs.contact.len() as u32);
-        }
-        if let Some(st) = lub.as_mut() {
-            pairs.buffer.resize(np, V3::zeros());
-            st.w.resize(np, 0.0);
-            st.d.resize(np, V3::zeros());
-            st.start_term.resize(np, V3::zeros());
         }
         pairs.build = nl.builds;
     }
@@ -1372,32 +1302,24 @@ impl Simulation {
     fn solve_lubrication(&mut self, par: bool) {
         // After explicit steps the preconditioner belongs to positions long gone.
         let stale = self.last_solve_step.is_none_or(|s| s + 1 != self.steps);
-        let Simulation { model, particles, neighbours, lub, solver, dissipated_lubrication_j, pairs, .. } =
-            self;
+        let Simulation {
+            model,
+            particles,
+            neighbours,
+            lub,
+            solver,
+            dissipated_lubrication_j,
+            pairs,
+            blocks,
+            ..
+        } = self;
         let lm = model.lubrication.as_ref().expect("lubrication on");
         let st = lub.as_mut().expect("lubrication state");
         let dt = model.dt_s;
         let nl = &*neighbours;
         let n = particles.len();
         let (x, rad, mass) = (&particles.position_m, &particles.radius_m, &particles.mass_kg);
-        let PairCache { lubrication: laws, buffer, .. } = pairs;
-        let LubState {
-            w: ws,
-            d: ds,
-            start_term,
-            active: act,
-            active_start,
-            drag_velocity: _,
-            near,
-            blocks: _,
-            wall_law,
-            wall_c,
-            midpoint: xm,
-            precond,
-            rows,
-            p,
-            q,
-        } = st;
+        let LubState { blocks: kept, wall_law, wall_c, midpoint: xm, precond, rows, p, q, .. } = st;
         // b = M v; start from x₀ = v + the last correction (p = x₀, the vector A is first
         // applied to); the kinetic energy and ‖b‖ on the way.
         let (ke_before, b_norm2) = {
@@ -1420,139 +1342,38 @@ impl Simulation {
         }
         let xm = &*xm;
         each(par, wall_c, |i, wc| *wc = wall_law[i].coefficient(xm[i].z - rad[i]));
-        // The weight and separation of pair k, centres `d` apart with |d|² = dist2 inside its
-        // reach; lubricated if w > 0.
-        let weight = |k: usize, d: V3, dist2: f64| -> (f64, V3) {
-            let l = &laws[k];
-            let gap = dist2.sqrt() - l.sum_radius_m;
-            // Coincident centres have no line of centres; any unit vector will do.
-            if dist2 > 0.0 {
-                (l.law.weight_over_distance2(gap, dist2), d)
-            } else {
-                (l.law.coefficient(gap), V3::z())
-            }
-        };
-        let lubricated = |k: usize, i: usize, j: usize| -> Option<(f64, V3)> {
-            let d = xm[i] - xm[j];
-            let dist2 = d.norm_squared();
-            if dist2 >= laws[k].reach2_m2 {
-                return None;
-            }
-            let (w, d) = weight(k, d, dist2);
-            (w > 0.0).then_some((w, d))
-        };
-        let diag = |i: usize| -> Sym { [mass[i], mass[i], mass[i], 0.0, 0.0, 0.0] };
         let refresh = stale || solver.solves % PRECONDITIONER_REFRESH_SOLVES == 0;
-        let p0 = &*p;
-        // Serially: the lubricated pairs packed in list order (the later passes read only
-        // them), each pair's preconditioner block and drag on x₀ added to i and subtracted from
-        // j as it goes. In parallel: the pair values, gathered per particle below.
-        let active = if !par {
-            if refresh {
-                for (i, b) in precond.iter_mut().enumerate() {
-                    *b = diag(i);
-                }
-            }
-            q.iter_mut().for_each(|o| *o = V3::zeros());
-            act.clear();
-            active_start.clear();
-            active_start.push(0);
-            for i in 0..n {
-                let (mut bi, mut qi, pi, xi) = (precond[i], q[i], p0[i], xm[i]);
-                // First the row's pairs within reach, without a branch (which pairs are is
-                // unpredictable, and a mispredicted branch would serialise the square roots and
-                // divisions that follow); then those, whose latencies now overlap.
-                let row = nl.half_start[i] as usize..nl.half_start[i + 1] as usize;
-                // Grown only: resizing to each row's length wrote the new slots every row.
-                if near.len() < row.len() {
-                    near.resize(row.len(), (0, V3::zeros(), 0.0));
-                }
-                let mut found = 0;
-                for k in row {
-                    let d = xi - xm[nl.half_index[k] as usize];
-                    let dist2 = d.norm_squared();
-                    near[found] = (k as u32, d, dist2);
-                    found += (dist2 < laws[k].reach2_m2) as usize;
-                }
-                for &(k, d, dist2) in &near[..found] {
-                    let k = k as usize;
-                    let j = nl.half_index[k] as usize;
-                    let (w, d) = weight(k, d, dist2);
-                    if w > 0.0 {
-                        act.push(LubPair { j: j as u32, w, d });
-                        if refresh {
-                            let o = sym_outer(&d, dt * w);
-                            sym_add(&mut bi, &o);
-                            sym_add(&mut precond[j], &o);
-                        }
-                        let t = drag_term(w, &d, pi - p0[j]);
-                        qi += t;
-                        q[j] -= t;
-                    }
-                }
-                active_start.push(act.len() as u32);
-                precond[i] = bi;
-                q[i] = qi;
-            }
-            !act.is_empty() || wall_c.iter().any(|&c| c > 0.0)
+        // The lubricated pairs kept by blocks of rows (one serially, `solve_blocks.rs`), each
+        // pair's preconditioner block and drag on x₀ added to i and subtracted from j: the
+        // later passes read only them.
+        let ranges: Vec<std::ops::Range<usize>> = if par {
+            blocks.update(nl, pairs, team::threads());
+            (0..blocks.len()).map(|b| blocks.block(b)).collect()
         } else {
-            let groups =
-                row_groups(nl, ws).into_iter().zip(row_groups(nl, ds)).zip(row_groups(nl, start_term));
-            team::for_each_part(groups.collect(), |(((rows, w_part), (_, d_part)), (_, t_part))| {
-                let base = nl.half_start[rows.start] as usize;
-                for i in rows {
-                    for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                        let j = nl.half_index[k] as usize;
-                        let m = k - base;
-                        match lubricated(k, i, j) {
-                            Some((w, d)) => {
-                                w_part[m] = w;
-                                d_part[m] = d;
-                                t_part[m] = drag_term(w, &d, p0[i] - p0[j]);
-                            }
-                            None => w_part[m] = 0.0,
-                        }
-                    }
-                }
-            });
-            ws.iter().any(|&c| c > 0.0) || wall_c.iter().any(|&c| c > 0.0)
+            std::iter::once(0..n).collect()
         };
-        if !active {
+        kept.resize_with(ranges.len(), explicit_drag::ExplicitBlock::default);
+        kept.iter_mut().zip(&ranges).for_each(|(b, r)| b.rows = r.clone());
+        let setup =
+            solve_blocks::Setup { nl, laws: &pairs.lubrication, midpoint: xm, start: &*p, mass, dt, refresh };
+        let none: Vec<Vec<(u32, u32)>> = vec![Vec::new()];
+        let crossing = if par { &blocks.crossing_pairs } else { &none };
+        let parts: Vec<_> = kept
+            .iter_mut()
+            .zip(row_blocks::blocks_of(&ranges, precond))
+            .zip(row_blocks::blocks_of(&ranges, q))
+            .enumerate()
+            .collect();
+        let lubricated: Vec<bool> = if par {
+            team::for_each_part(parts, |(b, ((s, pc), q))| setup.block::<true>(&crossing[b], s, pc, q))
+        } else {
+            parts.into_iter().map(|(b, ((s, pc), q))| setup.block::<false>(&crossing[b], s, pc, q)).collect()
+        };
+        if !lubricated.contains(&true) && !wall_c.iter().any(|&c| c > 0.0) {
             rows.iter_mut().for_each(|r| r.correction = V3::zeros());
             return;
         }
-        let (ws, ds, start_term, wc, act, active_start) =
-            (&*ws, &*ds, &*start_term, &*wall_c, &*act, &*active_start);
-        let q_pairs = &*q;
-        // Each particle's preconditioner block and drag on x₀, summed over its pairs: serially
-        // already accumulated; in parallel gathered over its full row, whose order is the
-        // serial accumulation's (partners below, then its own half row), so the bits agree.
-        // (The preconditioner's sum only when it is rebuilt.)
-        let pair_sums = |i: usize, accumulated: &Sym| -> (Sym, V3) {
-            if !par {
-                return (*accumulated, q_pairs[i]);
-            }
-            let (mut bi, mut acc) = (diag(i), V3::zeros());
-            let own = nl.start[i + 1] as usize - nl.half_row(i).len();
-            for k in nl.start[i] as usize..own {
-                let pk = nl.pair[k] as usize;
-                if ws[pk] > 0.0 {
-                    if refresh {
-                        sym_add(&mut bi, &sym_outer(&ds[pk], dt * ws[pk]));
-                    }
-                    acc -= start_term[pk];
-                }
-            }
-            for k in nl.half_start[i] as usize..nl.half_start[i + 1] as usize {
-                if ws[k] > 0.0 {
-                    if refresh {
-                        sym_add(&mut bi, &sym_outer(&ds[k], dt * ws[k]));
-                    }
-                    acc += start_term[k];
-                }
-            }
-            (bi, acc)
-        };
+        let (wc, kept, q_pairs) = (&*wall_c, &*kept, &*q);
         // A p = M p + dt (C p + the wall's β μ term), from the pair part of C p.
         let finish = |i: usize, pi: &V3, pair_part: V3| -> V3 {
             let mut acc = pair_part;
@@ -1562,7 +1383,7 @@ impl Simulation {
         // The preconditioner (M + dt Σ w d dᵀ + the wall, inverted), r = b − A x₀, z = P r,
         // p = z.
         let (rr, mut rz) = sum2_each3(par, rows, p, precond, |i, row, pi, pc| {
-            let (mut bi, pair_part) = pair_sums(i, pc);
+            let (mut bi, pair_part) = (*pc, q_pairs[i]);
             if refresh {
                 bi[2] += dt * wc[i];
                 let m = mass[i];
@@ -1575,16 +1396,14 @@ impl Simulation {
         });
         let pc = &*precond;
         // q = A p with Σ p·q (chunked as `sum`).
-        let apply = |p: &[V3], out: &mut [V3], buffer: &mut Vec<V3>| -> f64 {
-            pair_product(par, nl, (act, active_start), (ws, ds), p, out, buffer, finish)
-        };
+        let apply = |p: &[V3], out: &mut [V3]| -> f64 { pair_product(par, kept, p, out, finish) };
         let b_norm = b_norm2.sqrt();
         let tol = lm.tolerance * b_norm;
         let mut iterations = 0u64;
         let mut converged = rr.sqrt() <= tol;
         if !converged {
             while iterations < lm.max_iterations as u64 {
-                let pq = apply(p, q, buffer);
+                let pq = apply(p, q);
                 if pq <= 0.0 {
                     break;
                 }

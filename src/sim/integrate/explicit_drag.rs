@@ -104,15 +104,16 @@ fn corrected_drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) 
 /// A pair within reach: (pair number, x_i − x_j, its squared length).
 type Near = (u32, V3, f64);
 
-/// One block of rows of the explicit pass (all rows when serial, `row_blocks.rs` when
-/// threaded): its scratch, and the lubricated pairs it keeps for the corrected scheme.
+/// One block of rows of the explicit pass or of the solve (all rows when serial, `row_blocks.rs`
+/// when threaded): its scratch, and the lubricated pairs it keeps for the corrected scheme's
+/// fixed-point steps or for the solve's product (`solve_blocks.rs`).
 #[derive(Debug, Default)]
 pub(super) struct ExplicitBlock {
     /// The rows.
     pub rows: Range<usize>,
-    /// One row's pairs within reach, the touching ones among them (indices into `near`), and
-    /// their drags.
-    near: Vec<Near>,
+    /// One row's pairs within reach (also the solve's, `solve_blocks.rs`), the touching ones
+    /// among them (indices into `near`), and their drags.
+    pub near: Vec<Near>,
     touching: Vec<u32>,
     drags: Vec<(V3, f64)>,
     /// The lubricated pairs of each row in order, rows at `active_start[i - rows.start]..`.
@@ -335,7 +336,7 @@ fn rows<const DAMPED: bool, const CORRECTED: bool, const BLOCKED: bool>(
 /// pairs that cross into it from earlier blocks, then its rows, each pair's term added to i and
 /// subtracted from j as it goes, each row finished by `finish(i, p_i, its pair sum)`: the serial
 /// product's order (`pair_product`, `row_blocks.rs`).
-fn fixed_point_block<const BLOCKED: bool>(
+pub(super) fn fixed_point_block<const BLOCKED: bool>(
     blocks: &[ExplicitBlock],
     b: usize,
     p: &[V3],

@@ -9,13 +9,14 @@
 //!
 //! `cargo bench --bench sim -- --quick` for a short run (`-- --quick capillary` for the last).
 //!
-//! Latest figures (session 14, 2026-12-18, a fast hour; `-- --quick nomatch`, 7 rounds taking
-//! turns, fastest / median):
-//! - dry-3d (2,873 particles) 1 thread 2.83e7 / 2.15e7 particle-steps/s;
-//! - wet-3d per step against dry's: the default (corrected) drag 3.98× / 3.09×, the drag solved
-//!   4.32× / 3.61×, each pair's drag alone 2.64× / 2.07× (the aim: under 2×);
-//! - 2 threads (on the simulator's team, `sim::team`): dry 3.08e7 / 2.37e7, wet 1.17e7 /
-//!   1.13e7 (1.65× / 1.63× its one-thread rate), 2.64× / 2.09× dry's step.
+//! Latest figures (session 15, 2026-12-18; `-- --quick nomatch`, 7 rounds taking turns,
+//! fastest / median):
+//! - dry-3d (2,873 particles) 1 thread 2.78e7 / 2.05e7 particle-steps/s;
+//! - wet-3d per step against dry's: the default (corrected) drag 4.04× / 3.04×, the drag solved
+//!   4.28× / 3.44×, each pair's drag alone 2.64× / 1.97× (the aim: under 2×);
+//! - 2 threads (on the simulator's team, `sim::team`): dry 3.18e7 / 2.37e7, wet 1.09e7 /
+//!   1.07e7 (1.59× its one-thread rate), 2.90× / 2.22× dry's step; solved 9.71e6 / 9.06e6 (1.50×
+//!   / 1.52× its one-thread rate, since session 15's solve by blocks of rows).
 //!
 //! Where a wet step goes, what each session tried to make it cheaper and what that measured:
 //! `docs/performance-log.md`.
@@ -159,7 +160,7 @@ fn print_wet_over_dry() {
     const RATIO_STEPS: u64 = 200;
     // wet-3d's default drag is the corrected scheme (its load ~0.9); the solve and each pair's
     // explicit drag alone for comparison.
-    let configs: [(&str, &str, usize, &[&str]); 6] = [
+    let configs: [(&str, &str, usize, &[&str]); 7] = [
         ("dry-3d", "dry-3d.toml", 1, &[]),
         ("wet-3d", "wet-3d.toml", 1, &[]),
         ("wet-3d solved", "wet-3d.toml", 1, &["numerics.corrected_drag_limit=0"]),
@@ -171,6 +172,7 @@ fn print_wet_over_dry() {
         ),
         ("dry-3d", "dry-3d.toml", 2, &[]),
         ("wet-3d", "wet-3d.toml", 2, &[]),
+        ("wet-3d solved", "wet-3d.toml", 2, &["numerics.corrected_drag_limit=0"]),
     ];
     let mut rates = vec![Vec::new(); configs.len()];
     on_two_threads(|| {

@@ -8,11 +8,9 @@
 //!   The build finds each pair once too, from whichever particle comes first in cell order,
 //!   searching only the forward half of the cells around it;
 //! - a *full* list (each pair in both rows), whose row i holds first the partners j < i in
-//!   ascending order, then i's own half row in its order, with `pair[k]` naming the half-list
-//!   entry. That is exactly the order in which a serial pass over the half rows (adding to i,
-//!   subtracting from j) accumulates each particle's sum, so a parallel pass that gathers over the
-//!   full rows (the lubrication solve's) gives the same bits: results do not depend on the thread
-//!   count. (The force passes keep the same order by blocks of rows instead, `row_blocks.rs`.)
+//!   ascending order, then i's own half row in its order: for passes that need each particle's
+//!   whole neighbourhood without scattering (the observables). The threaded pair passes keep the
+//!   serial pass's order by blocks of rows instead (`row_blocks.rs`).
 //!
 //! Hand-written rather than taken from a crate: the list must be the CSR layout the force loops
 //! and the implicit solver read directly, and its range must follow the effects that are on.
@@ -27,8 +25,6 @@ pub struct NeighbourList {
     pub start: Vec<u32>,
     /// Full-row neighbour indices (partners j < i ascending, then the half row of i).
     pub index: Vec<u32>,
-    /// The half-list entry of each full entry (the pair's number).
-    pub pair: Vec<u32>,
     /// Half rows: the partners j > i of i are `half_index[half_start[i]..half_start[i + 1]]`.
     pub half_start: Vec<u32>,
     /// Half-row partner indices; entry k is pair k.
@@ -110,7 +106,6 @@ impl NeighbourList {
         self.reference_m.extend_from_slice(position_m);
         self.start.clear();
         self.index.clear();
-        self.pair.clear();
         self.half_start.clear();
         self.half_index.clear();
         if n == 0 {
@@ -201,20 +196,16 @@ impl NeighbourList {
             self.start.push(total);
         }
         self.index.resize(2 * pairs, 0);
-        self.pair.resize(2 * pairs, 0);
         let mut fill: Vec<u32> = self.start[..n].to_vec();
         for (i, &b) in below.iter().enumerate() {
             let own = (self.start[i] + b) as usize;
             let h0 = self.half_start[i] as usize;
             let h1 = self.half_start[i + 1] as usize;
             for (m, &j) in self.half_index[h0..h1].iter().enumerate() {
-                let k = (h0 + m) as u32;
                 let f = &mut fill[j as usize];
                 self.index[*f as usize] = i as u32;
-                self.pair[*f as usize] = k;
                 *f += 1;
                 self.index[own + m] = j;
-                self.pair[own + m] = k;
             }
         }
         self.grid = grid;
@@ -461,19 +452,15 @@ mod tests {
             assert_eq!(got, want, "row {i}");
         }
         // The half list holds each pair once, in the row of its lower index, and the full rows
-        // hold the partners below in ascending order, then the half row, each naming its pair.
+        // hold the partners below in ascending order, then the half row.
         assert_eq!(list.entries(), 2 * list.pairs());
         for i in 0..n {
             let row = list.row(i);
             let below: Vec<u32> = row.iter().copied().filter(|&j| (j as usize) < i).collect();
             assert!(below.windows(2).all(|w| w[0] < w[1]), "row {i} not ascending below");
             assert_eq!(&row[below.len()..], list.half_row(i), "row {i}");
-            for (m, &j) in row.iter().enumerate() {
-                let k = list.start[i] as usize + m;
-                let p = list.pair[k] as usize;
-                let (lo, hi) = if (j as usize) < i { (j as usize, i as u32) } else { (i, j) };
-                assert!(p >= list.half_start[lo] as usize && p < list.half_start[lo + 1] as usize);
-                assert_eq!(list.half_index[p], hi);
+            for &j in &below {
+                assert!(list.half_row(j as usize).contains(&(i as u32)), "pair ({j}, {i}) not in row {j}");
             }
         }
     }

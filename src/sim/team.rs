@@ -200,10 +200,23 @@ mod tests {
         assert_ne!(ids[0], ids[1], "the team is still there after a one-task call");
     }
 
+    /// This test's panic is expected: its message is kept out of the test log (a hook that
+    /// passes every other panic to the hook before it, so it may stay installed).
+    const EXPECTED_PANIC: &str = "task 3 (expected by the test)";
+
     #[test]
     fn a_panic_in_a_task_reaches_the_caller() {
-        let caught = catch_unwind(|| install(2, || map(4, |k| if k == 3 { panic!("task 3") } else { k })));
-        assert!(caught.is_err());
+        let before = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if info.payload().downcast_ref::<&str>() != Some(&EXPECTED_PANIC) {
+                before(info);
+            }
+        }));
+        let caught = catch_unwind(|| {
+            install(2, || map(4, |k| if k == 3 { std::panic::panic_any(EXPECTED_PANIC) } else { k }))
+        });
+        let payload = caught.expect_err("the task's panic reaches the caller");
+        assert_eq!(payload.downcast_ref::<&str>(), Some(&EXPECTED_PANIC), "the task's own payload");
         assert_eq!(threads(), 1);
     }
 }

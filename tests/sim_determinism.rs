@@ -55,6 +55,9 @@ fn bits_of(text: &str, threads: usize) -> (Vec<u64>, splashlab::sim::Summary) {
     for (x, v) in p.position_m.iter().zip(&p.velocity_m_s) {
         b.extend(x.iter().chain(v.iter()).map(|c| c.to_bits()));
     }
+    // The energies booked on the way: sums over particles, which the positions need not show.
+    let e = &out.summary.energy;
+    b.extend([e.dissipated_dashpot_j, e.dissipated_lubrication_j, e.final_kinetic_j].map(f64::to_bits));
     (b, out.summary)
 }
 
@@ -71,8 +74,9 @@ fn same_seed_same_threads_same_bits_and_across_thread_counts() {
 }
 
 /// A drop large enough for the threaded passes on two threads (lubricated drops from 1,024
-/// particles, on a machine with two cores or more): the blocks and their crossing pairs give
-/// the serial bits, with the corrected drag's fixed-point steps and with each pair's drag alone.
+/// particles, on a machine with two cores or more): the blocks and their crossing pairs, and
+/// the sums over particles cut one part per thread (the booked energies), give the serial bits,
+/// with the corrected drag's fixed-point steps and with each pair's drag alone.
 /// (Solved steps run threaded only from 12,000 pairs: the next test.)
 #[test]
 fn a_threaded_drop_gives_the_serial_bits() {

@@ -49,8 +49,9 @@
 //! steps, the solve's set-up and product) cuts the rows into one block per thread; each block
 //! first takes the pairs that cross into it from earlier blocks, then its own rows, so every
 //! particle's sum is added in the serial order (`row_blocks.rs`, `solve_blocks.rs`): the same
-//! bits as one thread. Every sum over particles is taken in
-//! fixed chunks added in order. The passes run on the calling thread's team (`team.rs`), whose
+//! bits as one thread. Every sum over particles is taken in fixed chunks added in order, on
+//! several threads one part per thread with each chunk's terms still added in index order
+//! (`part_sums.rs`). The passes run on the calling thread's team (`team.rs`), whose
 //! workers spin between passes. Pair constants that depend only on the radii and masses (the
 //! contact stiffness, the dashpot prefactor, the lubrication law) are cached per pair at each
 //! rebuild of the list; the radii and masses must not change after [`Simulation::new`].
@@ -65,9 +66,11 @@ use std::time::Instant;
 type V3 = Vector3<f64>;
 
 mod explicit_drag;
+mod part_sums;
 mod row_blocks;
 mod solve_blocks;
 
+use part_sums::PartSums;
 use row_blocks::RowBlocks;
 
 /// Parallel tasks work on at least this many particles (or list rows).
@@ -478,14 +481,31 @@ fn kick_work(
         }
         s
     };
+    // Threaded: one part per thread (`part_sums.rs`), the same terms in the same order.
+    let threaded = |vs: &mut [V3], start: usize, mut xs: Option<(&mut [V3], f64)>| {
+        PartSums::fold(start, vs.len(), |m| {
+            let i = start + m;
+            let before = vs[m];
+            vs[m] += f[i] * (h * inv_m[i]);
+            if let Some((xs, dt)) = xs.as_mut() {
+                xs[m] += vs[m] * *dt;
+            }
+            [part[i].dot(&(before + vs[m]))]
+        })
+    };
     let parts: Vec<f64> = match (par, drift) {
         (true, None) => {
-            team::for_each_part(v.chunks_mut(SUM_CHUNK).enumerate().collect(), |(c, vs)| chunk(c, vs, None))
+            let parts =
+                team::for_each_part(team::split_aligned(v, MIN_LEN), |(start, vs)| threaded(vs, start, None));
+            return part_sums::total(parts)[0];
         }
-        (true, Some((x, dt))) => team::for_each_part(
-            v.chunks_mut(SUM_CHUNK).zip(x.chunks_mut(SUM_CHUNK)).enumerate().collect(),
-            |(c, (vs, xs))| chunk(c, vs, Some((xs, dt))),
-        ),
+        (true, Some((x, dt))) => {
+            let parts =
+                team::split_aligned(v, MIN_LEN).into_iter().zip(team::split_aligned(x, MIN_LEN)).collect();
+            let parts =
+                team::for_each_part(parts, |((start, vs), (_, xs))| threaded(vs, start, Some((xs, dt))));
+            return part_sums::total(parts)[0];
+        }
         (false, None) => v.chunks_mut(SUM_CHUNK).enumerate().map(|(c, vs)| chunk(c, vs, None)).collect(),
         (false, Some((x, dt))) => v
             .chunks_mut(SUM_CHUNK)
@@ -528,7 +548,8 @@ fn each2<T: Send, U: Send>(
     }
 }
 
-/// Σ f(i) over 0..n in chunks of `SUM_CHUNK` added in order: the same bits in parallel or not.
+/// Σ f(i) over 0..n in chunks of `SUM_CHUNK` added in order: the same bits in parallel (one
+/// part per thread, `part_sums.rs`) or not.
 #[inline]
 fn sum(par: bool, n: usize, f: impl Fn(usize) -> f64 + Sync + Send) -> f64 {
     let chunk = |c: usize| -> f64 {
@@ -540,7 +561,10 @@ fn sum(par: bool, n: usize, f: impl Fn(usize) -> f64 + Sync + Send) -> f64 {
     };
     let chunks = n.div_ceil(SUM_CHUNK);
     if par {
-        team::map(chunks, chunk).iter().fold(0.0, |a, b| a + b)
+        let parts = team::aligned_ranges(n, MIN_LEN);
+        part_sums::total(team::for_each_part(parts, |r| {
+            PartSums::fold(r.start, r.len(), |m| [f(r.start + m)])
+        }))[0]
     } else {
         (0..chunks).map(chunk).fold(0.0, |a, b| a + b)
     }
@@ -563,11 +587,17 @@ fn sum2_each<T: Send>(
         }
         (s, t)
     };
-    let parts: Vec<(f64, f64)> = if par {
-        team::for_each_part(out.chunks_mut(SUM_CHUNK).enumerate().collect(), chunk)
-    } else {
-        out.chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect()
-    };
+    if par {
+        let [s, t] =
+            part_sums::total(team::for_each_part(team::split_aligned(out, MIN_LEN), |(start, part)| {
+                PartSums::fold(start, part.len(), |m| {
+                    let (a, b) = f(start + m, &mut part[m]);
+                    [a, b]
+                })
+            }));
+        return (s, t);
+    }
+    let parts: Vec<(f64, f64)> = out.chunks_mut(SUM_CHUNK).enumerate().map(chunk).collect();
     parts.iter().fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d))
 }
 
@@ -602,17 +632,27 @@ fn sum2_each3<T: Send, U: Send, W: Send>(
         }
         (s, t)
     };
-    let parts: Vec<(f64, f64)> = if par {
-        let parts = a.chunks_mut(SUM_CHUNK).zip(b.chunks_mut(SUM_CHUNK)).zip(c.chunks_mut(SUM_CHUNK));
-        team::for_each_part(parts.enumerate().collect(), chunk)
-    } else {
-        a.chunks_mut(SUM_CHUNK)
-            .zip(b.chunks_mut(SUM_CHUNK))
-            .zip(c.chunks_mut(SUM_CHUNK))
-            .enumerate()
-            .map(chunk)
-            .collect()
-    };
+    if par {
+        let parts = team::split_aligned(a, MIN_LEN)
+            .into_iter()
+            .zip(team::split_aligned(b, MIN_LEN))
+            .zip(team::split_aligned(c, MIN_LEN))
+            .collect();
+        let [s, t] = part_sums::total(team::for_each_part(parts, |(((start, pa), (_, pb)), (_, pc))| {
+            PartSums::fold(start, pa.len(), |m| {
+                let (u, w) = f(start + m, &mut pa[m], &mut pb[m], &mut pc[m]);
+                [u, w]
+            })
+        }));
+        return (s, t);
+    }
+    let parts: Vec<(f64, f64)> = a
+        .chunks_mut(SUM_CHUNK)
+        .zip(b.chunks_mut(SUM_CHUNK))
+        .zip(c.chunks_mut(SUM_CHUNK))
+        .enumerate()
+        .map(chunk)
+        .collect();
     parts.iter().fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d))
 }
 

@@ -134,22 +134,31 @@ pub fn for_each_part<T: Send, R: Send>(parts: Vec<T>, f: impl Fn(T) -> R + Sync)
     })
 }
 
-/// `s` cut into up to [`threads`] contiguous parts at multiples of `align` elements, each with
-/// the index of its first element.
-pub fn split_aligned<T>(mut s: &mut [T], align: usize) -> Vec<(usize, &mut [T])> {
-    let n = s.len();
+/// 0..`n` cut into up to [`threads`] contiguous ranges at multiples of `align`.
+pub fn aligned_ranges(n: usize, align: usize) -> Vec<std::ops::Range<usize>> {
     let blocks = n.div_ceil(align.max(1));
     let parts = threads().min(blocks).max(1);
-    let mut out = Vec::with_capacity(parts);
     let mut start = 0;
-    for p in 0..parts {
-        let end = if p + 1 == parts { n } else { ((p + 1) * blocks / parts) * align };
-        let (head, tail) = std::mem::take(&mut s).split_at_mut(end - start);
-        out.push((start, head));
-        s = tail;
-        start = end;
-    }
-    out
+    (0..parts)
+        .map(|p| {
+            let end = if p + 1 == parts { n } else { ((p + 1) * blocks / parts) * align };
+            let r = start..end;
+            start = end;
+            r
+        })
+        .collect()
+}
+
+/// `s` cut as [`aligned_ranges`], each part with the index of its first element.
+pub fn split_aligned<T>(mut s: &mut [T], align: usize) -> Vec<(usize, &mut [T])> {
+    aligned_ranges(s.len(), align)
+        .into_iter()
+        .map(|r| {
+            let (head, tail) = std::mem::take(&mut s).split_at_mut(r.len());
+            s = tail;
+            (r.start, head)
+        })
+        .collect()
 }
 
 #[cfg(test)]

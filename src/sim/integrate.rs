@@ -481,31 +481,17 @@ fn kick_work(
         }
         s
     };
-    // Threaded: one part per thread (`part_sums.rs`), the same terms in the same order.
-    let threaded = |vs: &mut [V3], start: usize, mut xs: Option<(&mut [V3], f64)>| {
-        PartSums::fold(start, vs.len(), |m| {
-            let i = start + m;
-            let before = vs[m];
-            vs[m] += f[i] * (h * inv_m[i]);
-            if let Some((xs, dt)) = xs.as_mut() {
-                xs[m] += vs[m] * *dt;
-            }
-            [part[i].dot(&(before + vs[m]))]
-        })
-    };
+    // Threaded by whole chunks, not one part per thread (`part_sums.rs`) as the other sums:
+    // a 5,136-particle dry drop's step (6 chunks) ran 20 % slower with its kicks cut in halves,
+    // though those balance better (`docs/performance-log.md`, session 15).
     let parts: Vec<f64> = match (par, drift) {
         (true, None) => {
-            let parts =
-                team::for_each_part(team::split_aligned(v, MIN_LEN), |(start, vs)| threaded(vs, start, None));
-            return part_sums::total(parts)[0];
+            team::for_each_part(v.chunks_mut(SUM_CHUNK).enumerate().collect(), |(c, vs)| chunk(c, vs, None))
         }
-        (true, Some((x, dt))) => {
-            let parts =
-                team::split_aligned(v, MIN_LEN).into_iter().zip(team::split_aligned(x, MIN_LEN)).collect();
-            let parts =
-                team::for_each_part(parts, |((start, vs), (_, xs))| threaded(vs, start, Some((xs, dt))));
-            return part_sums::total(parts)[0];
-        }
+        (true, Some((x, dt))) => team::for_each_part(
+            v.chunks_mut(SUM_CHUNK).zip(x.chunks_mut(SUM_CHUNK)).enumerate().collect(),
+            |(c, (vs, xs))| chunk(c, vs, Some((xs, dt))),
+        ),
         (false, None) => v.chunks_mut(SUM_CHUNK).enumerate().map(|(c, vs)| chunk(c, vs, None)).collect(),
         (false, Some((x, dt))) => v
             .chunks_mut(SUM_CHUNK)

@@ -51,7 +51,7 @@
 //! particle's sum is added in the serial order (`row_blocks.rs`, `solve_blocks.rs`): the same
 //! bits as one thread. Every sum over particles is taken in fixed chunks added in order, on
 //! several threads one part per thread with each chunk's terms still added in index order
-//! (`part_sums.rs`). The passes run on the calling thread's team (`team.rs`), whose
+//! (`part_sums.rs`; the kicks' dashpot work by whole chunks, see `kick_work`). The passes run on the calling thread's team (`team.rs`), whose
 //! workers spin between passes. Pair constants that depend only on the radii and masses (the
 //! contact stiffness, the dashpot prefactor, the lubrication law) are cached per pair at each
 //! rebuild of the list; the radii and masses must not change after [`Simulation::new`].

@@ -155,6 +155,14 @@ pub fn detail(c: &CalibrationOutcome) -> String {
         }
         (false, None) => s.push_str("no result."),
     }
-    s.push_str(" <code>inputs/calibration/result.json</code>.");
+    let _ = write!(
+        s,
+        " <code>inputs/calibration/result.json</code>. This short run shows the mechanism; its \
+         {} simulations per evaluation leave the onset too noisy to fix α. The full fit \
+         (<code>reports/calibration/README.md</code>, 32 simulations per evaluation) gives α = {}, \
+         which the simulation stage's splash uses.",
+        c.simulations_per_evaluation,
+        crate::study::demo_sim::SPLASH_ALPHA
+    );
     s
 }

@@ -9,14 +9,15 @@
 //!
 //! `cargo bench --bench sim -- --quick` for a short run (`-- --quick capillary` for the last).
 //!
-//! Latest figures (session 15, 2026-12-18; `-- --quick nomatch`, 7 rounds taking turns,
-//! fastest / median):
-//! - dry-3d (2,873 particles) 1 thread 2.78e7 / 2.05e7 particle-steps/s;
-//! - wet-3d per step against dry's: the default (corrected) drag 4.04× / 3.04×, the drag solved
-//!   4.28× / 3.44×, each pair's drag alone 2.64× / 1.97× (the aim: under 2×);
-//! - 2 threads (on the simulator's team, `sim::team`): dry 3.18e7 / 2.37e7, wet 1.09e7 /
-//!   1.07e7 (1.59× its one-thread rate), 2.90× / 2.22× dry's step; solved 9.71e6 / 9.06e6 (1.50×
-//!   / 1.52× its one-thread rate, since session 15's solve by blocks of rows).
+//! Latest figures (session 15, 2026-12-18, the session's last build; `-- --quick nomatch`, 7
+//! rounds taking turns, fastest / median):
+//! - dry-3d (2,873 particles) 1 thread 2.77e7 / 2.12e7 particle-steps/s;
+//! - wet-3d per step against dry's: the default (corrected) drag 3.94× / 3.17×, the drag solved
+//!   4.20× / 3.63×, each pair's drag alone 2.61× / 2.10× (the aim: under 2×);
+//! - 2 threads (on the simulator's team, `sim::team`): dry 3.10e7 / 2.38e7, wet 1.15e7 /
+//!   1.10e7 (1.63× / 1.64× its one-thread rate), 2.70× / 2.17× dry's step; solved 8.15e6 /
+//!   7.55e6 (1.24× / 1.29× its one-thread rate). Earlier runs that session: solved on 2 threads
+//!   7.7–9.7e6 fastest, the VM's swing (`docs/performance-log.md`).
 //!
 //! Where a wet step goes, what each session tried to make it cheaper and what that measured:
 //! `docs/performance-log.md`.

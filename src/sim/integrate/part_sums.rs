@@ -9,6 +9,8 @@
 //! particles (`team::split_aligned`), folds the chunks that begin in its part, and keeps the
 //! terms before its first chunk boundary one by one: they continue a chunk that an earlier part
 //! began, and are added to it afterwards in order. Every chunk's sum is then the serial fold.
+//! (The kicks' dashpot work keeps whole chunks: cut like this, a dry drop's kicks lost more to
+//! reading forces the other core had written than the balance gained; see `kick_work`.)
 
 use super::SUM_CHUNK;
 

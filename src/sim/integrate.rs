@@ -1372,18 +1372,10 @@ impl Simulation {
         // The lubricated pairs kept by blocks of rows (one serially, `solve_blocks.rs`), each
         // pair's preconditioner block and drag on x₀ added to i and subtracted from j: the
         // later passes read only them.
-        let ranges: Vec<std::ops::Range<usize>> = if par {
-            blocks.update(nl, pairs, team::threads());
-            (0..blocks.len()).map(|b| blocks.block(b)).collect()
-        } else {
-            std::iter::once(0..n).collect()
-        };
-        kept.resize_with(ranges.len(), explicit_drag::ExplicitBlock::default);
-        kept.iter_mut().zip(&ranges).for_each(|(b, r)| b.rows = r.clone());
+        let (ranges, crossing) = blocks.for_pass(par, nl, pairs, n);
+        explicit_drag::ExplicitBlock::set_rows(kept, &ranges);
         let setup =
             solve_blocks::Setup { nl, laws: &pairs.lubrication, midpoint: xm, start: &*p, mass, dt, refresh };
-        let none: Vec<Vec<(u32, u32)>> = vec![Vec::new()];
-        let crossing = if par { &blocks.crossing_pairs } else { &none };
         let parts: Vec<_> = kept
             .iter_mut()
             .zip(row_blocks::blocks_of(&ranges, precond))

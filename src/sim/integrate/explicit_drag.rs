@@ -123,6 +123,14 @@ pub(super) struct ExplicitBlock {
     pub crossing: Vec<(u32, u32)>,
 }
 
+impl ExplicitBlock {
+    /// `blocks` made one per range of rows, each keeping its buffers.
+    pub fn set_rows(blocks: &mut Vec<ExplicitBlock>, ranges: &[Range<usize>]) {
+        blocks.resize_with(ranges.len(), ExplicitBlock::default);
+        blocks.iter_mut().zip(ranges).for_each(|(b, r)| b.rows = r.clone());
+    }
+}
+
 /// A block's per-particle outputs, indexed from its first row: the forces, the dashpot's
 /// share (empty without the dry limit), the drag, the coefficient sum then load, and the
 /// wall's plain drag coefficient (the corrected scheme's).
@@ -468,14 +476,8 @@ impl Simulation {
         }
         let vd: &[V3] = if after_kick { &st.drag_velocity } else { v };
         // One block of all rows serially; threaded, a block per thread (`row_blocks.rs`).
-        let ranges: Vec<Range<usize>> = if par {
-            blocks.update(nl, pairs, team::threads());
-            (0..blocks.len()).map(|b| blocks.block(b)).collect()
-        } else {
-            std::iter::once(0..x.len()).collect()
-        };
-        st.blocks.resize_with(ranges.len(), ExplicitBlock::default);
-        st.blocks.iter_mut().zip(&ranges).for_each(|(b, r)| b.rows = r.clone());
+        let (ranges, crossing) = blocks.for_pass(par, nl, pairs, x.len());
+        ExplicitBlock::set_rows(&mut st.blocks, &ranges);
         let input = Inputs {
             x,
             v,
@@ -510,8 +512,6 @@ impl Simulation {
             (true, true, true) => Inputs::block::<true, true, true>,
             (false, true, true) => Inputs::block::<false, true, true>,
         };
-        let none: Vec<Vec<(u32, u32)>> = vec![Vec::new()];
-        let crossing = if par { &blocks.crossing_pairs } else { &none };
         let outs = blocks_of(&ranges, force)
             .into_iter()
             .zip(blocks_of(&ranges, damping_force))

@@ -19,7 +19,14 @@
 
 use super::PairCache;
 use crate::sim::neighbours::NeighbourList;
+use crate::sim::team;
 use std::ops::Range;
+
+/// Per block, the pairs that cross into it: (row, pair number), in row order.
+pub(super) type Crossing = Vec<(u32, u32)>;
+
+/// The crossing pairs of the one block of a serial pass: none.
+static NO_CROSSING: [Crossing; 1] = [Vec::new()];
 
 /// The rows of one list cut into blocks, and the pairs that cross from a block into a later one.
 #[derive(Debug, Default)]
@@ -75,6 +82,23 @@ impl RowBlocks {
                 }
             }
         }
+    }
+
+    /// The rows a pass over the half list takes by blocks, and the pairs that cross into each:
+    /// threaded, one block per thread of the calling team (cut for the list `nl` unless it
+    /// already is); serially, one block of all `n` rows and no crossing pairs.
+    pub fn for_pass(
+        &mut self,
+        par: bool,
+        nl: &NeighbourList,
+        pairs: &PairCache,
+        n: usize,
+    ) -> (Vec<Range<usize>>, &[Crossing]) {
+        if !par {
+            return (std::iter::once(0..n).collect(), &NO_CROSSING);
+        }
+        self.update(nl, pairs, team::threads());
+        ((0..self.len()).map(|b| self.block(b)).collect(), &self.crossing_pairs)
     }
 
     /// The number of blocks.

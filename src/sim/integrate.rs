@@ -830,7 +830,7 @@ fn drag_term(c: f64, n: &V3, dp: V3) -> V3 {
 /// out_i = finish(i, p_i, Σ_j c_ij n nᵀ (p_i − p_j)) over particle i's lubricated pairs (the
 /// pair part of C p), and Σ p·out chunked as [`sum`]. Over the pairs the solve's set-up kept in
 /// `blocks` (`solve_blocks.rs`): serially one block, its p·out summed as it goes; threaded, a
-/// block per thread as the fixed-point steps (`explicit_drag::fixed_point_block`). The same bits.
+/// block per thread as the fixed-point steps (`explicit_drag::blocks_product`). The same bits.
 #[inline]
 fn pair_product(
     par: bool,
@@ -865,11 +865,7 @@ fn pair_product(
         }
         total
     } else {
-        let ranges: Vec<std::ops::Range<usize>> = blocks.iter().map(|b| b.rows.clone()).collect();
-        let parts: Vec<_> = row_blocks::blocks_of(&ranges, out).into_iter().enumerate().collect();
-        team::for_each_part(parts, |(b, part)| {
-            explicit_drag::fixed_point_block::<true>(blocks, b, p, part, &finish)
-        });
+        explicit_drag::blocks_product(blocks, p, out, &finish);
         dot(par, p, out)
     }
 }

@@ -344,7 +344,7 @@ fn rows<const DAMPED: bool, const CORRECTED: bool, const BLOCKED: bool>(
 /// pairs that cross into it from earlier blocks, then its rows, each pair's term added to i and
 /// subtracted from j as it goes, each row finished by `finish(i, p_i, its pair sum)`: the serial
 /// product's order (`pair_product`, `row_blocks.rs`).
-pub(super) fn fixed_point_block<const BLOCKED: bool>(
+fn fixed_point_block<const BLOCKED: bool>(
     blocks: &[ExplicitBlock],
     b: usize,
     p: &[V3],
@@ -376,6 +376,24 @@ pub(super) fn fixed_point_block<const BLOCKED: bool>(
             }
         }
         out[i - lo] = finish(i, &pi, acc);
+    }
+}
+
+/// `out` = [`fixed_point_block`] of every block, by thread when there are several: the kept
+/// pairs' product with `p`, each row finished by `finish` (the fixed-point steps', and the
+/// threaded solve's A p).
+pub(super) fn blocks_product(
+    blocks: &[ExplicitBlock],
+    p: &[V3],
+    out: &mut [V3],
+    finish: &(impl Fn(usize, &V3, V3) -> V3 + Sync),
+) {
+    let ranges: Vec<Range<usize>> = blocks.iter().map(|b| b.rows.clone()).collect();
+    let parts: Vec<_> = blocks_of(&ranges, out).into_iter().enumerate().collect();
+    if parts.len() == 1 {
+        parts.into_iter().for_each(|(b, out)| fixed_point_block::<false>(blocks, b, p, out, finish));
+    } else {
+        team::for_each_part(parts, |(b, out)| fixed_point_block::<true>(blocks, b, p, out, finish));
     }
 }
 
@@ -576,14 +594,7 @@ impl Simulation {
             d.z -= wall_c[i] * v1.z;
             v[i] + d * (dt * inv_m[i])
         };
-        let blocks = &st.blocks;
-        let ranges: Vec<Range<usize>> = blocks.iter().map(|b| b.rows.clone()).collect();
-        let parts: Vec<_> = blocks_of(&ranges, to).into_iter().enumerate().collect();
-        if parts.len() == 1 {
-            parts.into_iter().for_each(|(b, out)| fixed_point_block::<false>(blocks, b, from, out, &finish));
-        } else {
-            team::for_each_part(parts, |(b, out)| fixed_point_block::<true>(blocks, b, from, out, &finish));
-        }
+        blocks_product(&st.blocks, from, to, &finish);
     }
 
     /// The velocities ← the corrected scheme's result before the kick (in `st.q`), the kinetic

@@ -1091,12 +1091,19 @@ impl Simulation {
     fn kick_drag_drift(&mut self, scheme: DragScheme, par: bool, t: Instant) -> Instant {
         let dt = self.model.dt_s;
         let h = 0.5 * dt;
-        self.kick(h, None, par);
+        let explicit = scheme != DragScheme::Solved;
+        // The explicit schemes' predictor needs only the kicked velocity: one pass for both
+        // (a pass over the particles saved), unless the dry limit's kick books its work.
+        let fused = explicit && self.damping_force.is_empty();
+        if fused {
+            self.kick_and_predict_drag(h, par);
+        } else {
+            self.kick(h, None, par);
+        }
         let t1 = Instant::now();
         self.timing.integration_s += (t1 - t).as_secs_f64();
-        let explicit = scheme != DragScheme::Solved;
         if explicit {
-            self.apply_explicit_drag_after_kick(scheme == DragScheme::Corrected, par);
+            self.apply_explicit_drag_after_kick(scheme == DragScheme::Corrected, fused, par);
         } else {
             self.solve_lubrication(par);
             self.last_solve_step = Some(self.steps);

@@ -50,8 +50,8 @@
 
 use super::row_blocks::blocks_of;
 use super::{
-    drag_term, each, sum2_each, team, touching_force, wall_and_weight, ExplicitConst, LubConst, LubPair,
-    Simulation, WallConst, V3,
+    drag_term, each, each2, sum2_each, team, touching_force, wall_and_weight, ExplicitConst, LubConst,
+    LubPair, Simulation, WallConst, V3,
 };
 use crate::sim::effects::lubrication::Law;
 use crate::sim::neighbours::NeighbourList;
@@ -565,14 +565,32 @@ impl Simulation {
         each(par, &mut st.p, |i, v1| *v1 = v[i] + d1[i] * (dt * inv_m[i]));
     }
 
+    /// The half kick v ← v + h F/m and the predictor v₁ = v + dt D/m into `st.p` in one pass
+    /// over the particles (the same bits as [`Simulation::kick`] then [`Self::predict_drag`]: the
+    /// predictor reads each kicked velocity as it is written). Only without the dry limit's
+    /// dashpot, whose kick also books its work (`kick_work`).
+    pub(super) fn kick_and_predict_drag(&mut self, h: f64, par: bool) {
+        debug_assert!(self.damping_force.is_empty());
+        let dt = self.model.dt_s;
+        let st = self.lub.as_mut().expect("lubrication state");
+        let (f, d1, inv_m) = (&self.force, &self.drag_force, &self.inverse_mass);
+        each2(par, &mut self.particles.velocity_m_s, &mut st.p, |i, v, v1| {
+            *v += f[i] * (h * inv_m[i]);
+            *v1 = *v + d1[i] * (dt * inv_m[i]);
+        });
+    }
+
     /// The explicit schemes after the half kick (`LubricationModel::drag_after_kick`): the
     /// predictor v₁ = v + dt D/m with D the last force pass's per-pair drag, taken at the
     /// velocities that pass predicted for after this kick (`explicit_pass`); the per-pair scheme
     /// takes v₁, the corrected scheme two fixed-point steps of the coupled backward Euler from
     /// it, each multiplying the predictor's error by −dt M⁻¹C (module doc). The result is left
-    /// in `st.p`, for `kick_drag_drift` to take and book.
-    pub(super) fn apply_explicit_drag_after_kick(&mut self, corrected: bool, par: bool) {
-        self.predict_drag(par);
+    /// in `st.p`, for `kick_drag_drift` to take and book. `predicted`: the kick already wrote
+    /// v₁ ([`Self::kick_and_predict_drag`]).
+    pub(super) fn apply_explicit_drag_after_kick(&mut self, corrected: bool, predicted: bool, par: bool) {
+        if !predicted {
+            self.predict_drag(par);
+        }
         if corrected {
             self.fixed_point_step(true);
             self.fixed_point_step(false);

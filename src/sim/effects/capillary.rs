@@ -34,23 +34,28 @@
 //! surface detection and keeps no bridge state.
 //!
 //! **Measured in the simulator** (`data/scenes/onset-p2-water.toml`: 400 P2 in water, St ≈ 118 U,
-//! s_c = 0.3 r_p, 25 t₀, jammed packing, release build, seeds 1 and 2; ejected of 400):
+//! s_c = 0.3 r_p, 25 t₀, jammed packing, release build, one thread, seeds 1 and 2; ejected of
+//! 400; `simulate data/scenes/onset-p2-water.toml --set drop.speed_m_s=U --set run.seed=S --set
+//! capillary.alpha=A [--set capillary.bridge_reform=on_contact]` with U = √(We_p/7.36) m/s;
+//! re-measured in session 16, 46 runs in 70 s; session 2's table, on the simulator of then, put
+//! α = 16's onset at We_p 10–14 and `on_contact`'s floor at 10–19):
 //!
 //! | We_p | 0.5 | 2 | 5 | 10 | 14 | 20 | 40 |
 //! |---|---|---|---|---|---|---|---|
-//! | α = 2.9, `within_cutoff` | 0, 0 | 1, 3 | 154, 133 | 324, 212 | 280, 278 | 362, 265 | 364, 381 |
-//! | α = 10 | 0, 0 | 0, 0 | 1, 1 | 38, 137 | 225, 96 | 206, 194 | 349, 310 |
-//! | α = 16 | 0, 0 | 1, 0 | 0, 0 | 13, 1 | 44, 42 | 230, 150 | 281, 239 |
-//! | α = 2.9, `on_contact` | 10, 19 | | | | 294, 286 | | |
+//! | α = 2.9, `within_cutoff` | 0, 0 | 2, 1 | 104, 111 | 264, 294 | 306, 304 | 325, 341 | 382, 378 |
+//! | α = 10 | 1, 0 | 4, 0 | 0, 1 | 70, 107 | 281, 138 | 192, 185 | 214, 322 |
+//! | α = 16 | 0, 0 | 0, 0 | 2, 1 | 12, 67 | 65, 111 | 195, 136 | 300, 246 |
+//! | α = 2.9, `on_contact` | 11, 9 | | | | 340, 280 | | |
 //!
-//! With `on_contact` every run ejected 10–19 particles even at We_p = 0.5, at ~U₀ relative to
-//! the drop and 10–20 r_p from it at the end: particles the spreading drop brings to its surface
-//! were bridged only once they touched, so nothing held them. `within_cutoff` removes that floor.
-//! The onset (first splashes) then follows α roughly linearly, as We_p* ∝ α predicts: about
-//! We_p 2 at α = 2.9, 5–10 at α = 10, 10–14 at α = 16; `splashlab calibrate` fits it. Cost
-//! (`cargo bench --bench sim -- --quick capillary`, 1,000
-//! particles, one thread): 1.63e6 particle-steps/s without bridges, 1.25e6 with them (measured
-//! with `on_contact`, session 1).
+//! With `on_contact` both runs ejected 9–11 particles even at We_p = 0.5: particles the
+//! spreading drop brings to its surface were bridged only once they touched, so nothing held
+//! them. `within_cutoff` removes that floor. The onset (the first tens of particles) rises with
+//! α: We_p 2–5 at α = 2.9, 5–10 at α = 10 and at α = 16, which this grid and two seeds cannot
+//! tell apart (α = 16 ejects fewer: 65 and 111 against 281 and 138 at We_p 14), so slower than
+//! the We_p* ∝ α of a force balance; a few strays (1–4) leave below the onset.
+//! `splashlab calibrate` fits α on more seeds (`reports/calibration`). Cost (`cargo bench --bench
+//! sim -- --quick capillary`, 1,000 particles of P2 in water, one thread, session 16): 1.11e7
+//! particle-steps/s without bridges, 6.94e6 with them (1.6× the step).
 
 use crate::sim::effects::ForceHook;
 use crate::sim::neighbours::NeighbourList;
@@ -73,7 +78,8 @@ pub enum BridgeReform {
     /// Every pair of surface particles closer than s_c is bridged, the bridge re-forming as soon
     /// as a pair comes back within s_c (no hysteresis; a stateless reading of the paper). The
     /// default: with `OnContact`, particles that come to the surface as the drop spreads are
-    /// held by nothing until they touch, and 10–19 of 400 escape at ~U₀ even at We_p = 0.5.
+    /// held by nothing until they touch, and 9–11 of 400 escape even at We_p = 0.5 (the table
+    /// in the module doc).
     #[default]
     WithinCutoff,
 }

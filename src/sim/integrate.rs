@@ -1471,11 +1471,12 @@ impl Simulation {
         let (x, rad) = (&p.position_m, &p.radius_m);
         let e = self.model.youngs_modulus_pa;
         let nl = &self.neighbours;
+        let full = nl.full_rows();
         let per_particle = |i: usize| {
             let mut el = 0.0;
             let mut contacts = 0;
             let mut worst = 0.0_f64;
-            for &j in nl.row(i) {
+            for &j in full.row(i) {
                 let j = j as usize;
                 let lim = rad[i] + rad[j];
                 let dist = (x[i] - x[j]).norm();

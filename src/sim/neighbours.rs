@@ -7,10 +7,11 @@
 //!   holds the j > i), which the force loops walk to evaluate each pair once (Newton's third law).
 //!   The build finds each pair once too, from whichever particle comes first in cell order,
 //!   searching only the forward half of the cells around it;
-//! - a *full* list (each pair in both rows), whose row i holds first the partners j < i in
-//!   ascending order, then i's own half row in its order: for passes that need each particle's
-//!   whole neighbourhood without scattering (the observables). The threaded pair passes keep the
-//!   serial pass's order by blocks of rows instead (`row_blocks.rs`).
+//! - a *full* list (each pair in both rows, [`FullRows`]), whose row i holds first the partners
+//!   j < i in ascending order, then i's own half row in its order: for passes that need each
+//!   particle's whole neighbourhood without scattering (the observables, at output rows only, so
+//!   it is made from the half list when asked for, not at every build). The threaded pair passes
+//!   keep the serial pass's order by blocks of rows instead (`row_blocks.rs`).
 //!
 //! Hand-written rather than taken from a crate: the list must be the CSR layout the force loops
 //! and the implicit solver read directly, and its range must follow the effects that are on.
@@ -21,10 +22,6 @@ use nalgebra::Vector3;
 /// A Verlet list in compressed rows (see the module comment for the two layouts).
 #[derive(Debug, Clone, Default)]
 pub struct NeighbourList {
-    /// Full rows: the neighbours of i are `index[start[i]..start[i + 1]]`; length n + 1.
-    pub start: Vec<u32>,
-    /// Full-row neighbour indices (partners j < i ascending, then the half row of i).
-    pub index: Vec<u32>,
     /// Half rows: the partners j > i of i are `half_index[half_start[i]..half_start[i + 1]]`.
     pub half_start: Vec<u32>,
     /// Half-row partner indices; entry k is pair k.
@@ -53,22 +50,11 @@ impl NeighbourList {
         NeighbourList { range_m, skin_m, ..Default::default() }
     }
 
-    /// The neighbours of particle i (full row).
-    #[inline]
-    pub fn row(&self, i: usize) -> &[u32] {
-        &self.index[self.start[i] as usize..self.start[i + 1] as usize]
-    }
-
     /// The partners j > i of particle i (half row; entry `half_start[i] + m` is pair number
     /// `half_start[i] + m`).
     #[inline]
     pub fn half_row(&self, i: usize) -> &[u32] {
         &self.half_index[self.half_start[i] as usize..self.half_start[i + 1] as usize]
-    }
-
-    /// Number of full entries (twice the number of pairs).
-    pub fn entries(&self) -> usize {
-        self.index.len()
     }
 
     /// Number of pairs.
@@ -104,12 +90,9 @@ impl NeighbourList {
         self.builds += 1;
         self.reference_m.clear();
         self.reference_m.extend_from_slice(position_m);
-        self.start.clear();
-        self.index.clear();
         self.half_start.clear();
         self.half_index.clear();
         if n == 0 {
-            self.start.push(0);
             self.half_start.push(0);
             return;
         }
@@ -181,34 +164,59 @@ impl NeighbourList {
             self.half_index[*f as usize] = hi;
             *f += 1;
         }
+        self.grid = grid;
+    }
+
+    /// The full rows of the last build (each pair in both rows), made from the half list.
+    pub fn full_rows(&self) -> FullRows {
+        let n = self.half_start.len().saturating_sub(1);
         // How many partners below each particle has (its full row's first part).
         let mut below = vec![0u32; n];
         for &j in &self.half_index {
             below[j as usize] += 1;
         }
-        // Full rows: partners below (filled in ascending order of the partner), then the half row.
-        let pairs = self.half_index.len();
-        self.start.reserve(n + 1);
-        self.start.push(0);
+        // Partners below (filled in ascending order of the partner), then the half row.
+        let mut start = Vec::with_capacity(n + 1);
+        start.push(0);
         let mut total = 0u32;
         for (i, &b) in below.iter().enumerate() {
             total += b + self.half_start[i + 1] - self.half_start[i];
-            self.start.push(total);
+            start.push(total);
         }
-        self.index.resize(2 * pairs, 0);
-        let mut fill: Vec<u32> = self.start[..n].to_vec();
+        let mut index = vec![0; 2 * self.pairs()];
+        let mut fill: Vec<u32> = start[..n].to_vec();
         for (i, &b) in below.iter().enumerate() {
-            let own = (self.start[i] + b) as usize;
-            let h0 = self.half_start[i] as usize;
-            let h1 = self.half_start[i + 1] as usize;
-            for (m, &j) in self.half_index[h0..h1].iter().enumerate() {
+            let own = (start[i] + b) as usize;
+            for (m, &j) in self.half_row(i).iter().enumerate() {
                 let f = &mut fill[j as usize];
-                self.index[*f as usize] = i as u32;
+                index[*f as usize] = i as u32;
                 *f += 1;
-                self.index[own + m] = j;
+                index[own + m] = j;
             }
         }
-        self.grid = grid;
+        FullRows { start, index }
+    }
+}
+
+/// Each pair of a [`NeighbourList`] in both its rows ([`NeighbourList::full_rows`]).
+#[derive(Debug, Clone, Default)]
+pub struct FullRows {
+    /// The neighbours of i are `index[start[i]..start[i + 1]]`; length n + 1.
+    start: Vec<u32>,
+    /// Partners j < i ascending, then the half row of i.
+    index: Vec<u32>,
+}
+
+impl FullRows {
+    /// The neighbours of particle i.
+    #[inline]
+    pub fn row(&self, i: usize) -> &[u32] {
+        &self.index[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+
+    /// Number of entries (twice the number of pairs).
+    pub fn entries(&self) -> usize {
+        self.index.len()
     }
 }
 
@@ -441,21 +449,22 @@ mod tests {
         let rad: Vec<f64> = (0..n).map(|_| 0.3 + 0.2 * rng.random::<f64>()).collect();
         let mut list = NeighbourList::new(0.4, 0.1);
         list.build(&pos, &rad, false);
+        let full = list.full_rows();
         for i in 0..n {
             let mut want: Vec<u32> = (0..n)
                 .filter(|&j| j != i && (pos[i] - pos[j]).norm() < rad[i] + rad[j] + 0.5)
                 .map(|j| j as u32)
                 .collect();
-            let mut got = list.row(i).to_vec();
+            let mut got = full.row(i).to_vec();
             want.sort();
             got.sort();
             assert_eq!(got, want, "row {i}");
         }
         // The half list holds each pair once, in the row of its lower index, and the full rows
         // hold the partners below in ascending order, then the half row.
-        assert_eq!(list.entries(), 2 * list.pairs());
+        assert_eq!(full.entries(), 2 * list.pairs());
         for i in 0..n {
-            let row = list.row(i);
+            let row = full.row(i);
             let below: Vec<u32> = row.iter().copied().filter(|&j| (j as usize) < i).collect();
             assert!(below.windows(2).all(|w| w[0] < w[1]), "row {i} not ascending below");
             assert_eq!(&row[below.len()..], list.half_row(i), "row {i}");

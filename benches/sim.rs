@@ -9,15 +9,15 @@
 //!
 //! `cargo bench --bench sim -- --quick` for a short run (`-- --quick capillary` for the last).
 //!
-//! Latest figures (session 15, 2026-12-18, the session's last build; `-- --quick nomatch`, 7
-//! rounds taking turns, fastest / median):
-//! - dry-3d (2,873 particles) 1 thread 2.77e7 / 2.12e7 particle-steps/s;
-//! - wet-3d per step against dry's: the default (corrected) drag 3.94× / 3.17×, the drag solved
-//!   4.20× / 3.63×, each pair's drag alone 2.61× / 2.10× (the aim: under 2×);
-//! - 2 threads (on the simulator's team, `sim::team`): dry 3.10e7 / 2.38e7, wet 1.15e7 /
-//!   1.10e7 (1.63× / 1.64× its one-thread rate), 2.70× / 2.17× dry's step; solved 8.15e6 /
-//!   7.55e6 (1.24× / 1.29× its one-thread rate). Earlier runs that session: solved on 2 threads
-//!   7.7–9.7e6 fastest, the VM's swing (`docs/performance-log.md`).
+//! Latest figures (session 16, 2026-12-18, the session's last build; `-- --quick nomatch`, 7
+//! rounds taking turns; rates fastest / median, ratios the median of the rounds' and their range):
+//! - dry-3d (2,873 particles) 1 thread 2.87e7 / 2.17e7 particle-steps/s;
+//! - wet-3d per step against dry's: the default (corrected) drag 3.25× (2.74–4.06), the drag
+//!   solved 3.71× (3.27–4.46), each pair's drag alone 2.10× (1.85–2.71) (the aim: under
+//!   2×); by round the default's ratio rose from 2.87× (0.7 t₀) to 4.25× (3.3 t₀) as the dry
+//!   drop splashed (a scratch print of one run, the next after these);
+//! - 2 threads (on the simulator's team, `sim::team`): dry 3.29e7 / 2.42e7, wet 1.18e7 /
+//!   1.13e7, 2.14× (2.07–2.83) dry's step; solved 9.86e6 / 9.05e6.
 //!
 //! Where a wet step goes, what each session tried to make it cheaper and what that measured:
 //! `docs/performance-log.md`.
@@ -152,10 +152,15 @@ fn print_wet_dt() {
 
 /// Wet against dry per step, measured in one run: the configurations take turns, `RATIO_ROUNDS`
 /// rounds of `RATIO_STEPS` steps each, and the table gives each one's fastest and median round
-/// and the cost of its step over dry's on as many threads (dry's rate over its own). Taking
-/// turns is what makes the ratio mean something on a shared machine: criterion measures one
-/// configuration after another, and this VM's speed drifts by up to 2× within minutes (the same
-/// drift hits every configuration of a round).
+/// and the cost of its step over dry's on as many threads, round by round (dry's rate over its
+/// own in the same round): the median of those ratios and their range. Taking turns is what
+/// makes the ratio mean something on a shared machine: criterion measures one configuration
+/// after another, and this VM's speed drifts by up to 2× within minutes (the same drift hits
+/// every configuration of a round). Round by round, because each round goes on from the last:
+/// the rounds cover 0.7 to 3.3 t₀, over which the dry drop splashes and loses about half its
+/// contacts while the wet one keeps them, so dry's fastest round is its last, and dividing the
+/// fastest rounds compared the dry drop at 3.3 t₀ with the wet one at another time (until
+/// session 16 the table did that).
 fn print_wet_over_dry() {
     const RATIO_ROUNDS: usize = 7;
     const RATIO_STEPS: u64 = 200;
@@ -191,24 +196,28 @@ fn print_wet_over_dry() {
             }
         }
     });
-    let summary = |r: &Vec<f64>| {
-        let mut r = r.clone();
+    let sorted = |r: &[f64]| {
+        let mut r = r.to_vec();
         r.sort_by(f64::total_cmp);
-        (r[r.len() - 1], r[r.len() / 2])
+        r
     };
     eprintln!("\nparticle-steps/s, {RATIO_ROUNDS} alternating rounds of {RATIO_STEPS} steps (after 400):");
     eprintln!(
-        "{:<22} {:>7} {:>12} {:>12} {:>20} {:>19}",
-        "scene", "threads", "fastest", "median", "step cost/dry, fastest", "step cost/dry, median"
+        "{:<22} {:>7} {:>12} {:>12} {:>28} {:>12}",
+        "scene", "threads", "fastest", "median", "step cost/dry by round, median", "range"
     );
     for (k, &(label, _, threads, _)) in configs.iter().enumerate() {
-        let (best, median) = summary(&rates[k]);
+        let r = sorted(&rates[k]);
         let dry = configs.iter().position(|c| c.0 == "dry-3d" && c.2 == threads).unwrap();
-        let (dry_best, dry_median) = summary(&rates[dry]);
+        let ratios: Vec<f64> = rates[dry].iter().zip(&rates[k]).map(|(d, w)| d / w).collect();
+        let q = sorted(&ratios);
         eprintln!(
-            "{label:<22} {threads:>7} {best:>12.3e} {median:>12.3e} {:>22.2} {:>21.2}",
-            dry_best / best,
-            dry_median / median
+            "{label:<22} {threads:>7} {:>12.3e} {:>12.3e} {:>30.2} {:>6.2}–{:.2}",
+            r[r.len() - 1],
+            r[r.len() / 2],
+            q[q.len() / 2],
+            q[0],
+            q[q.len() - 1]
         );
     }
 }

@@ -37,7 +37,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
-    /// About half the cost of `default`, about ten times its trajectory error (the table above).
+    /// About half the cost of `default`, about ten times its trajectory error (the table in the module doc).
     Fast,
     /// The documented defaults of every numerics field.
     #[default]

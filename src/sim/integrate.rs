@@ -1103,7 +1103,10 @@ impl Simulation {
         let t1 = Instant::now();
         self.timing.integration_s += (t1 - t).as_secs_f64();
         if explicit {
-            self.apply_explicit_drag_after_kick(scheme == DragScheme::Corrected, fused, par);
+            if !fused {
+                self.predict_drag(par);
+            }
+            self.apply_explicit_drag_after_kick(scheme == DragScheme::Corrected);
         } else {
             self.solve_lubrication(par);
             self.last_solve_step = Some(self.steps);

@@ -558,7 +558,7 @@ impl Simulation {
     }
 
     /// The predictor v₁ = v + dt D/m into `st.p`, D the last force pass's per-pair drag.
-    fn predict_drag(&mut self, par: bool) {
+    pub(super) fn predict_drag(&mut self, par: bool) {
         let dt = self.model.dt_s;
         let st = self.lub.as_mut().expect("lubrication state");
         let (d1, inv_m, v) = (&self.drag_force, &self.inverse_mass, &self.particles.velocity_m_s);
@@ -580,17 +580,14 @@ impl Simulation {
         });
     }
 
-    /// The explicit schemes after the half kick (`LubricationModel::drag_after_kick`): the
-    /// predictor v₁ = v + dt D/m with D the last force pass's per-pair drag, taken at the
-    /// velocities that pass predicted for after this kick (`explicit_pass`); the per-pair scheme
-    /// takes v₁, the corrected scheme two fixed-point steps of the coupled backward Euler from
-    /// it, each multiplying the predictor's error by −dt M⁻¹C (module doc). The result is left
-    /// in `st.p`, for `kick_drag_drift` to take and book. `predicted`: the kick already wrote
-    /// v₁ ([`Self::kick_and_predict_drag`]).
-    pub(super) fn apply_explicit_drag_after_kick(&mut self, corrected: bool, predicted: bool, par: bool) {
-        if !predicted {
-            self.predict_drag(par);
-        }
+    /// The explicit schemes after the half kick (`LubricationModel::drag_after_kick`), from the
+    /// predictor v₁ = v + dt D/m in `st.p` ([`Self::kick_and_predict_drag`] or
+    /// [`Self::predict_drag`]), D the last force pass's per-pair drag, taken at the velocities
+    /// that pass predicted for after this kick (`explicit_pass`): the per-pair scheme takes v₁,
+    /// the corrected scheme two fixed-point steps of the coupled backward Euler from it, each
+    /// multiplying the predictor's error by −dt M⁻¹C (module doc). The result is left in `st.p`,
+    /// for `kick_drag_drift` to take and book.
+    pub(super) fn apply_explicit_drag_after_kick(&mut self, corrected: bool) {
         if corrected {
             self.fixed_point_step(true);
             self.fixed_point_step(false);

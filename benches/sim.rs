@@ -157,7 +157,7 @@ fn print_wet_dt() {
 /// makes the ratio mean something on a shared machine: criterion measures one configuration
 /// after another, and this VM's speed drifts by up to 2× within minutes (the same drift hits
 /// every configuration of a round). Round by round, because each round goes on from the last:
-/// the rounds cover 0.7 to 3.3 t₀, over which the dry drop splashes and loses about half its
+/// the rounds cover 0.7 to 3.3 t₀, over which the dry drop splashes and loses more than half its
 /// contacts while the wet one keeps them, so dry's fastest round is its last, and dividing the
 /// fastest rounds compared the dry drop at 3.3 t₀ with the wet one at another time (until
 /// session 16 the table did that).

@@ -182,6 +182,18 @@ pub struct AnalyzeArgs {
     /// Centre of mass weighting.
     #[arg(long, value_enum, default_value_t = splashlab::analysis::CentroidMode::Area)]
     pub centroid: splashlab::analysis::CentroidMode,
+    /// Analyse only this region, X0,Y0,X1,Y1 in pixels (ends excluded): one drop of several in
+    /// view. Without it the analysis follows the drop that reaches the plate.
+    #[arg(long)]
+    pub roi: Option<splashlab::analysis::Roi>,
+    /// The background from an image of the empty scene (PNG, TIFF, BMP, JPEG, or a recording whose
+    /// per-pixel median is taken). Default: the recording's empty leading frames, or else its own
+    /// frames, in which a moving drop covers each pixel only for a while.
+    #[arg(long, conflicts_with = "background_frames")]
+    pub background: Option<PathBuf>,
+    /// The background from frames A..B of the recording (0-based, B excluded), known to be empty.
+    #[arg(long, value_name = "A..B")]
+    pub background_frames: Option<String>,
     /// Write an overlay PNG every N frames (0: only at the events).
     #[arg(long, default_value_t = 10)]
     pub overlay_every: usize,

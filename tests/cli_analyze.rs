@@ -119,7 +119,11 @@ fn a_video_without_a_drop_is_bad_input_and_leaves_nothing() {
         .arg(dir.path().join("out"))
         .assert()
         .code(2)
-        .stderr(contains("empty.tif").and(contains("no drop found in 12 frames")));
+        .stderr(
+            contains("empty.tif")
+                .and(contains("nothing in the recording moves"))
+                .and(contains("no drop is in view")),
+        );
     assert!(!dir.path().join("out").exists());
 }
 

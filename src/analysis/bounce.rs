@@ -5,9 +5,13 @@
 //! free-fall fit: the drop's centre of mass when its lowest point meets the plate), so that
 //! E_p = m g h_max is the potential energy regained. Two senses of "bounced", as in the paper:
 //! **detached** when the drop left the plate completely in some frame after impact (a gap of at
-//! least one pixel row), and **bounced** in the less strict sense when its centre of mass moved
-//! upward after impact by at least `min_rise_px` above the lowest point it had reached
-//! (the paper: "any upward motion after the impact").
+//! least one pixel row), and **bounced** in the less strict sense when its centre of mass rose
+//! after impact by at least `min_rise_px` above its height at contact (the paper: "any upward
+//! motion after the impact", measured as the h of E_p = m g h), or it detached. So `bounced`
+//! implies a positive `max_rise_m` and E_p/E_k, and `rising_at_end` is only ever true of a
+//! bounce. A recoil that stays below the contact height is `upward_rise_m`, not a bounce.
+//! `bounced` is unknown (`None`) when the film ends before the outcome shows (the caller
+//! decides that: it knows the drop's size and speed).
 
 use serde::Serialize;
 
@@ -23,14 +27,24 @@ pub struct Bounce {
     pub upward_rise_m: f64,
     /// E_p/E_k = g h_max / (U²/2).
     pub ep_over_ek: f64,
-    /// Upward motion of at least the minimum rise after impact.
-    pub bounced: bool,
+    /// The drop detached or its centre of mass rose at least the minimum rise above its height
+    /// at contact; unknown when the film ends before the outcome shows.
+    pub bounced: Option<bool>,
     /// The drop left the plate completely in some frame after impact.
     pub detached: bool,
     /// The centre of mass was highest in the last frame: the film ended while the drop still
     /// rose, so `max_rise_m` and `ep_over_ek` are lower bounds.
     pub rising_at_end: bool,
 }
+
+/// A film shorter than this many frames after contact cannot show that a drop did not bounce.
+pub const DECIDE_FRAMES: usize = 10;
+/// Nor one shorter than this many inertial times D/U of the drop after contact (a drop's
+/// spreading and recoil take a few of them).
+pub const DECIDE_INERTIAL_TIMES: f64 = 3.0;
+/// Above this E_p/E_k the drop would have gained energy in the impact beyond any measurement
+/// error: the film runs backwards or its scale or rate is wrong.
+pub const MAX_PLAUSIBLE_EP_OVER_EK: f64 = 1.25;
 
 /// Measure the bounce from the frames after impact: times `t_s`, rise above the contact height
 /// `rise_m` (trusted centres of mass only), whether the drop touched the plate in each, the
@@ -59,14 +73,15 @@ pub fn measure(
         Some((t, h)) if h > 0.0 => (h, Some(t)),
         _ => (0.0, None),
     };
+    let bounced = detached || max_rise_m >= min_rise_m;
     Bounce {
         max_rise_m,
         max_rise_time_s,
         upward_rise_m: upward,
         ep_over_ek: crate::physics::restored_energy_ratio(max_rise_m, impact_speed_m_s, gravity_m_s2),
-        bounced: upward >= min_rise_m,
+        bounced: Some(bounced),
         detached,
-        rising_at_end: upward >= min_rise_m && last_is_highest,
+        rising_at_end: bounced && last_is_highest,
     }
 }
 
@@ -121,14 +136,20 @@ mod tests {
         let t: Vec<f64> = (0..20).map(|i| i as f64).collect();
         let sink: Vec<f64> = t.iter().map(|&t| -1e-5 * t).collect();
         let b = measure(&t, &sink, &[true; 20], 1.0, 9.81, 20e-6);
-        assert!(!b.bounced && !b.detached && b.max_rise_m == 0.0 && b.ep_over_ek == 0.0);
+        assert!(b.bounced == Some(false) && !b.detached && b.max_rise_m == 0.0 && b.ep_over_ek == 0.0);
         let rise: Vec<f64> = t.iter().map(|&t| 1e-4 * t - 5e-6 * t * t).collect();
         let b = measure(&t, &rise, &[false; 20], 1.0, 9.81, 20e-6);
-        assert!(b.bounced && b.detached && !b.rising_at_end);
+        assert!(b.bounced == Some(true) && b.detached && !b.rising_at_end);
         // Cut before the apex (t = 10): still rising at the end, so the rise is a lower bound.
         let cut = measure(&t[..8], &rise[..8], &[false; 8], 1.0, 9.81, 20e-6);
-        assert!(cut.bounced && cut.rising_at_end && cut.max_rise_m < b.max_rise_m);
+        assert!(cut.bounced == Some(true) && cut.rising_at_end && cut.max_rise_m < b.max_rise_m);
         assert!((b.max_rise_m - 5e-4).abs() < 1e-12);
         assert!((b.ep_over_ek - 9.81 * 5e-4 / 0.5).abs() < 1e-12);
+        // Squashed, then recoiling below its contact height: upward motion but no bounce, and
+        // no flag that says otherwise.
+        let recoil: Vec<f64> = t.iter().map(|&t| -1e-4 * (t - 10.0).abs().min(6.0) - 4e-4).collect();
+        let b = measure(&t, &recoil, &[true; 20], 1.0, 9.81, 20e-6);
+        assert!(b.upward_rise_m > 20e-6, "{b:?}");
+        assert!(b.bounced == Some(false) && !b.rising_at_end && b.max_rise_m == 0.0 && b.ep_over_ek == 0.0);
     }
 }

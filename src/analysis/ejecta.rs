@@ -12,8 +12,11 @@
 //! the drop cut by the frame's edge: a drop crossing the edge falls apart into pieces there, and
 //! a cut object's centroid is not its own); it is **separated** in every frame it is seen in
 //! (it is its own component, not touching the drop's); it is seen in at least `min_frames` frames,
-//! linked into one track; it **moves away** when its distance from the drop's centre of mass
-//! grows by at least `min_departure_px` over its track; and it **comes back** when its track ends
+//! linked into one track; it **moves**: its own position changes by at least `min_departure_px`
+//! over its track (a label, a needle or dust stays put while the drop moves past it); it
+//! **moves away** when its distance from the drop's centre of mass grows by at least
+//! `min_departure_px` over its track, and it is seen at least that far outside the drop's
+//! bounding box (a dark patch inside a drop's bright centre never is); and it **comes back** when its track ends
 //! before the recording does with its last position within `return_gap_px` of the drop's
 //! bounding box (it merged back into the drop). The simulator applies the same rule to its
 //! particles: separated = not in contact with (or bridged to) the drop's main cluster, moving
@@ -73,6 +76,33 @@ pub struct Detection {
     pub distance_px: f64,
     /// Distance from the drop's bounding box (px, 0 inside it).
     pub gap_px: f64,
+}
+
+/// The detection of component `c` in frame `frame` at `time_s`, measured against the drop.
+pub fn detection(
+    frame: usize,
+    time_s: f64,
+    c: &super::segment::Component,
+    drop: Option<&super::track::DropObservation>,
+) -> Detection {
+    let (distance_px, gap_px) = match drop {
+        Some(d) => {
+            let b = d.bbox;
+            let dx = (b[0] as f64 - 0.5 - c.centroid_x_px).max(c.centroid_x_px - b[2] as f64 - 0.5).max(0.0);
+            let dy = (b[1] as f64 - 0.5 - c.centroid_y_px).max(c.centroid_y_px - b[3] as f64 - 0.5).max(0.0);
+            ((c.centroid_x_px - d.com_x_px).hypot(c.centroid_y_px - d.com_y_px), dx.hypot(dy))
+        }
+        None => (f64::NAN, f64::NAN),
+    };
+    Detection {
+        frame,
+        time_s,
+        x_px: c.centroid_x_px,
+        y_px: c.centroid_y_px,
+        area_px: c.area_px,
+        distance_px,
+        gap_px,
+    }
 }
 
 /// A linked track and the verdict of the splash rule on it.
@@ -170,8 +200,16 @@ fn judge(
     let (first, last) = (points[0], points[points.len() - 1]);
     let departure = last.distance_px - first.distance_px;
     let ended_early = last.frame + s.max_missed_frames < last_frame;
+    // Its own motion in the frame, not only relative to the (moving) drop.
+    let travel = points.iter().map(|p| (p.x_px - first.x_px).hypot(p.y_px - first.y_px)).fold(0.0, f64::max);
     let (ejected, reason) = if points.len() < s.min_frames {
         (false, "seen in too few frames")
+    } else if travel < s.min_departure_px {
+        (false, "does not move (a fixed object: dust, a label, a needle)")
+    } else if points.iter().map(|p| p.gap_px).fold(0.0, f64::max) < s.min_departure_px {
+        // Never clear of the drop's bounding box: a piece of the drop's own image (a dark
+        // patch inside its bright centre), not something that left it.
+        (false, "never clear of the drop")
     } else if departure < s.min_departure_px {
         (false, "not moving away from the drop")
     } else if ended_early && last.gap_px <= s.return_gap_px {

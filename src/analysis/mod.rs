@@ -15,6 +15,7 @@
 //! Pixel convention of every coordinate in the outputs: pixel centres at integers, (0, 0) the
 //! centre of the top-left pixel, y pointing down. Heights h are measured up from the plate.
 
+pub mod background;
 pub mod batch;
 pub mod bounce;
 pub mod ejecta;
@@ -30,6 +31,7 @@ pub use track::CentroidMode;
 use crate::error::{Error, Result};
 use crate::video::{Frame, FrameSource};
 use rayon::prelude::*;
+pub use segment::Roi;
 use segment::{Component, Segmenter};
 use serde::{Deserialize, Serialize};
 
@@ -53,8 +55,13 @@ pub struct AnalysisSettings {
     /// Relative darkness threshold T ∈ (0, 1): a pixel is an object where it is at least this
     /// fraction darker than the background. Otsu's when not given.
     pub threshold: Option<f64>,
-    /// Most frames used for the background. Default 9.
+    /// Where the background comes from. Default: empty leading frames when there are, else the
+    /// recording's own frames ([`background`]).
+    pub background: background::BackgroundSource,
+    /// Most leading frames used for the background. Default 9.
     pub background_frames: usize,
+    /// Only this region is analysed (one drop of several in view). Default: the whole frame.
+    pub roi: Option<Roi>,
     /// Components smaller than this are specks (px). Default 3 (noise alone never makes a
     /// component at a threshold of many noise σ; this removes hot pixels and the like).
     pub min_object_area_px: u64,
@@ -88,7 +95,9 @@ impl Default for AnalysisSettings {
             fps: None,
             plate_row: None,
             threshold: None,
+            background: background::BackgroundSource::Auto,
             background_frames: 9,
+            roi: None,
             min_object_area_px: 3,
             min_drop_area_px: 60,
             centroid: CentroidMode::Area,
@@ -122,6 +131,8 @@ pub struct DropletMaterial {
 pub struct FrameRecord {
     /// Frame index.
     pub frame: usize,
+    /// The frame repeats the one before it exactly (a held still), and is left out.
+    pub repeated: bool,
     /// Time (s).
     pub time_s: f64,
     /// The drop, if seen.
@@ -130,6 +141,16 @@ pub struct FrameRecord {
     pub footprint_px: Option<u64>,
     /// Objects other than the drop.
     pub objects: usize,
+}
+
+/// What the free-fall fit before impact follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FallFeature {
+    /// The centre of mass, over frames showing the whole drop.
+    CentreOfMass,
+    /// The drop's lowest point, over frames in which the top of the drop is cut off by the frame.
+    LeadingEdge,
 }
 
 /// The whole result of [`analyze`].
@@ -145,8 +166,10 @@ pub struct Analysis {
     pub bit_depth: u32,
     /// Per frame.
     pub frames: Vec<FrameRecord>,
-    /// Frames averaged for the background.
+    /// Frames the background was made from.
     pub background_frames: usize,
+    /// How the background was made.
+    pub background_method: background::BackgroundMethod,
     /// First frame in which the drop (or anything) appears.
     pub arrival_frame: Option<usize>,
     /// Noise of the relative darkness in one frame.
@@ -163,6 +186,8 @@ pub struct Analysis {
     pub impact_time_s: Option<f64>,
     /// Side views: the free-fall fit before impact.
     pub fall: Option<impact::FreeFallFit>,
+    /// Side views: what the free-fall fit followed.
+    pub fall_feature: Option<FallFeature>,
     /// Side views: U (m/s) and its standard error.
     pub impact_speed_m_s: Option<(f64, f64)>,
     /// Side views: the drop's centre of mass above its lowest point at contact (px).
@@ -171,6 +196,11 @@ pub struct Analysis {
     pub bounce: Option<bounce::Bounce>,
     /// Drop radius from its area before impact (m).
     pub drop_radius_m: Option<f64>,
+    /// The first frame in which the drop is no longer seen, when it is lost (it left the frame)
+    /// before the recording ends.
+    pub drop_lost_frame: Option<usize>,
+    /// Other drops in view beside the one analysed.
+    pub other_drops: usize,
     /// Every track of objects other than the drop, ejected or not.
     pub tracks: Vec<ejecta::EjectaTrack>,
     /// Things a user should know (a result that is less sure than usual).
@@ -193,6 +223,8 @@ pub struct Summary {
     pub impact_speed_err_m_s: Option<f64>,
     pub fit_frames: Option<usize>,
     pub fit_rms_px: Option<f64>,
+    /// What the free-fall fit followed: `centre_of_mass` or `leading_edge`.
+    pub fit_feature: Option<FallFeature>,
     pub max_rise_m: Option<f64>,
     pub max_rise_time_s: Option<f64>,
     pub upward_rise_m: Option<f64>,
@@ -210,6 +242,14 @@ pub struct Summary {
     pub threshold_relative_darkness: f64,
     pub threshold_source: &'static str,
     pub background_frames: usize,
+    /// How the background was made: `leading_frames`, `uncovered_median`, `file`, `given_frames`.
+    pub background_method: &'static str,
+    /// The region analysed (px, ends excluded), when not the whole frame.
+    pub roi: Option<Roi>,
+    /// The first frame in which the drop is no longer seen, when it is lost before the end.
+    pub drop_lost_frame: Option<usize>,
+    /// Other drops in view beside the one analysed.
+    pub other_drops: usize,
     pub arrival_frame: Option<usize>,
     pub noise_relative: f64,
     pub centroid: CentroidMode,
@@ -248,13 +288,14 @@ impl Analysis {
             impact_speed_err_m_s: self.impact_speed_m_s.map(|u| u.1),
             fit_frames: self.fall.map(|f| f.n),
             fit_rms_px: self.fall.map(|f| f.rms_px),
+            fit_feature: self.fall_feature,
             max_rise_m: self.bounce.as_ref().map(|b| b.max_rise_m),
             max_rise_time_s: self.bounce.as_ref().and_then(|b| b.max_rise_time_s),
             upward_rise_m: self.bounce.as_ref().map(|b| b.upward_rise_m),
             ep_over_ek: self.bounce.as_ref().map(|b| b.ep_over_ek),
-            bounced: self.bounce.as_ref().map(|b| b.bounced),
+            bounced: self.bounce.as_ref().and_then(|b| b.bounced),
             detached: self.bounce.as_ref().map(|b| b.detached),
-            rising_at_end: self.bounce.as_ref().map(|b| b.rising_at_end),
+            rising_at_end: self.bounce.as_ref().and_then(|b| b.bounced.map(|_| b.rising_at_end)),
             splashed: ejected_count > 0,
             ejected_count,
             drop_radius_m: self.drop_radius_m,
@@ -264,6 +305,10 @@ impl Analysis {
             threshold_relative_darkness: self.segmenter.threshold(),
             threshold_source: self.threshold_source,
             background_frames: self.background_frames,
+            background_method: self.background_method.as_str(),
+            roi: self.settings.roi,
+            drop_lost_frame: self.drop_lost_frame,
+            other_drops: self.other_drops,
             arrival_frame: self.arrival_frame,
             noise_relative: self.noise_relative,
             centroid: self.settings.centroid,
@@ -331,34 +376,24 @@ pub fn analyze_with_progress(
     let (w, h) = (info.width, info.height);
     let mut warnings = Vec::new();
 
-    // 1. Background: frames before anything arrives.
-    let first: Vec<Frame> =
-        (0..(settings.background_frames + 1).min(n)).map(|i| source.read_frame(i)).collect::<Result<_>>()?;
-    // Shot noise makes the variance of a grey value proportional to it, so differences from
-    // frame 0 are compared in units of √I: one noise scale for bright and dark parts alike.
-    let z_noise = segment::shot_noise_scale(&first[0], &first[1]);
-    let changed = |f: &Frame| -> u64 {
-        f.as_raw()
-            .iter()
-            .zip(first[0].as_raw())
-            .filter(|(&p, &q)| {
-                let (p, q) = (p as f32, q as f32);
-                q > 0.0 && (q - p) > 6.0 * z_noise * q.sqrt() && (q - p) > 0.02 * q
-            })
-            .count() as u64
-    };
-    let arrival_in_first = (1..first.len()).find(|&i| changed(&first[i]) >= settings.min_object_area_px);
-    let bg_count = arrival_in_first.unwrap_or(first.len()).min(settings.background_frames);
-    if bg_count < 2 {
-        return Err(Error::input(
-            &path,
-            "frame 1",
-            "the picture changes from the first frame on: the analysis needs at least two frames before the \
-             drop arrives to make the background",
+    // 1. Background: empty leading frames, the recording's own frames, or what the user gave.
+    let bg = background::estimate(
+        source,
+        &settings.background,
+        settings.background_frames,
+        settings.min_object_area_px,
+    )?;
+    let noise = bg.noise_relative;
+    let roi = settings.roi.unwrap_or(Roi { x0: 0, y0: 0, x1: w, y1: h });
+    if roi.x1 > w || roi.y1 > h {
+        return Err(Error::usage(
+            "--roi",
+            format!(
+                "expected a region within the {w} × {h} px frame, got {},{},{},{}",
+                roi.x0, roi.y0, roi.x1, roi.y1
+            ),
         ));
     }
-    let background = segment::median_background(&first[..bg_count]);
-    let noise = segment::relative_noise(&first[0], &first[1], &background);
 
     // 2. The plate line.
     let plate = match settings.view {
@@ -371,13 +406,13 @@ pub fn analyze_with_progress(
                 ))
             }
             Some(r) => Some((r as f64 - 0.5, "given")),
-            None => match segment::find_plate_line(&background, w, h) {
+            None => match segment::find_plate_line_in(&bg.image, w, h, roi.x0, roi.x1) {
                 Some((y, step)) if step >= 0.1 => Some((y, "found")),
                 _ => return Err(Error::input(
                     &path,
                     "background",
                     "no plate line found in the side view (no row where the picture turns clearly darker \
-                         going down): give --plate-row",
+                         going down, as a reflecting or transparent substrate may show): give --plate-row",
                 )),
             },
         },
@@ -392,9 +427,9 @@ pub fn analyze_with_progress(
     let (threshold, threshold_source) = match settings.threshold {
         Some(t) => (t, "given"),
         None => {
-            let probe = Segmenter::new(w, h, rows, background.clone(), 0.5, 1);
+            let probe = Segmenter::new(w, h, rows, bg.image.clone(), 0.5, 1).with_roi(roi);
             let mut hist = vec![0u64; segment::DARKNESS_BINS];
-            let start = bg_count;
+            let start = bg.leading_empty_frames.min(n - 1);
             let samples = 24.min(n - start);
             for k in 0..samples {
                 let i = start + k * (n - start) / samples;
@@ -411,105 +446,145 @@ pub fn analyze_with_progress(
             (otsu.max(floor).min(0.95), "otsu")
         }
     };
-    let segmenter = Segmenter::new(w, h, rows, background, threshold, settings.min_object_area_px);
+    let segmenter =
+        Segmenter::new(w, h, rows, bg.image.clone(), threshold, settings.min_object_area_px).with_roi(roi);
 
-    // 4. Per frame: segmentation in parallel, tracking in order.
-    let mut tracker = track::DropTracker::new(settings.min_drop_area_px);
-    let mut ejecta_tracker = ejecta::EjectaTracker::new();
-    let mut records = Vec::with_capacity(n);
+    // 4. Every frame's objects (segmented in parallel, frames read in order).
+    let mut comps: Vec<Vec<Component>> = Vec::with_capacity(n);
+    let mut times = Vec::with_capacity(n);
+    let mut com_weighted: Vec<Vec<Option<(f64, f64)>>> = Vec::with_capacity(n);
+    let mut footprints: Vec<Vec<Option<u64>>> = Vec::with_capacity(n);
+    // A frame identical to the one before is a held copy (animations repeat stills), not a new
+    // exposure: no noise-bearing camera frame repeats exactly.
+    let mut repeated = vec![false; n];
+    let mut previous: Option<Frame> = None;
     let chunk = 4 * rayon::current_num_threads().max(1);
     let mut i0 = 0;
     while i0 < n {
         let i1 = (i0 + chunk).min(n);
         let frames: Vec<Frame> = (i0..i1).map(|i| source.read_frame(i)).collect::<Result<_>>()?;
-        for f in &frames {
+        for (k, f) in frames.iter().enumerate() {
+            repeated[i0 + k] = previous.as_ref().is_some_and(|p| p.as_raw() == f.as_raw());
+            previous = Some(f.clone());
+        }
+        for (k, f) in frames.iter().enumerate() {
             if (f.width(), f.height()) != (w, h) {
                 return Err(Error::input(
                     &path,
-                    format!("frame {i0}"),
+                    format!("frame {}", i0 + k),
                     "frame size differs from the first frame's",
                 ));
             }
         }
-        let segs: Vec<Vec<Component>> = frames.par_iter().map(|f| segmenter.segment(f)).collect();
-        for (k, (frame, comps)) in frames.iter().zip(segs).enumerate() {
+        // Per large object, what only its pixels tell: the weighted centre and the footprint.
+        let segs: Vec<FrameObjects> = frames
+            .par_iter()
+            .map(|f| {
+                let c = segmenter.segment(f);
+                let big = |x: &Component| x.area_px >= settings.min_drop_area_px;
+                let wc = c
+                    .iter()
+                    .map(|x| {
+                        (big(x) && settings.centroid == CentroidMode::Intensity)
+                            .then(|| segmenter.weighted_centroid(f, x))
+                    })
+                    .collect();
+                let fp = c
+                    .iter()
+                    .map(|x| {
+                        (big(x) && settings.view == View::Bottom)
+                            .then(|| segmenter.count_darker(f, x, settings.footprint_darkness))
+                    })
+                    .collect();
+                (c, wc, fp)
+            })
+            .collect();
+        for (k, (mut c, wc, fp)) in segs.into_iter().enumerate() {
             let i = i0 + k;
-            let time_s = source.frame_time_s(i);
-            let time_s = if info.fps.is_none() || settings.fps.is_some() { i as f64 / fps } else { time_s };
-            let drop_idx = tracker.pick(i, &comps);
-            let drop = drop_idx.map(|d| {
-                let c = &comps[d];
-                let com = match settings.centroid {
-                    CentroidMode::Area => (c.centroid_x_px, c.centroid_y_px),
-                    CentroidMode::Intensity => segmenter.weighted_centroid(frame, c),
-                };
-                track::observe(c, com)
-            });
-            let footprint_px = match (settings.view, drop_idx) {
-                (View::Bottom, Some(d)) => {
-                    Some(segmenter.count_darker(frame, &comps[d], settings.footprint_darkness))
-                }
-                _ => None,
-            };
-            let dets: Vec<ejecta::Detection> = comps
-                .iter()
-                .enumerate()
-                .filter(|(j, c)| {
-                    Some(*j) != drop_idx && c.area_px >= settings.ejecta.min_area_px && !c.touches_edge
-                })
-                .map(|(_, c)| {
-                    let (dist, gap) = match &drop {
-                        Some(d) => {
-                            let b = d.bbox;
-                            let dx = (b[0] as f64 - 0.5 - c.centroid_x_px)
-                                .max(c.centroid_x_px - b[2] as f64 - 0.5)
-                                .max(0.0);
-                            let dy = (b[1] as f64 - 0.5 - c.centroid_y_px)
-                                .max(c.centroid_y_px - b[3] as f64 - 0.5)
-                                .max(0.0);
-                            ((c.centroid_x_px - d.com_x_px).hypot(c.centroid_y_px - d.com_y_px), dx.hypot(dy))
-                        }
-                        None => (f64::NAN, f64::NAN),
-                    };
-                    ejecta::Detection {
-                        frame: i,
-                        time_s,
-                        x_px: c.centroid_x_px,
-                        y_px: c.centroid_y_px,
-                        area_px: c.area_px,
-                        distance_px: dist,
-                        gap_px: gap,
-                    }
-                })
-                .collect();
-            // Only objects seen beside a drop can have left it, and only beside the whole drop:
-            // while the drop crosses the frame's edge its cut-off pieces are separate objects.
-            if drop.as_ref().is_some_and(|d| !d.touches_edge) {
-                ejecta_tracker.push(i, &dets, &settings.ejecta);
+            if repeated[i] {
+                c.clear();
             }
-            records.push(FrameRecord {
-                frame: i,
-                time_s,
-                objects: comps.len() - drop_idx.is_some() as usize,
-                drop,
-                footprint_px,
-            });
+            let t = if info.fps.is_none() || settings.fps.is_some() {
+                i as f64 / fps
+            } else {
+                source.frame_time_s(i)
+            };
+            times.push(t);
+            comps.push(c);
+            com_weighted.push(wc);
+            footprints.push(fp);
         }
         i0 = i1;
         progress(i0, n);
     }
-    let arrival_frame = records.iter().position(|r| r.drop.is_some() || r.objects > 0);
-    if records.iter().all(|r| r.drop.is_none()) {
+
+    // 5. The drop: one track of large objects, followed from frame to frame, never swapped.
+    let held = repeated.iter().filter(|&&r| r).count();
+    if held > 0 {
+        warnings.push(format!(
+            "{held} frames repeat the frame before them exactly (held stills, as animations have): they are left out"
+        ));
+    }
+    let tracks = track::link_objects(&comps, &repeated, settings.min_drop_area_px);
+    let choice = choose_drop(&tracks, &comps, &footprints, settings);
+    let Some(choice) = choice else {
+        let hint = if bg.method == background::BackgroundMethod::UncoveredMedian {
+            " (the background was made from the recording's own frames: a drop that does not move is part of it; \
+             give --background or --background-frames)"
+        } else {
+            ""
+        };
         return Err(Error::input(
             &path,
             "frames",
             format!(
-                "no drop found in {n} frames (nothing of at least {} px at least {:.0} % darker than the background)",
+                "no drop found in {n} frames (nothing of at least {} px at least {:.0} % darker than the background){hint}",
                 settings.min_drop_area_px,
                 100.0 * threshold
             ),
         ));
+    };
+    warnings.extend(choice.warnings.iter().cloned());
+    let mut drop_at: Vec<Option<usize>> = vec![None; n];
+    for &(f, ci) in &tracks[choice.track] {
+        drop_at[f] = Some(ci);
     }
+    let mut records = Vec::with_capacity(n);
+    let mut ejecta_tracker = ejecta::EjectaTracker::new();
+    for i in 0..n {
+        let drop_idx = drop_at[i];
+        let drop = drop_idx.map(|d| {
+            let c = &comps[i][d];
+            let com = com_weighted[i][d].unwrap_or((c.centroid_x_px, c.centroid_y_px));
+            track::observe(c, com)
+        });
+        let footprint_px = drop_idx.and_then(|d| footprints[i][d]);
+        let dets: Vec<ejecta::Detection> = comps[i]
+            .iter()
+            .enumerate()
+            .filter(|(j, c)| {
+                Some(*j) != drop_idx
+                    && c.area_px >= settings.ejecta.min_area_px
+                    && !c.touches_edge
+                    && !choice.other_drops.contains(&(i, *j))
+            })
+            .map(|(_, c)| ejecta::detection(i, times[i], c, drop.as_ref()))
+            .collect();
+        // Only objects seen beside a drop can have left it, and only beside the whole drop:
+        // while the drop crosses the frame's edge its cut-off pieces are separate objects.
+        if drop.as_ref().is_some_and(|d| !d.touches_edge) {
+            ejecta_tracker.push(i, &dets, &settings.ejecta);
+        }
+        records.push(FrameRecord {
+            frame: i,
+            repeated: repeated[i],
+            time_s: times[i],
+            objects: comps[i].len() - drop_idx.is_some() as usize,
+            drop,
+            footprint_px,
+        });
+    }
+    let arrival_frame = records.iter().position(|r| r.drop.is_some() || r.objects > 0);
 
     let mut a = Analysis {
         settings: settings.clone(),
@@ -517,7 +592,8 @@ pub fn analyze_with_progress(
         video: path.clone(),
         bit_depth: info.bit_depth,
         frames: records,
-        background_frames: bg_count,
+        background_frames: bg.frames_used,
+        background_method: bg.method,
         arrival_frame,
         noise_relative: noise,
         plate,
@@ -526,10 +602,13 @@ pub fn analyze_with_progress(
         impact_frame: None,
         impact_time_s: None,
         fall: None,
+        fall_feature: None,
         impact_speed_m_s: None,
         contact_height_px: None,
         bounce: None,
         drop_radius_m: None,
+        drop_lost_frame: choice.lost_frame,
+        other_drops: choice.other_drop_count,
         tracks: Vec::new(),
         warnings,
     };
@@ -540,6 +619,141 @@ pub fn analyze_with_progress(
     a.tracks = ejecta_tracker.finish(n - 1, &settings.ejecta, a.m_per_px());
     Ok(a)
 }
+
+/// One frame's components, with each large one's weighted centre and footprint when asked for.
+type FrameObjects = (Vec<Component>, Vec<Option<(f64, f64)>>, Vec<Option<u64>>);
+
+/// The drop chosen among the tracks of large objects.
+struct DropChoice {
+    /// Index of its track.
+    track: usize,
+    /// The frame after the last one in which it was seen, when it was lost before the end.
+    lost_frame: Option<usize>,
+    /// Other drops in view (moving, or reaching the plate, of at least a quarter its area).
+    other_drop_count: usize,
+    /// Their (frame, component) pairs: never candidates for ejecta.
+    other_drops: std::collections::HashSet<(usize, usize)>,
+    /// What the user should know about the choice.
+    warnings: Vec<String>,
+}
+
+/// Smallest motion (px) between a track's first and farthest position for it to be a moving
+/// object rather than a fixed one (a label, a needle, dust).
+const MIN_MOTION_PX: f64 = 3.0;
+
+/// The drop: among the tracks seen in at least two frames, side views prefer one that reaches the
+/// plate and bottom views one that leaves a footprint; then moving over fixed, then the longest
+/// seen, then the largest.
+fn choose_drop(
+    tracks: &[Vec<(usize, usize)>],
+    comps: &[Vec<Component>],
+    footprints: &[Vec<Option<u64>>],
+    s: &AnalysisSettings,
+) -> Option<DropChoice> {
+    struct Stats {
+        contact: bool,
+        moving: bool,
+        frames: usize,
+        max_area: u64,
+    }
+    let stats: Vec<Stats> = tracks
+        .iter()
+        .map(|t| {
+            let c0 = &comps[t[0].0][t[0].1];
+            let contact = t.iter().any(|&(f, i)| match s.view {
+                View::Side => comps[f][i].touches_plate,
+                View::Bottom => footprints[f][i].is_some_and(|n| n >= s.min_footprint_px),
+            });
+            let motion = t
+                .iter()
+                .map(|&(f, i)| {
+                    let c = &comps[f][i];
+                    (c.centroid_x_px - c0.centroid_x_px).hypot(c.centroid_y_px - c0.centroid_y_px)
+                })
+                .fold(0.0, f64::max);
+            Stats {
+                contact,
+                moving: motion >= MIN_MOTION_PX,
+                frames: t.len(),
+                max_area: t.iter().map(|&(f, i)| comps[f][i].area_px).max().unwrap_or(0),
+            }
+        })
+        .collect();
+    let best = (0..tracks.len())
+        .filter(|&k| stats[k].frames >= 2 || tracks.len() == 1)
+        .max_by_key(|&k| (stats[k].contact, stats[k].moving, stats[k].frames, stats[k].max_area))?;
+    let mut warnings = Vec::new();
+    let chosen = &tracks[best];
+    // A piece of the drop (a fragment, a satellite) first appears next to it.
+    let is_fragment = |t: &[(usize, usize)]| {
+        let (f, i) = t[0];
+        let c = &comps[f][i];
+        chosen.iter().find(|m| m.0 == f || m.0 + 1 == f).is_some_and(|&(df, di)| {
+            let d = &comps[df][di];
+            let size = (d.bbox[2] - d.bbox[0]).max(d.bbox[3] - d.bbox[1]) as f64 + 1.0;
+            (c.centroid_x_px - d.centroid_x_px).hypot(c.centroid_y_px - d.centroid_y_px) < 1.5 * size
+        })
+    };
+    let others: Vec<usize> = (0..tracks.len())
+        .filter(|&k| {
+            k != best
+                && stats[k].frames >= 3
+                && (stats[k].moving || stats[k].contact)
+                && stats[k].max_area * 4 >= stats[best].max_area
+                && !is_fragment(&tracks[k])
+        })
+        .collect();
+    let x_of = |k: usize| {
+        let t = &tracks[k];
+        let (f, i) = t[t.len() / 2];
+        comps[f][i].centroid_x_px
+    };
+    if !others.is_empty() {
+        let xs: Vec<String> = others.iter().map(|&k| format!("{:.0}", x_of(k))).collect();
+        warnings.push(format!(
+            "{} other drop{} in view (at x ≈ {} px); the analysis follows the one at x ≈ {:.0} px{}: give \
+             --roi X0,Y0,X1,Y1 to analyse another",
+            others.len(),
+            if others.len() == 1 { "" } else { "s" },
+            xs.join(", "),
+            x_of(best),
+            match s.view {
+                View::Side => ", which reaches the plate",
+                View::Bottom => "",
+            }
+        ));
+    }
+    let n = comps.len();
+    let &(last_f, last_i) = chosen.last().expect("tracks are never empty");
+    let lost_frame = (last_f + 1 < n).then_some(last_f + 1);
+    if lost_frame.is_some() {
+        let how =
+            if comps[last_f][last_i].touches_edge { "it left the frame" } else { "it was lost from view" };
+        warnings.push(format!(
+            "the drop is not seen after frame {last_f} ({how}): no other object is taken for it, and what is \
+             measured after that frame (the rise among it) is a lower bound"
+        ));
+    }
+    // The tracked object's area jumping several-fold while whole: it merged or split.
+    for w in chosen.windows(2) {
+        let (a, b) = (&comps[w[0].0][w[0].1], &comps[w[1].0][w[1].1]);
+        if !a.touches_edge && !b.touches_edge {
+            let ratio = a.area_px.max(b.area_px) as f64 / a.area_px.min(b.area_px).max(1) as f64;
+            if ratio >= AREA_JUMP_RATIO {
+                warnings.push(format!(
+                    "the drop's area jumps from {} px to {} px between frames {} and {}: it may have merged with or \
+                     split from another object there",
+                    a.area_px, b.area_px, w[0].0, w[1].0
+                ));
+            }
+        }
+    }
+    let other_drops = others.iter().flat_map(|&k| tracks[k].iter().copied()).collect();
+    Some(DropChoice { track: best, lost_frame, other_drop_count: others.len(), other_drops, warnings })
+}
+
+/// A change of the tracked drop's area between frames, both whole, that is flagged.
+const AREA_JUMP_RATIO: f64 = 2.5;
 
 fn check_settings(s: &AnalysisSettings) -> Result<()> {
     if !(s.um_per_px > 0.0 && s.um_per_px.is_finite()) {
@@ -566,7 +780,8 @@ fn check_settings(s: &AnalysisSettings) -> Result<()> {
 }
 
 /// Side views: impact = first frame in which the drop reaches the plate after being seen clear of
-/// it; U from the free-fall fit over the trusted frames before; the bounce after.
+/// it; U from the free-fall fit before it (of the centre of mass over frames showing the whole
+/// drop, or of the leading edge while the drop is cut by the frame's top); the bounce after.
 fn side_impact(a: &mut Analysis) -> Result<()> {
     let (plate_y, _) = a.plate.expect("side views have a plate");
     let s = a.m_per_px();
@@ -583,47 +798,101 @@ fn side_impact(a: &mut Analysis) -> Result<()> {
             ),
         ));
     };
-    let before: Vec<&FrameRecord> = a.frames[..k]
+    // A drop seen exactly where and as it was in the frame before is a held still (an
+    // animation's repeated picture with a label changing over it), not a new moment of the fall.
+    let held = |i: usize| i > 0 && a.frames[i].drop.is_some() && a.frames[i].drop == a.frames[i - 1].drop;
+    let falling: Vec<&FrameRecord> = a.frames[..k]
         .iter()
-        .filter(|r| r.drop.as_ref().is_some_and(|d| d.trusted && !d.touches_plate))
+        .filter(|r| r.drop.as_ref().is_some_and(|d| !d.touches_plate) && !held(r.frame) && !held(r.frame + 1))
         .collect();
-    let before = &before[before.len().saturating_sub(a.settings.fit_frames)..];
-    if before.len() < 3 {
+    if falling.is_empty() {
         return Err(Error::input(
             &a.video,
             format!("frame {k}"),
             format!(
-                "only {} frames show the whole drop falling before it reaches the plate: the impact speed needs at least 3",
-                before.len()
+                "the drop touches the plate from the first frame it is seen in (frame {k}): the recording holds no \
+                 impact to measure"
             ),
         ));
     }
-    // Times relative to the impact frame keep the fit well conditioned.
+    let whole: Vec<&FrameRecord> =
+        falling.iter().copied().filter(|r| r.drop.as_ref().is_some_and(|d| d.trusted)).collect();
+    let whole = &whole[whole.len().saturating_sub(a.settings.fit_frames)..];
+    // The leading (lowest) edge is in view while only the top of the drop is cut off.
+    let bottom_row = a.segmenter.rows().min(a.segmenter.roi().y1);
+    let edge: Vec<&FrameRecord> = falling
+        .iter()
+        .copied()
+        .filter(|r| r.drop.as_ref().is_some_and(|d| d.bbox[3] + 1 < bottom_row))
+        .collect();
+    let edge = &edge[edge.len().saturating_sub(a.settings.fit_frames)..];
     let tk = a.frames[k].time_s;
-    let t: Vec<f64> = before.iter().map(|r| r.time_s - tk).collect();
-    let y: Vec<f64> = before.iter().map(|r| r.drop.as_ref().unwrap().com_y_px).collect();
+    let (feature, pts): (FallFeature, Vec<(f64, f64)>) = if whole.len() >= 3 {
+        let p = whole.iter().map(|r| (r.time_s - tk, r.drop.as_ref().unwrap().com_y_px)).collect();
+        (FallFeature::CentreOfMass, p)
+    } else if edge.len() >= 3 {
+        // The lowest point of the drop's pixels lies half a pixel below the lowest row's centre.
+        let p = edge.iter().map(|r| (r.time_s - tk, r.drop.as_ref().unwrap().bbox[3] as f64 + 0.5)).collect();
+        a.warnings.push(format!(
+            "only {} frames show the whole drop before contact: the impact speed comes from a fit of its leading \
+             (lowest) edge over {} frames",
+            whole.len(),
+            edge.len()
+        ));
+        (FallFeature::LeadingEdge, p)
+    } else {
+        return Err(Error::input(
+            &a.video,
+            format!("frame {k}"),
+            format!(
+                "only {} frames show the drop's leading edge falling before it reaches the plate (frame {k}): the \
+                 impact speed needs at least 3",
+                edge.len()
+            ),
+        ));
+    };
+    // Times relative to the impact frame keep the fit well conditioned.
+    let (t, y): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
     let fit =
         impact::fit_free_fall(&t, &y, g_px).ok_or_else(|| Error::Failed("free-fall fit failed".into()))?;
-    // The lowest point of the drop's pixels lies half a pixel below the lowest row's centre.
-    let offsets: Vec<f64> = before
-        .iter()
-        .map(|r| r.drop.as_ref().map(|d| d.bbox[3] as f64 + 0.5 - d.com_y_px).unwrap())
-        .collect();
-    let offset = offsets.iter().sum::<f64>() / offsets.len() as f64;
+    // The drop's centre of mass above its lowest point: from the frames showing it whole, else
+    // half its width (a falling drop is round).
+    let offset = if !whole.is_empty() {
+        let offsets: Vec<f64> = whole
+            .iter()
+            .map(|r| r.drop.as_ref().map(|d| d.bbox[3] as f64 + 0.5 - d.com_y_px).unwrap())
+            .collect();
+        offsets.iter().sum::<f64>() / offsets.len() as f64
+    } else {
+        let d = falling.last().unwrap().drop.as_ref().unwrap();
+        a.warnings.push(
+            "no frame shows the whole drop before contact: its centre's height at contact is taken as half its width"
+                .into(),
+        );
+        (d.bbox[2] - d.bbox[0] + 1) as f64 / 2.0
+    };
     let t_prev = a.frames[k - 1].time_s - tk;
-    let t_imp = impact::contact_time(&fit, offset, plate_y, t_prev, 0.0);
+    let lead = match feature {
+        FallFeature::CentreOfMass => offset,
+        FallFeature::LeadingEdge => 0.0,
+    };
+    let t_imp = impact::contact_time(&fit, lead, plate_y, t_prev, 0.0);
     let v = fit.v_at_px_s(t_imp);
     if v <= 0.0 {
         a.warnings.push("the drop is not falling before impact".into());
     }
-    let areas: Vec<f64> = before.iter().map(|r| r.drop.as_ref().unwrap().area_px as f64).collect();
-    a.drop_radius_m =
-        Some((areas.iter().sum::<f64>() / areas.len() as f64 / std::f64::consts::PI).sqrt() * s);
+    a.drop_radius_m = Some(if !whole.is_empty() {
+        let areas: Vec<f64> = whole.iter().map(|r| r.drop.as_ref().unwrap().area_px as f64).collect();
+        (areas.iter().sum::<f64>() / areas.len() as f64 / std::f64::consts::PI).sqrt() * s
+    } else {
+        offset * s
+    });
     a.impact_frame = Some(k);
     a.impact_time_s = Some(tk + t_imp);
     a.impact_speed_m_s = Some((v * s, fit.v_err_px_s * s));
     a.contact_height_px = Some(offset);
     a.fall = Some(fit);
+    a.fall_feature = Some(feature);
 
     // The bounce: trusted frames from the impact on.
     let after: Vec<&FrameRecord> =
@@ -632,20 +901,49 @@ fn side_impact(a: &mut Analysis) -> Result<()> {
     let rise: Vec<f64> =
         after.iter().map(|r| (plate_y - r.drop.as_ref().unwrap().com_y_px - offset) * s).collect();
     let touching: Vec<bool> = after.iter().map(|r| r.drop.as_ref().unwrap().touches_plate).collect();
-    let lost = a.frames[k..].iter().filter(|r| r.drop.as_ref().is_none_or(|d| !d.trusted)).count();
+    let lost =
+        a.frames[k..].iter().filter(|r| !r.repeated && r.drop.as_ref().is_none_or(|d| !d.trusted)).count();
     if lost > 0 {
         a.warnings.push(format!(
             "{lost} frames after impact have no trusted centre of mass (drop lost or cut by the edge)"
         ));
     }
-    a.bounce = Some(bounce::measure(
+    let mut b = bounce::measure(
         &ts,
         &rise,
         &touching,
         v * s,
         a.settings.gravity_m_s2,
         a.settings.min_bounce_rise_px * s,
-    ));
+    );
+    // Undecided: the drop neither left the plate nor rose, and the film ends before a drop of
+    // this size and speed would have shown a rebound (a few of its inertial times D/U).
+    let n = a.frames.len();
+    let after_s = a.frames[n - 1].time_s - (tk + t_imp);
+    let decide_s = (bounce::DECIDE_FRAMES as f64 / a.fps)
+        .max(bounce::DECIDE_INERTIAL_TIMES * 2.0 * offset * s / (v * s).max(1e-9));
+    if b.bounced == Some(false) && after_s < decide_s {
+        b.bounced = None;
+        a.warnings.push(format!(
+            "the film ends {:.2} ms after contact, before the outcome shows (a rebound of this drop could take {:.2} ms): \
+             bounced is unknown",
+            after_s * 1e3,
+            decide_s * 1e3
+        ));
+    }
+    if b.ep_over_ek > bounce::MAX_PLAUSIBLE_EP_OVER_EK {
+        return Err(Error::input(
+            &a.video,
+            "frames",
+            format!(
+                "the drop rises after impact higher than its impact speed allows (E_p/E_k = {:.2}, U = {:.3} m/s): \
+                 the film may be played backwards, or the scale (--scale-um-per-px) or frame rate (--fps) be wrong",
+                b.ep_over_ek,
+                v * s
+            ),
+        ));
+    }
+    a.bounce = Some(b);
     Ok(())
 }
 

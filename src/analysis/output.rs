@@ -32,6 +32,7 @@ struct FrameRow {
     rise_m: Option<f64>,
     footprint_px: Option<u64>,
     objects: usize,
+    repeated: bool,
 }
 
 /// One row of `ejecta.csv`: a track and the splash rule's verdict on it.
@@ -85,6 +86,7 @@ pub const FRAMES_COLUMNS: &[&str] = &[
     "rise_m",
     "footprint_px",
     "objects",
+    "repeated",
 ];
 
 /// Column names of `ejecta.csv`.
@@ -131,6 +133,7 @@ pub fn frames_csv(a: &Analysis) -> Result<Vec<u8>> {
             rise_m: a.rise_m(r),
             footprint_px: r.footprint_px,
             objects: r.objects,
+            repeated: r.repeated,
         }
     });
     csv_bytes(rows, FRAMES_COLUMNS)

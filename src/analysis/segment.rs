@@ -71,8 +71,12 @@ pub struct Segmenter {
     rows: u32,
     /// Background brightness per pixel.
     background: Vec<f32>,
-    /// Foreground where the grey value is at most this.
+    /// Foreground where the grey value is below this (exclusive, so that 0 means never: a pixel
+    /// outside the region of interest, or one the background leaves unlit).
     cutoff: Vec<u16>,
+    /// The region analysed (within rows `0..rows`); its border is the frame's edge for
+    /// [`Component::touches_edge`].
+    roi: Roi,
     /// Relative darkness threshold T.
     threshold: f64,
     /// Components smaller than this are specks and dropped.
@@ -92,19 +96,51 @@ impl Segmenter {
         min_area_px: u64,
     ) -> Self {
         assert_eq!(background.len(), width as usize * height as usize);
+        let floor = lit_floor_of(&background);
         let cutoff = background
             .iter()
             .map(|&b| {
-                let c = (b as f64 * (1.0 - threshold)).floor();
-                // A pixel with no light in the background can never be darker than it.
-                if b <= 0.0 {
+                // A pixel the backlight leaves (almost) unlit, such as an opaque plate's rough
+                // top edge, can never show a drop: its darkness is noise over nothing.
+                if b < floor {
                     0
                 } else {
-                    c.clamp(0.0, u16::MAX as f64) as u16
+                    ((b as f64 * (1.0 - threshold)).floor() + 1.0).clamp(0.0, u16::MAX as f64) as u16
                 }
             })
             .collect();
-        Segmenter { width, height, rows: rows.min(height), background, cutoff, threshold, min_area_px }
+        let roi = Roi { x0: 0, y0: 0, x1: width, y1: height };
+        Segmenter { width, height, rows: rows.min(height), background, cutoff, roi, threshold, min_area_px }
+    }
+
+    /// The same segmenter restricted to `roi` (clipped to the frame): pixels outside are never
+    /// foreground and an object reaching the region's border counts as cut by the edge.
+    pub fn with_roi(mut self, roi: Roi) -> Self {
+        let roi = Roi {
+            x0: roi.x0.min(self.width),
+            y0: roi.y0.min(self.height),
+            x1: roi.x1.min(self.width),
+            y1: roi.y1.min(self.height),
+        };
+        let w = self.width as usize;
+        for (i, c) in self.cutoff.iter_mut().enumerate() {
+            let (x, y) = ((i % w) as u32, (i / w) as u32);
+            if x < roi.x0 || x >= roi.x1 || y < roi.y0 || y >= roi.y1 {
+                *c = 0;
+            }
+        }
+        self.roi = roi;
+        self
+    }
+
+    /// The region analysed.
+    pub fn roi(&self) -> Roi {
+        self.roi
+    }
+
+    /// Whether pixel `i` (row-major) can ever be foreground: lit and inside the region.
+    pub fn analysed(&self, i: usize) -> bool {
+        self.cutoff[i] > 0
     }
 
     /// The relative darkness threshold T.
@@ -146,7 +182,7 @@ impl Segmenter {
             // A branch-free comparison the compiler vectorises, then a scan that skips empty
             // stretches eight pixels at a time.
             for ((m, &v), &c) in mask.iter_mut().zip(row).zip(cut) {
-                *m = (v <= c) as u8;
+                *m = (v < c) as u8;
             }
             scan_runs(&mask, y as u32, &mut runs);
         }
@@ -247,9 +283,13 @@ impl Segmenter {
             let cur = gap_start[y]..gap_start[y + 1];
             for ny in [y.wrapping_sub(1), y + 1] {
                 if ny >= self.rows as usize {
-                    // The frame's top edge, or the last analysed row (the plate or the bottom).
-                    for g in cur.clone() {
-                        open[g] = true;
+                    // The frame's top or bottom edge is open; the plate below the last analysed
+                    // row closes a gap (a drop's bright centre that reaches the contact line
+                    // is still inside the drop).
+                    if ny != self.rows as usize || self.rows == self.height {
+                        for g in cur.clone() {
+                            open[g] = true;
+                        }
                     }
                     continue;
                 }
@@ -310,9 +350,11 @@ impl Segmenter {
         }
         // Within one pixel row of the plate: a drop that bounces at once may never fill the last row.
         let touches_plate = self.rows < self.height && bbox[3] + 2 >= self.rows;
-        let touches_edge = bbox[0] == 0
-            || bbox[1] == 0
-            || bbox[2] + 1 == self.width
+        let roi = self.roi;
+        let touches_edge = bbox[0] <= roi.x0
+            || bbox[1] <= roi.y0
+            || bbox[2] + 1 >= roi.x1
+            || (roi.y1 <= self.rows && bbox[3] + 1 >= roi.y1)
             || (self.rows == self.height && bbox[3] + 1 == self.height);
         Component {
             area_px: area,
@@ -364,17 +406,13 @@ impl Segmenter {
     /// Add the relative darkness of the analysed rows of `frame` to a 16-bit histogram
     /// (negative darkness, brighter than the background, counts as 0).
     pub fn add_to_histogram(&self, frame: &Frame, hist: &mut [u64]) {
-        darkness_histogram(frame.as_raw(), &self.background, self.width as usize * self.rows as usize, hist);
-    }
-}
-
-/// Add d = (B − I)/B of the first `n` pixels, scaled to 0..65535, to `hist`.
-pub fn darkness_histogram(px: &[u16], background: &[f32], n: usize, hist: &mut [u64]) {
-    assert_eq!(hist.len(), DARKNESS_BINS);
-    for (&v, &b) in px[..n].iter().zip(&background[..n]) {
-        if b > 0.0 {
-            let d = ((b - v as f32) / b).clamp(0.0, 1.0);
-            hist[(d * 65535.0).round() as usize] += 1;
+        let n = self.width as usize * self.rows as usize;
+        assert_eq!(hist.len(), DARKNESS_BINS);
+        for ((&v, &b), &c) in frame.as_raw()[..n].iter().zip(&self.background[..n]).zip(&self.cutoff[..n]) {
+            if c > 0 {
+                let d = ((b - v as f32) / b).clamp(0.0, 1.0);
+                hist[(d * 65535.0).round() as usize] += 1;
+            }
         }
     }
 }
@@ -429,6 +467,60 @@ fn scan_runs(mask: &[u8], y: u32, runs: &mut Vec<Run>) {
         }
         runs.push(Run { y, x0: start as u32, x1: x as u32 });
     }
+}
+
+/// A region of interest: columns `x0..x1` and rows `y0..y1` (pixels, ends excluded, as in a
+/// Python slice).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Roi {
+    /// First column.
+    pub x0: u32,
+    /// First row.
+    pub y0: u32,
+    /// One past the last column.
+    pub x1: u32,
+    /// One past the last row.
+    pub y1: u32,
+}
+
+impl std::str::FromStr for Roi {
+    type Err = String;
+
+    /// `X0,Y0,X1,Y1`.
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        let v: Vec<u32> = s
+            .split(',')
+            .map(|p| p.trim().parse::<u32>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| format!("expected X0,Y0,X1,Y1 as four whole pixel numbers, got {s:?}"))?;
+        match v[..] {
+            [x0, y0, x1, y1] if x1 > x0 && y1 > y0 => Ok(Roi { x0, y0, x1, y1 }),
+            [_, _, _, _] => Err(format!("expected X0 < X1 and Y0 < Y1 (ends excluded), got {s:?}")),
+            _ => Err(format!("expected four numbers X0,Y0,X1,Y1, got {s:?}")),
+        }
+    }
+}
+
+/// Fraction of the background's bright level below which a pixel counts as unlit.
+const UNLIT_FRACTION: f32 = 0.1;
+
+/// The grey level below which a background pixel is unlit: a tenth of its bright level (the
+/// 90th percentile), and at least one grey level.
+pub fn lit_floor_of(background: &[f32]) -> f32 {
+    if background.is_empty() {
+        return 1.0;
+    }
+    let step = (background.len() / 100_000).max(1);
+    let mut v: Vec<f32> = background.iter().step_by(step).copied().collect();
+    let k = (v.len() - 1) * 9 / 10;
+    let bright = *v.select_nth_unstable_by(k, |a, b| a.total_cmp(b)).1;
+    (bright * UNLIT_FRACTION).max(1.0)
+}
+
+/// [`lit_floor_of`] a frame.
+pub fn lit_floor(frame: &Frame) -> f32 {
+    let v: Vec<f32> = frame.as_raw().iter().map(|&p| p as f32).collect();
+    lit_floor_of(&v)
 }
 
 /// Per-pixel median of a few frames (the background). Needs at least one frame.
@@ -495,12 +587,32 @@ pub fn shot_noise_scale(a: &Frame, b: &Frame) -> f32 {
 /// surface's y (px, pixel-centre convention: a surface on the edge between rows k−1 and k is at
 /// k − 0.5) and the relative size of the step, or `None` when the frame is too small.
 pub fn find_plate_line(background: &[f32], width: u32, height: u32) -> Option<(f64, f64)> {
+    find_plate_line_in(background, width, height, 0, width)
+}
+
+/// [`find_plate_line`] over columns `x0..x1` only (a region of interest). Each row's brightness
+/// is its median over those columns, so a rough or dusty edge, black pixels or one dark object
+/// in a row do not move the line.
+pub fn find_plate_line_in(
+    background: &[f32],
+    width: u32,
+    height: u32,
+    x0: u32,
+    x1: u32,
+) -> Option<(f64, f64)> {
     let (w, h) = (width as usize, height as usize);
-    if h < 12 {
+    let (x0, x1) = (x0.min(width) as usize, x1.min(width) as usize);
+    if h < 12 || x1 <= x0 {
         return None;
     }
+    let mut row = Vec::with_capacity(x1 - x0);
     let profile: Vec<f64> = (0..h)
-        .map(|y| background[y * w..(y + 1) * w].iter().map(|&v| v as f64).sum::<f64>() / w as f64)
+        .map(|y| {
+            row.clear();
+            row.extend_from_slice(&background[y * w + x0..y * w + x1]);
+            let m = row.len() / 2;
+            *row.select_nth_unstable_by(m, |a, b| a.total_cmp(b)).1 as f64
+        })
         .collect();
     let k = (4..h - 5).max_by(|&a, &b| {
         let (da, db) = (profile[a - 1] - profile[a], profile[b - 1] - profile[b]);

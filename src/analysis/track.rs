@@ -40,57 +40,92 @@ pub struct DropObservation {
     pub trusted: bool,
 }
 
-/// Links the main drop from frame to frame.
+/// Tracks of the large objects (drops, fragments, labels) through the recording, each a list of
+/// (frame, component index).
 ///
-/// In a frame the drop is the component nearest to where the last one was (moved on by its last
-/// velocity) among those at least a third of its area; with no drop seen yet, the largest
-/// component of at least `min_drop_area_px`.
-#[derive(Debug, Clone)]
-pub struct DropTracker {
-    min_drop_area_px: u64,
-    history: Vec<(usize, f64, f64, u64)>,
-}
-
-impl DropTracker {
-    /// A tracker that starts on components of at least `min_drop_area_px`.
-    pub fn new(min_drop_area_px: u64) -> Self {
-        DropTracker { min_drop_area_px, history: Vec::new() }
-    }
-
-    /// The index of the drop among `comps` in frame `frame`, if any, remembering it.
-    pub fn pick(&mut self, frame: usize, comps: &[Component]) -> Option<usize> {
-        let pick = match self.history.last() {
-            Some(&(f, x, y, area)) => {
-                let (vx, vy) = match self.history.len() {
-                    n if n >= 2 => {
-                        let (f0, x0, y0, _) = self.history[n - 2];
-                        let df = (f - f0) as f64;
-                        ((x - x0) / df, (y - y0) / df)
-                    }
-                    _ => (0.0, 0.0),
-                };
-                let df = (frame - f) as f64;
-                let (px, py) = (x + vx * df, y + vy * df);
-                comps
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, c)| c.area_px * 3 >= area && c.area_px >= self.min_drop_area_px.min(area))
-                    .min_by(|(_, a), (_, b)| {
-                        let da = (a.centroid_x_px - px).hypot(a.centroid_y_px - py);
-                        let db = (b.centroid_x_px - px).hypot(b.centroid_y_px - py);
-                        da.total_cmp(&db)
-                    })
-                    .map(|(i, _)| i)
-            }
-            None => comps.iter().position(|c| c.area_px >= self.min_drop_area_px),
-        };
-        if let Some(i) = pick {
-            let c = &comps[i];
-            self.history.push((frame, c.centroid_x_px, c.centroid_y_px, c.area_px));
+/// Components of at least `min_area_px` are linked from frame to frame: each track is moved on
+/// by its last velocity and takes the nearest unclaimed component within its gate (its own size,
+/// and at least [`MIN_GATE_PX`]) whose area is within a factor [`MAX_AREA_RATIO`] of its last
+/// one (any area while either is cut by the frame's edge, as a drop entering the frame grows).
+/// The nearest pairs are linked first; a component no track takes starts a track of its own. A
+/// track may go unseen for [`MAX_MISSED_FRAMES`] frames. So a drop is never swapped for a
+/// satellite or a fragment: those are tracks of their own.
+/// Frames marked in `skip` (held copies of the frame before) are passed over: they neither show
+/// an object nor count as frames it went unseen in.
+pub fn link_objects(comps: &[Vec<Component>], skip: &[bool], min_area_px: u64) -> Vec<Vec<(usize, usize)>> {
+    // Frames counted without the skipped ones.
+    let live: Vec<usize> = skip
+        .iter()
+        .scan(0usize, |k, &s| {
+            let r = *k;
+            *k += !s as usize;
+            Some(r)
+        })
+        .collect();
+    let mut tracks: Vec<Vec<(usize, usize)>> = Vec::new();
+    for (f, frame) in comps.iter().enumerate() {
+        if skip[f] {
+            continue;
         }
-        pick
+        let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+        for (ti, t) in tracks.iter().enumerate() {
+            let &(lf, li) = t.last().expect("tracks are never empty");
+            if live[f] - live[lf] > MAX_MISSED_FRAMES + 1 {
+                continue;
+            }
+            let last = &comps[lf][li];
+            let (vx, vy) = match t.len() {
+                n if n >= 2 => {
+                    let (pf, pi) = t[n - 2];
+                    let p = &comps[pf][pi];
+                    let df = (live[lf] - live[pf]) as f64;
+                    ((last.centroid_x_px - p.centroid_x_px) / df, (last.centroid_y_px - p.centroid_y_px) / df)
+                }
+                _ => (0.0, 0.0),
+            };
+            let df = (live[f] - live[lf]) as f64;
+            let (px, py) = (last.centroid_x_px + vx * df, last.centroid_y_px + vy * df);
+            let size = (last.bbox[2] - last.bbox[0]).max(last.bbox[3] - last.bbox[1]) as f64 + 1.0;
+            let gate = size.max(MIN_GATE_PX) + vx.hypot(vy) * df;
+            for (ci, c) in frame.iter().enumerate() {
+                if c.area_px < min_area_px {
+                    continue;
+                }
+                let ratio = c.area_px.max(last.area_px) as f64 / c.area_px.min(last.area_px).max(1) as f64;
+                if ratio > MAX_AREA_RATIO && !c.touches_edge && !last.touches_edge {
+                    continue;
+                }
+                let d = (c.centroid_x_px - px).hypot(c.centroid_y_px - py);
+                if d <= gate {
+                    pairs.push((d, ti, ci));
+                }
+            }
+        }
+        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut track_used = vec![false; tracks.len()];
+        let mut comp_used = vec![false; frame.len()];
+        for (_, ti, ci) in pairs {
+            if !track_used[ti] && !comp_used[ci] {
+                track_used[ti] = true;
+                comp_used[ci] = true;
+                tracks[ti].push((f, ci));
+            }
+        }
+        for (ci, c) in frame.iter().enumerate() {
+            if !comp_used[ci] && c.area_px >= min_area_px {
+                tracks.push(vec![(f, ci)]);
+            }
+        }
     }
+    tracks
 }
+
+/// Smallest gate when linking a large object (px).
+pub const MIN_GATE_PX: f64 = 30.0;
+/// Largest change of area between linked frames of an object not cut by the edge.
+pub const MAX_AREA_RATIO: f64 = 4.0;
+/// Frames an object may go unseen and its track still be continued.
+pub const MAX_MISSED_FRAMES: usize = 2;
 
 /// The observation of a component picked as the drop, with the centre of mass `com`.
 pub fn observe(c: &Component, com: (f64, f64)) -> DropObservation {

@@ -2,6 +2,7 @@
 
 use crate::cli::AnalyzeArgs;
 use indicatif::{ProgressBar, ProgressStyle};
+use splashlab::analysis::background::BackgroundSource;
 use splashlab::analysis::{analyze_with_progress, output, AnalysisSettings, DropletMaterial};
 use splashlab::fsutil::StagedDir;
 use splashlab::materials::{Materials, Origin};
@@ -56,8 +57,19 @@ pub fn run(a: AnalyzeArgs, quiet: bool) -> anyhow::Result<()> {
             .into())
         }
     };
+    let mut source = splashlab::video::open(&a.video)?;
+    let background = match (&a.background, &a.background_frames) {
+        (Some(file), _) => BackgroundSource::File(file.clone()),
+        (None, Some(text)) => {
+            let r = super::parse_frame_range(text, source.len(), "--background-frames")?;
+            BackgroundSource::Frames { start: r.start, end: r.end }
+        }
+        (None, None) => BackgroundSource::Auto,
+    };
     let settings = AnalysisSettings {
         view: a.view,
+        roi: a.roi,
+        background,
         um_per_px: a.scale_um_per_px,
         fps: a.fps,
         plate_row: a.plate_row,
@@ -66,7 +78,6 @@ pub fn run(a: AnalyzeArgs, quiet: bool) -> anyhow::Result<()> {
         droplet,
         ..AnalysisSettings::default()
     };
-    let mut source = splashlab::video::open(&a.video)?;
     let pb = progress_bar(source.len(), quiet, "analysing");
     let analysis =
         analyze_with_progress(source.as_mut(), &settings, &mut |done, _| pb.set_position(done as u64))?;
@@ -85,14 +96,22 @@ pub fn run(a: AnalyzeArgs, quiet: bool) -> anyhow::Result<()> {
         opt(s.impact_speed_m_s, 1.0, "m/s"),
         opt(s.impact_speed_err_m_s, 1.0, "m/s")
     );
+    let word = |v: Option<bool>| match v {
+        Some(true) => "yes",
+        Some(false) => "no",
+        None => "unknown",
+    };
+    let lower_bound =
+        if s.rising_at_end == Some(true) { " (a lower bound: the film ends while it rises)" } else { "" };
     println!(
-        "  max rise {}, E_p/E_k {}, bounced {:?}, detached {:?}",
+        "  max rise {}, E_p/E_k {}{lower_bound}, bounced {}, detached {}",
         opt(s.max_rise_m, 1e3, "mm"),
         s.ep_over_ek.map(|v| format!("{v:.4}")).unwrap_or("n/a".into()),
-        s.bounced,
-        s.detached
+        word(s.bounced),
+        word(s.detached)
     );
-    println!("  splashed {} ({} ejected)", s.splashed, s.ejected_count);
+    println!("  splashed {} ({} ejected)", word(Some(s.splashed)), s.ejected_count);
+    println!("  background: {} ({} frames)", s.background_method.replace('_', " "), s.background_frames);
     for w in &s.warnings {
         eprintln!("warning: {w}");
     }

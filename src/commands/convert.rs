@@ -3,13 +3,12 @@
 use crate::cli::{ConvertArgs, ConvertFormat};
 use splashlab::video::{self, VideoFormat, VideoWriter};
 use splashlab::Error;
-use std::ops::Range;
 
 pub fn run(a: ConvertArgs, quiet: bool) -> anyhow::Result<()> {
     let mut src = video::open(&a.video)?;
     let n = src.len();
     let range = match &a.frames {
-        Some(text) => parse_range(text, n)?,
+        Some(text) => super::parse_frame_range(text, n, "--frames")?,
         None => 0..n,
     };
     if let (Ok(x), Ok(y)) = (std::fs::canonicalize(&a.video), std::fs::canonicalize(&a.out)) {
@@ -70,46 +69,18 @@ pub fn run(a: ConvertArgs, quiet: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `A..B` (B excluded), `A..=B`, `A..`, `..B` over 0-based frame indices, checked against `n`.
-fn parse_range(text: &str, n: usize) -> Result<Range<usize>, Error> {
-    let bad = |m: String| Error::usage("--frames", m);
-    let (a, b, inclusive) = if let Some((a, b)) = text.split_once("..=") {
-        (a, b, true)
-    } else if let Some((a, b)) = text.split_once("..") {
-        (a, b, false)
-    } else {
-        return Err(bad(format!("{text:?}: expected A..B, A..=B, A.. or ..B (0-based frame indices)")));
-    };
-    let num = |s: &str, default: usize| -> Result<usize, Error> {
-        if s.trim().is_empty() {
-            Ok(default)
-        } else {
-            s.trim().parse().map_err(|_| bad(format!("{s:?} is not a frame index (0, 1, 2, …)")))
-        }
-    };
-    let start = num(a, 0)?;
-    let end = if inclusive { num(b, usize::MAX)?.saturating_add(1) } else { num(b, n)? };
-    if start >= end || end > n {
-        return Err(bad(format!(
-            "{text}: the video has frames 0..{n}; expected a non-empty range inside it"
-        )));
-    }
-    Ok(start..end)
-}
-
 #[cfg(test)]
 mod tests {
-    use super::parse_range;
 
     #[test]
     fn ranges() {
-        assert_eq!(parse_range("2..5", 10).unwrap(), 2..5);
-        assert_eq!(parse_range("2..=5", 10).unwrap(), 2..6);
-        assert_eq!(parse_range("..3", 10).unwrap(), 0..3);
-        assert_eq!(parse_range("7..", 10).unwrap(), 7..10);
-        assert!(parse_range("5..2", 10).is_err());
-        assert!(parse_range("0..11", 10).is_err());
-        assert!(parse_range("x..2", 10).is_err());
-        assert!(parse_range("3", 10).is_err());
+        assert_eq!(crate::commands::parse_frame_range("2..5", 10, "--frames").unwrap(), 2..5);
+        assert_eq!(crate::commands::parse_frame_range("2..=5", 10, "--frames").unwrap(), 2..6);
+        assert_eq!(crate::commands::parse_frame_range("..3", 10, "--frames").unwrap(), 0..3);
+        assert_eq!(crate::commands::parse_frame_range("7..", 10, "--frames").unwrap(), 7..10);
+        assert!(crate::commands::parse_frame_range("5..2", 10, "--frames").is_err());
+        assert!(crate::commands::parse_frame_range("0..11", 10, "--frames").is_err());
+        assert!(crate::commands::parse_frame_range("x..2", 10, "--frames").is_err());
+        assert!(crate::commands::parse_frame_range("3", 10, "--frames").is_err());
     }
 }

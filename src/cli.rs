@@ -117,7 +117,7 @@ pub struct NumbersArgs {
 /// `splashlab info`.
 #[derive(Debug, Args)]
 pub struct InfoArgs {
-    /// A .cine file, a TIFF stack or a folder of numbered images.
+    /// A .cine file, a TIFF stack, a GIF animation or a folder of numbered images.
     pub video: PathBuf,
     /// Print JSON instead of a table.
     #[arg(long)]

@@ -175,6 +175,55 @@ fn damaged_tiffs_and_folders_name_the_file_and_frame() {
     info_of(&write(d, "notes.txt", b"some text"), &["byte 0"]);
 }
 
+/// A small valid GIF made with the `image` crate's encoder: 16×8, 3 frames.
+fn good_gif() -> Vec<u8> {
+    use image::codecs::gif::GifEncoder;
+    let frames = (0..3u32).map(|k| {
+        image::Frame::new(image::RgbaImage::from_fn(16, 8, |x, y| {
+            let v = (10 * x + 5 * y + 40 * k) as u8;
+            image::Rgba([v, v, v, 255])
+        }))
+    });
+    let mut bytes = Vec::new();
+    GifEncoder::new(&mut bytes).encode_frames(frames).unwrap();
+    bytes
+}
+
+#[test]
+fn damaged_gifs_name_the_file_and_what_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let good = good_gif();
+    // The file as written reads.
+    let ok = write(d, "good.gif", &good);
+    let out =
+        Command::cargo_bin("splashlab").unwrap().args(["info".as_ref(), ok.as_os_str()]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    // Cut inside the last frame, cut inside the first, only the signature.
+    info_of(&write(d, "cut_late.gif", &good[..good.len() - 20]), &["frame 2", "ends before"]);
+    info_of(&write(d, "cut_early.gif", &good[..good.len() / 4]), &["frame 0", "ends before"]);
+    info_of(&write(d, "signature.gif", b"GIF89a"), &["header", "ends before"]);
+    // A valid header and screen descriptor, then bytes that are no GIF block.
+    let mut b = good[..13].to_vec();
+    b.extend_from_slice(b"this is not a GIF block, only text after the header");
+    info_of(&write(d, "garbage.gif", &b), &["frame 0", "cannot decode"]);
+    // The screen descriptor: 0 pixels wide, and a screen far larger than the file could fill.
+    let mut b = good.clone();
+    b[6..8].copy_from_slice(&0u16.to_le_bytes());
+    info_of(&write(d, "zero.gif", &b), &["byte 6", "0×8"]);
+    let mut b = good.clone();
+    b[6..10].copy_from_slice(&[0xFF, 0xFF, 0xFF, 0xFF]);
+    info_of(&write(d, "huge.gif", &b), &["byte 6", "65535×65535", "more than"]);
+    // A file named .gif that is not one.
+    info_of(&write(d, "notes.gif", b"plain text, no GIF"), &["byte 0", "GIF89a"]);
+    // convert names the file and leaves nothing behind.
+    let cut = d.join("cut_late.gif");
+    let out = d.join("from_gif.tif");
+    expect_bad(&["convert".as_ref(), cut.as_os_str(), out.as_os_str(), "-q".as_ref()], &["cut_late.gif"]);
+    assert!(!out.exists());
+}
+
 #[test]
 fn bad_convert_options_are_usage_errors() {
     let dir = tempfile::tempdir().unwrap();

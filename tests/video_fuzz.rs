@@ -246,6 +246,73 @@ fn tiff_reader_survives_mutated_and_random_files() {
     assert!(t.inputs >= 400 && t.accepted > 0 && t.rejected > 0);
 }
 
+/// A small GIF made with the `image` crate's encoder: 19×11, 3 frames of random grey.
+fn project_gif(dir: &Path, seed: u64) -> PathBuf {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let frames: Vec<image::Frame> = (0..3)
+        .map(|_| {
+            image::Frame::new(image::RgbaImage::from_fn(19, 11, |_, _| {
+                let v: u8 = rng.random();
+                image::Rgba([v, v, v, 255])
+            }))
+        })
+        .collect();
+    let mut bytes = Vec::new();
+    image::codecs::gif::GifEncoder::new(&mut bytes).encode_frames(frames).unwrap();
+    let p = dir.join(format!("g{seed}.gif"));
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+#[test]
+fn gif_reader_survives_mutated_and_random_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut bases = vec![project_gif(dir.path(), 8), project_gif(dir.path(), 9)];
+    let real =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/real/low-weber-rebound/movie5.gif");
+    if real.is_file() {
+        bases.push(real);
+    } else {
+        eprintln!("note: {} is absent; fuzzing project-made GIFs and random bytes only", real.display());
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(89);
+    let mut t = Tally::default();
+    let input = dir.path().join("input.gif");
+    for base in &bases {
+        let bytes = std::fs::read(base).unwrap();
+        // The header, the screen descriptor, the palette and the first blocks; the whole of the
+        // small files.
+        let header = bytes.len().min(2048);
+        // Each mutation of the published movie decodes up to 71 frames: fewer of them.
+        let mutations = if bytes.len() > 100_000 { 30 } else { 200 };
+        for _ in 0..mutations {
+            let m = mutate(&bytes, &mut rng, header);
+            std::fs::write(&input, &m).unwrap();
+            let largest = exercise(&input, &mut t);
+            // The composited screen may take 64 times the file's size (16 MB at least) and the
+            // decoder holds at most three of them; the grey frames are smaller.
+            let screen = (64 * m.len()).clamp(16 << 20, 256 << 20);
+            assert!(
+                largest <= 3 * screen,
+                "a mutated GIF of {} bytes made an allocation of {largest} bytes",
+                m.len()
+            );
+        }
+    }
+    for k in 0..100 {
+        let len = rng.random_range(0..4_000);
+        let mut m: Vec<u8> = (0..len).map(|_| rng.random()).collect();
+        if k % 2 == 0 && m.len() >= 13 {
+            m[..6].copy_from_slice(b"GIF89a"); // get past the signature
+            m[6..10].copy_from_slice(&[19, 0, 11, 0]); // and a plausible screen
+        }
+        std::fs::write(&input, &m).unwrap();
+        exercise(&input, &mut t);
+    }
+    report("GIF reader", &t, "");
+    assert!(t.inputs >= 500 && t.accepted > 0 && t.rejected > 0);
+}
+
 #[test]
 fn folder_reader_survives_mutated_images() {
     let dir = tempfile::tempdir().unwrap();

@@ -39,6 +39,12 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
         };
         row("time span", format!("{a:.9} to {b:.9} {label}"));
     }
+    if let Some(d) = i.playback_delay_s {
+        row(
+            "playback",
+            format!("{:.1} ms per frame (how fast the file plays, not the camera's rate)", d * 1e3),
+        );
+    }
     if let Some(e) = i.exposure_s {
         row("exposure", format!("{:.3} µs", e * 1e6));
     }

@@ -513,6 +513,7 @@ impl CineReader {
                 trigger_time_seconds as f64 + trigger_time_fraction as f64 / 4_294_967_296.0,
             ),
             export_offset: header.f_offset.filter(|o| o.is_finite() && o.abs() < 1.0).map(|o| o as f64),
+            playback_delay_s: None,
         };
         let bottom_up = matches!(packing, CinePacking::Unpacked8 | CinePacking::Unpacked16) && bi_height > 0;
         Ok(CineReader {

@@ -5,16 +5,19 @@
 //! images at the camera's full bit depth ([`Frame`], 16 bits per pixel, rows top-down, y
 //! pointing down as in every image tool). Readers keep only a few frames in memory, whatever the
 //! size of the file: they seek to each frame, and check every header value against the file's
-//! size before they allocate anything.
+//! size before they allocate anything. GIF animations, small and without an index to seek by,
+//! are decoded whole when opened, within a fixed memory limit.
 //!
 //! - [`open`] picks the reader from the path: [`cine`] (Phantom `.cine`), [`tiff`] (multi-page
-//!   TIFF stacks) or [`sequence`] (a folder of numbered PNG/TIFF/BMP/JPEG images).
+//!   TIFF stacks), [`gif`] (GIF animations) or [`sequence`] (a folder of numbered
+//!   PNG/TIFF/BMP/JPEG images).
 //! - [`MemorySource`] holds frames in memory (tests, the synthetic camera).
 //! - [`VideoWriter`] and [`write_video`] write `.cine` (16-bit or packed 10-bit), 16-bit TIFF
 //!   stacks and folders of 16-bit PNGs, atomically.
 
 pub mod cine;
 mod cine_write;
+pub mod gif;
 mod lut;
 mod memory;
 mod normalize;
@@ -41,7 +44,7 @@ pub type Frame = image::ImageBuffer<image::Luma<u16>, Vec<u16>>;
 pub struct VideoInfo {
     /// The file or folder read.
     pub path: PathBuf,
-    /// The container: `cine`, `tiff`, `image-sequence`, `memory`.
+    /// The container: `cine`, `tiff`, `gif`, `image-sequence`, `memory`.
     pub format: String,
     /// Frame width (pixels).
     pub width: u32,
@@ -74,6 +77,10 @@ pub struct VideoInfo {
     /// frames (Phantom's `fOffset` image setting), when the file says so. [`normalize_frame`]
     /// applies it, so that a normalised frame matches the software's own TIFF export.
     pub export_offset: Option<f64>,
+    /// Delay between frames when the file is played back (s), for animations (GIF) that store
+    /// one: how fast the movie plays, not the camera's frame interval (published movies are
+    /// slowed down), so it never stands in for `fps`. The most common delay when frames differ.
+    pub playback_delay_s: Option<f64>,
 }
 
 impl VideoInfo {
@@ -96,6 +103,7 @@ impl VideoInfo {
             exposure_s: None,
             trigger_time_unix_s: None,
             export_offset: None,
+            playback_delay_s: None,
         }
     }
 
@@ -173,7 +181,7 @@ impl std::fmt::Debug for dyn FrameSource {
 }
 
 /// Open any supported recording, chosen by what `path` is: a `.cine` file, a `.tif`/`.tiff`
-/// stack, or a folder of numbered images. The file's first bytes decide over its extension, so a
+/// stack, a `.gif` animation, or a folder of numbered images. The file's first bytes decide over its extension, so a
 /// misnamed file still gets the right reader (or a clear error).
 pub fn open(path: &Path) -> Result<Box<dyn FrameSource>> {
     let meta = std::fs::metadata(path).map_err(|e| Error::read(path, e))?;
@@ -199,11 +207,15 @@ pub fn open(path: &Path) -> Result<Box<dyn FrameSource>> {
     if &magic == b"II*\0" || &magic == b"MM\0*" || &magic == b"II+\0" || &magic == b"MM\0+" {
         return Ok(Box::new(tiff::TiffReader::open(path)?));
     }
+    if &magic == b"GIF8" {
+        return Ok(Box::new(gif::GifReader::open(path)?));
+    }
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     let expected = match ext.as_str() {
         "cine" => "a Phantom .cine file starting with \"CI\"",
         "tif" | "tiff" => "a TIFF file starting with \"II*\\0\" or \"MM\\0*\"",
-        _ => "a .cine file, a TIFF stack or a folder of numbered images",
+        "gif" => "a GIF file starting with \"GIF87a\" or \"GIF89a\"",
+        _ => "a .cine file, a TIFF stack, a GIF animation or a folder of numbered images",
     };
     Err(Error::input(path, "byte 0", format!("found {:02x?}; expected {expected}", &magic)))
 }

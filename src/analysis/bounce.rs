@@ -32,8 +32,9 @@ pub struct Bounce {
     pub bounced: Option<bool>,
     /// The drop left the plate completely in some frame after impact.
     pub detached: bool,
-    /// The centre of mass was highest in the last frame: the film ended while the drop still
-    /// rose, so `max_rise_m` and `ep_over_ek` are lower bounds.
+    /// The centre of mass was highest in the last frame, or the drop was in flight and rising
+    /// over the last two frames: the film ended before the apex, so `max_rise_m` and
+    /// `ep_over_ek` are lower bounds.
     pub rising_at_end: bool,
 }
 
@@ -73,6 +74,11 @@ pub fn measure(
         Some((t, h)) if h > 0.0 => (h, Some(t)),
         _ => (0.0, None),
     };
+    // Still in flight and still rising over the last two frames: the apex is not filmed.
+    let n = rise_m.len();
+    let rising_in_flight =
+        n >= 3 && !touching[n - 1] && rise_m[n - 1] > rise_m[n - 2] && rise_m[n - 2] > rise_m[n - 3];
+    let last_is_highest = last_is_highest || rising_in_flight;
     let bounced = detached || max_rise_m >= min_rise_m;
     Bounce {
         max_rise_m,

@@ -629,7 +629,7 @@ struct DropChoice {
     track: usize,
     /// The frame after the last one in which it was seen, when it was lost before the end.
     lost_frame: Option<usize>,
-    /// Other drops in view (moving, or reaching the plate, of at least a quarter its area).
+    /// Other drops in view (moving, or reaching the plate, of at least a quarter its diameter).
     other_drop_count: usize,
     /// Their (frame, component) pairs: never candidates for ejecta.
     other_drops: std::collections::HashSet<(usize, usize)>,
@@ -688,18 +688,20 @@ fn choose_drop(
     let is_fragment = |t: &[(usize, usize)]| {
         let (f, i) = t[0];
         let c = &comps[f][i];
-        chosen.iter().find(|m| m.0 == f || m.0 + 1 == f).is_some_and(|&(df, di)| {
-            let d = &comps[df][di];
-            let size = (d.bbox[2] - d.bbox[0]).max(d.bbox[3] - d.bbox[1]) as f64 + 1.0;
-            (c.centroid_x_px - d.centroid_x_px).hypot(c.centroid_y_px - d.centroid_y_px) < 1.5 * size
-        })
+        f > chosen[0].0
+            && chosen.iter().find(|m| m.0 == f || m.0 + 1 == f).is_some_and(|&(df, di)| {
+                let d = &comps[df][di];
+                let size = (d.bbox[2] - d.bbox[0]).max(d.bbox[3] - d.bbox[1]) as f64 + 1.0;
+                (c.centroid_x_px - d.centroid_x_px).hypot(c.centroid_y_px - d.centroid_y_px) < 1.5 * size
+            })
     };
     let others: Vec<usize> = (0..tracks.len())
         .filter(|&k| {
             k != best
                 && stats[k].frames >= 3
                 && (stats[k].moving || stats[k].contact)
-                && stats[k].max_area * 4 >= stats[best].max_area
+                // At least a quarter of its diameter: smaller ones are satellites.
+                && stats[k].max_area * 16 >= stats[best].max_area
                 && !is_fragment(&tracks[k])
         })
         .collect();
@@ -800,10 +802,17 @@ fn side_impact(a: &mut Analysis) -> Result<()> {
     };
     // A drop seen exactly where and as it was in the frame before is a held still (an
     // animation's repeated picture with a label changing over it), not a new moment of the fall.
-    let held = |i: usize| i > 0 && a.frames[i].drop.is_some() && a.frames[i].drop == a.frames[i - 1].drop;
+    // Compared with the nearest frame before or after it that shows the drop (held copies
+    // themselves show nothing).
+    let seen: Vec<usize> = (0..=k).filter(|&i| a.frames[i].drop.is_some()).collect();
+    let held: Vec<usize> = seen
+        .windows(2)
+        .filter(|p| a.frames[p[0]].drop == a.frames[p[1]].drop)
+        .flat_map(|p| [p[0], p[1]])
+        .collect();
     let falling: Vec<&FrameRecord> = a.frames[..k]
         .iter()
-        .filter(|r| r.drop.as_ref().is_some_and(|d| !d.touches_plate) && !held(r.frame) && !held(r.frame + 1))
+        .filter(|r| r.drop.as_ref().is_some_and(|d| !d.touches_plate) && !held.contains(&r.frame))
         .collect();
     if falling.is_empty() {
         return Err(Error::input(

@@ -1,0 +1,147 @@
+//! The analysis on real published recordings (`../shared/data/real/low-weber-rebound/`, two
+//! MIT-licensed supplemental movies: several drops per frame, labels, a scale bar, a reflecting
+//! slide, held stills), drop by drop through `--roi`, against the values measured independently
+//! in `fixtures/real/low-weber-rebound/reference.csv` (a separate script and checks by eye; its
+//! README says how each was obtained). Skips, saying so, where `../shared` is absent.
+
+use splashlab::analysis::background::BackgroundSource;
+use splashlab::analysis::{analyze, AnalysisSettings, Roi, View};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+fn real_dir() -> Option<PathBuf> {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/real/low-weber-rebound");
+    if d.join("movie5.gif").exists() {
+        Some(d)
+    } else {
+        eprintln!("skipped: {} is absent (the real recordings live in ../shared)", d.display());
+        None
+    }
+}
+
+fn reference() -> Vec<HashMap<String, String>> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/real/low-weber-rebound/reference.csv");
+    let mut r = csv::Reader::from_path(&path).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    r.records()
+        .map(|rec| header.iter().cloned().zip(rec.unwrap().iter().map(String::from)).collect())
+        .collect()
+}
+
+fn num(row: &HashMap<String, String>, key: &str) -> Option<f64> {
+    row.get(key).and_then(|v| v.trim().parse().ok())
+}
+
+/// The region of one drop: its columns with a margin reaching half-way into the gaps beside it.
+fn roi_of(row: &HashMap<String, String>, width: u32, height: u32) -> Roi {
+    let (x0, x1) = (num(row, "x0_px").unwrap() as u32, num(row, "x1_px").unwrap() as u32);
+    Roi { x0: x0.saturating_sub(20), y0: 0, x1: (x1 + 21).min(width), y1: height }
+}
+
+#[test]
+fn each_drop_of_the_published_movies_matches_the_independent_measurement() {
+    let Some(dir) = real_dir() else { return };
+    let mut checked = 0;
+    for row in reference() {
+        let movie = &row["movie"];
+        let path = dir.join(format!("{movie}.gif"));
+        let mut src = splashlab::video::open(&path).unwrap();
+        let (w, h) = (src.info().width, src.info().height);
+        let surface_y = num(&row, "surface_y_px").unwrap();
+        let drop = &row["drop"];
+        // Two drops of movie5 move 12 and 24 px over the whole film while 80 px wide: no
+        // background can be made from the film there. As a user would, give one: the slide's
+        // white backlight, a uniform image at the film's white level.
+        let moves_little = movie == "movie5" && (drop == "1" || drop == "2");
+        let background = if moves_little {
+            let file =
+                std::env::temp_dir().join(format!("splashlab-white-{w}x{h}-{}.png", std::process::id()));
+            image::GrayImage::from_pixel(w, h, image::Luma([255])).save(&file).unwrap();
+            BackgroundSource::File(file)
+        } else {
+            BackgroundSource::Auto
+        };
+        let settings = AnalysisSettings {
+            view: View::Side,
+            um_per_px: num(&row, "scale_um_per_px").unwrap(),
+            fps: num(&row, "fps"),
+            // The plate's first row: the surface lies half a pixel above it.
+            plate_row: Some((surface_y + 0.5).round() as u32),
+            roi: Some(roi_of(&row, w, h)),
+            background,
+            ..AnalysisSettings::default()
+        };
+        let a = analyze(src.as_mut(), &settings).unwrap_or_else(|e| panic!("{movie} drop {drop}: {e}"));
+        let s = a.summary();
+        let label = format!("{movie} drop {drop}");
+        // Impact frame within the reference's ±1 frame.
+        let impact_ref = num(&row, "impact_frame").unwrap() as i64;
+        let impact = s.impact_frame.unwrap() as i64;
+        println!("{label}: impact frame {impact} (reference {impact_ref}); warnings {:?}", s.warnings);
+        assert!((impact - impact_ref).abs() <= 1, "{label}: impact frame {impact}, reference {impact_ref}");
+        // Impact speed: within 3 standard errors of the two, and 10 %.
+        let (u, u_err) = (s.impact_speed_m_s.unwrap(), s.impact_speed_err_m_s.unwrap());
+        let (u_ref, u_ref_err) =
+            (num(&row, "impact_speed_m_s").unwrap(), num(&row, "impact_speed_unc_m_s").unwrap());
+        println!("{label}: U = {u:.4} ± {u_err:.4} m/s (reference {u_ref:.4} ± {u_ref_err:.4})");
+        assert!(
+            (u - u_ref).abs() <= 3.0 * u_err.hypot(u_ref_err) || (u / u_ref - 1.0).abs() < 0.03,
+            "{label}: U = {u} ± {u_err} against {u_ref} ± {u_ref_err}"
+        );
+        assert!((u / u_ref - 1.0).abs() < 0.10, "{label}: U = {u} against {u_ref}");
+        // The rebound: every drop lifts off.
+        assert_eq!(s.detached, Some(true), "{label}");
+        assert_eq!(s.bounced, Some(true), "{label}");
+        // Known limit (docs/analysis-accuracy.md): the image of the fastest drop (movie5 4) and
+        // of the largest (movie7 2) breaks into pieces while it spreads and recoils, and one or
+        // two of them are taken for ejecta. Every other drop: none.
+        let max_false_ejecta = match (movie.as_str(), drop.as_str()) {
+            ("movie5", "4") => 2,
+            ("movie7", "2") => 1,
+            _ => 0,
+        };
+        assert!(
+            s.ejected_count <= max_false_ejecta,
+            "{label}: {:#?}",
+            a.tracks.iter().filter(|t| t.ejected).collect::<Vec<_>>()
+        );
+        match num(&row, "max_rise_centroid_m") {
+            // The reference measures the rise above the centroid's height in the impact frame.
+            Some(rise_ref) => {
+                let k = s.impact_frame.unwrap();
+                let h_k = a.height_m(&a.frames[k]).unwrap();
+                let top = a.frames[k..].iter().filter_map(|r| a.height_m(r)).fold(f64::MIN, f64::max);
+                let rise = top - h_k;
+                let tol = 2.0 * settings.um_per_px * 1e-6 + 0.03 * rise_ref;
+                println!("{label}: rise {:.1} µm (reference {:.1} µm)", rise * 1e6, rise_ref * 1e6);
+                assert!((rise - rise_ref).abs() <= tol, "{label}: rise {rise} against {rise_ref}");
+                assert_eq!(s.rising_at_end, Some(false), "{label}");
+            }
+            // The film ends before the apex: the rise is a lower bound, and flagged as one.
+            None => println!(
+                "{label}: film ends before the apex; rising_at_end {:?}, max rise {:?} m",
+                s.rising_at_end, s.max_rise_m
+            ),
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 6, "six drops in the reference table");
+}
+
+#[test]
+fn without_a_region_the_drop_that_reaches_the_plate_is_followed_and_the_others_named() {
+    let Some(dir) = real_dir() else { return };
+    let mut src = splashlab::video::open(&dir.join("movie7.gif")).unwrap();
+    let settings = AnalysisSettings {
+        view: View::Side,
+        um_per_px: 3.6023,
+        fps: Some(3000.0),
+        plate_row: Some(395),
+        ..AnalysisSettings::default()
+    };
+    let s = analyze(src.as_mut(), &settings).unwrap().summary();
+    println!("{s:#?}");
+    assert_eq!(s.other_drops, 1, "{:?}", s.warnings);
+    assert!(s.warnings.iter().any(|w| w.contains("--roi")), "{:?}", s.warnings);
+    assert!((s.impact_frame.unwrap() as i64 - 56).abs() <= 1);
+}

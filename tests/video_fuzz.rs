@@ -314,6 +314,39 @@ fn gif_reader_survives_mutated_and_random_files() {
 }
 
 #[test]
+fn camera_files_beside_a_folder_survive_mutation() {
+    let dir = tempfile::tempdir().unwrap();
+    let seq = project_video(dir.path(), "cam", VideoFormat::PngFolder, 16, 10);
+    std::fs::remove_file(seq.join("video.json")).unwrap();
+    let originals: [(&str, &[u8]); 4] = [
+        ("cam.cih", b"#Camera Information\r\nCamera Type : FASTCAM SA-Z\r\nRecord Rate(fps) : 20000\r\nShutter Speed(s) : 1/40000\r\nStart Frame : -10\r\n"),
+        ("cam.cihx", b"<cih><deviceInfo><deviceName>Nova</deviceName></deviceInfo><recordInfo><recordRate>12500</recordRate></recordInfo></cih>"),
+        ("_config.xsv", b"[Acquisition]\r\nRate=7000\r\nExposureNs=62000\r\n[Voltage 1]\r\nRate=100000\r\n"),
+        ("_config.mii", b"Film speed 1 : 5000\r\nShutter time 1 : 0.000127\r\n"),
+    ];
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut t = Tally::default();
+    for k in 0..200 {
+        let (name, base) = originals[k % originals.len()];
+        let m = if k % 10 == 9 {
+            (0..rng.random_range(0..500)).map(|_| rng.random()).collect()
+        } else {
+            mutate(base, &mut rng, base.len())
+        };
+        // Inside the folder, or beside it named like it (`cam.cih`, `cam_config.xsv`).
+        let beside = if name.starts_with('_') { format!("cam{name}") } else { name.to_string() };
+        let p = if k % 2 == 0 { seq.join(name) } else { dir.path().join(beside) };
+        std::fs::write(&p, &m).unwrap();
+        exercise(&seq, &mut t);
+        let fps = video::open(&seq).ok().and_then(|s| s.info().fps);
+        assert!(fps.is_none_or(|f| f.is_finite() && f > 0.0), "{name} mutated gave the rate {fps:?}");
+        std::fs::remove_file(&p).unwrap();
+    }
+    report("camera files beside a folder", &t, "");
+    assert!(t.inputs >= 200 && t.accepted > 0);
+}
+
+#[test]
 fn folder_reader_survives_mutated_images() {
     let dir = tempfile::tempdir().unwrap();
     let seq = project_video(dir.path(), "seq", VideoFormat::PngFolder, 16, 7);

@@ -134,3 +134,46 @@ fn the_published_movies_read_with_their_frame_counts_and_no_rate() {
         assert_ne!(f0.as_raw(), last.as_raw(), "{name}: the drops move");
     }
 }
+
+fn info_json(path: &Path) -> serde_json::Value {
+    let out = assert_cmd::Command::cargo_bin("splashlab")
+        .unwrap()
+        .args(["info".as_ref(), "--json".as_ref(), path.as_os_str()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn info_and_convert_give_a_gif_no_times_and_keep_its_playback_delay_apart() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("known.gif");
+    write_test_gif(&path);
+    let v = info_json(&path);
+    assert_eq!(v["format"], "gif");
+    assert_eq!(v["fps"], serde_json::Value::Null);
+    assert_eq!(v["playback_delay_s"], 0.04);
+    assert_eq!(v["first_frame_time_s"], serde_json::Value::Null);
+    assert_eq!(v["duration_s"], serde_json::Value::Null);
+    assert_eq!(v["sources"]["fps"], "not recorded");
+    assert_eq!(v["sources"]["playback_delay_s"], "GIF frame delays");
+    // Converted to a folder of PNGs, the frame numbers are not stored as times.
+    let out = dir.path().join("frames");
+    assert_cmd::Command::cargo_bin("splashlab")
+        .unwrap()
+        .args([
+            "convert".as_ref(),
+            path.as_os_str(),
+            out.as_os_str(),
+            "--format".as_ref(),
+            "png".as_ref(),
+            "-q".as_ref(),
+        ])
+        .assert()
+        .success();
+    let v = info_json(&out);
+    assert_eq!((v["frame_count"].as_u64(), v["bit_depth"].as_u64()), (Some(3), Some(8)));
+    assert_eq!(v["last_frame_time_s"], serde_json::Value::Null);
+    assert_eq!(v["sources"]["frame_times"], "not recorded");
+}

@@ -59,7 +59,11 @@ pub fn run(a: ConvertArgs, quiet: bool) -> anyhow::Result<()> {
     for k in range.clone() {
         let frame = src.read_frame(k)?;
         let frame = if a.normalize { video::normalize_frame(&frame, &source_info) } else { frame };
-        w.write_frame_at(&frame, src.frame_time_s(k))?;
+        if src.has_frame_times() || source_info.fps.is_some() {
+            w.write_frame_at(&frame, src.frame_time_s(k))?;
+        } else {
+            w.write_frame(&frame)?; // no rate, no times: frame numbers only
+        }
         bar.inc(1);
     }
     let out = w.finish()?;

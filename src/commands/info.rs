@@ -7,14 +7,32 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
     let src = video::open(&a.video)?;
     let i = src.info().clone();
     let n = src.len();
-    let (t_first, t_last) =
-        if n > 0 { (Some(src.frame_time_s(0)), Some(src.frame_time_s(n - 1))) } else { (None, None) };
+    // Times only where the file knows them: from its own frame times or its rate. Without
+    // either, frame_time_s gives frame numbers, which are no seconds.
+    let times_known = src.has_frame_times() || i.fps.is_some();
+    let (t_first, t_last) = if n > 0 && times_known {
+        (Some(src.frame_time_s(0)), Some(src.frame_time_s(n - 1)))
+    } else {
+        (None, None)
+    };
+    let duration_s = i.fps.filter(|f| *f > 0.0).map(|f| n as f64 / f);
+    let source = |field: &str| -> String {
+        if field == "frame_times" && src.has_frame_times() {
+            i.sources.get(field).cloned().unwrap_or_else(|| "the file's own frame times".into())
+        } else {
+            i.source_of(field)
+        }
+    };
     if a.json {
         let mut v = serde_json::to_value(&i)?;
         let o = v.as_object_mut().expect("VideoInfo is an object");
         o.insert("first_frame_time_s".into(), t_first.into());
         o.insert("last_frame_time_s".into(), t_last.into());
+        o.insert("duration_s".into(), duration_s.into());
         o.insert("last_frame_number".into(), (i.first_frame_number + n as i64 - 1).into());
+        let sources: serde_json::Map<String, serde_json::Value> =
+            video::SOURCED_FIELDS.iter().map(|f| (f.to_string(), source(f).into())).collect();
+        o.insert("sources".into(), sources.into());
         if let Some(d) = src.details() {
             o.insert("header".into(), d);
         }
@@ -22,6 +40,7 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let row = |k: &str, v: String| println!("  {k:<14} {v}");
+    let from = |field: &str| format!("(from {})", source(field));
     println!("{}", i.path.display());
     row("format", i.format.clone());
     row("size", format!("{} × {} px", i.width, i.height));
@@ -29,34 +48,44 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
         "frames",
         format!("{n} (numbers {} to {})", i.first_frame_number, i.first_frame_number + n as i64 - 1),
     );
-    row("bit depth", format!("{} bits", i.bit_depth));
-    row("frame rate", i.fps.map(|f| format!("{f} frames/s")).unwrap_or_else(|| "not given".into()));
-    if let (Some(a), Some(b)) = (t_first, t_last) {
-        let label = if i.fps.is_some() || i.format == "cine" {
-            "s after the trigger"
-        } else {
-            "(frame numbers: no rate)"
-        };
-        row("time span", format!("{a:.9} to {b:.9} {label}"));
+    row("bit depth", format!("{} bits {}", i.bit_depth, from("bit_depth")));
+    match i.fps {
+        Some(f) => row("frame rate", format!("{f} frames/s {}", from("fps"))),
+        None => row("frame rate", format!("{}: give --fps to analyse", source("fps"))),
+    }
+    match (t_first, t_last) {
+        (Some(a), Some(b)) => {
+            row("time span", format!("{a:.9} to {b:.9} s after the trigger {}", from("frame_times")))
+        }
+        _ => row("time span", "unknown: the file records neither a frame rate nor frame times".into()),
+    }
+    if let Some(d) = duration_s {
+        row("duration", format!("{d:.6} s ({n} frames at {} frames/s)", i.fps.unwrap_or_default()));
     }
     if let Some(d) = i.playback_delay_s {
         row(
             "playback",
-            format!("{:.1} ms per frame (how fast the file plays, not the camera's rate)", d * 1e3),
+            format!("{:.1} ms per frame: how fast the file plays, not the camera's rate", d * 1e3),
         );
     }
     if let Some(e) = i.exposure_s {
-        row("exposure", format!("{:.3} µs", e * 1e6));
+        row("exposure", format!("{:.3} µs {}", e * 1e6, from("exposure_s")));
     }
     if i.black_level.is_some() || i.white_level.is_some() {
         let show = |v: Option<u32>| v.map(|v| v.to_string()).unwrap_or_else(|| "-".into());
-        row("black / white", format!("{} / {}", show(i.black_level), show(i.white_level)));
+        row(
+            "black / white",
+            format!("{} / {} {}", show(i.black_level), show(i.white_level), from("black_level")),
+        );
     }
     if let Some(p) = i.sensor_pitch_um {
-        row("sensor pitch", format!("{p:.2} µm (the sensor's, not the object scale)"));
+        row(
+            "sensor pitch",
+            format!("{p:.2} µm, the sensor's, not the object scale {}", from("sensor_pitch_um")),
+        );
     }
     if let Some(c) = &i.camera {
-        row("camera", c.clone());
+        row("camera", format!("{c} {}", from("camera")));
     }
     if let Some(t) = i.trigger_time_unix_s {
         row("trigger", utc(t));

@@ -495,7 +495,7 @@ impl CineReader {
             (Some(v), None) => Some(format!("Phantom (camera version {v})")),
             (None, None) => None,
         };
-        let info = VideoInfo {
+        let mut info = VideoInfo {
             path: path.to_path_buf(),
             format: "cine".into(),
             width,
@@ -514,7 +514,33 @@ impl CineReader {
             ),
             export_offset: header.f_offset.filter(|o| o.is_finite() && o.abs() < 1.0).map(|o| o as f64),
             playback_delay_s: None,
+            sources: Default::default(),
         };
+        if header.frame_rate.is_some_and(|r| r > 0) {
+            info.set_source("fps", "cine header, SETUP FrameRate");
+        } else if fps.is_some() {
+            info.set_source("fps", "cine header, legacy SETUP FrameRate16");
+        }
+        if times_s.is_some() {
+            info.set_source("frame_times", "cine TIME64 block");
+        }
+        if exposures_s.as_ref().is_some_and(|e| !e.is_empty()) {
+            info.set_source("exposure_s", "cine exposure block, frame 0");
+        } else if header.shutter_ns.is_some_and(|n| n > 0) {
+            info.set_source("exposure_s", "cine header, SETUP ShutterNs");
+        } else if info.exposure_s.is_some() {
+            info.set_source("exposure_s", "cine header, SETUP Shutter");
+        }
+        if bit_depth == 12 && matches!(packing, CinePacking::Packed10) {
+            info.set_source("bit_depth", "cine packed 10-bit pixels linearised to 12 bits");
+        } else if header.real_bpp.is_some() && matches!(packing, CinePacking::Unpacked16) {
+            info.set_source("bit_depth", "cine header, SETUP RealBPP");
+        }
+        if info.sensor_pitch_um.is_some() {
+            info.set_source("sensor_pitch_um", "cine bitmap header, biXPelsPerMeter");
+        }
+        info.set_source("first_frame_number", "cine header, FirstImageNo");
+        info.set_source("trigger_time_unix_s", "cine header, TriggerTime");
         let bottom_up = matches!(packing, CinePacking::Unpacked8 | CinePacking::Unpacked16) && bi_height > 0;
         Ok(CineReader {
             path: path.to_path_buf(),
@@ -542,11 +568,6 @@ impl CineReader {
             Some(e) => e.get(index).copied(),
             None => self.info.exposure_s,
         }
-    }
-
-    /// Whether the file carries its own frame times (the TIME64 block).
-    pub fn has_frame_times(&self) -> bool {
-        self.times_s.is_some()
     }
 
     /// Read frame `index` without linearising or flipping: the stored codes (10-bit codes for
@@ -587,6 +608,10 @@ impl FrameSource for CineReader {
 
     fn frame_time_s(&self, index: usize) -> f64 {
         self.info.time_or_nominal_s(self.times_s.as_deref(), index)
+    }
+
+    fn has_frame_times(&self) -> bool {
+        self.times_s.is_some()
     }
 
     fn details(&self) -> Option<serde_json::Value> {

@@ -13,6 +13,7 @@
 //! is reported as [`VideoInfo::playback_delay_s`] and never as a frame rate. The frame rate
 //! stays unknown unless a camera file beside the GIF records it.
 
+use super::camera_files::CameraFiles;
 use super::{Frame, FrameSource, VideoInfo};
 use crate::error::{Error, Result};
 use image::{AnimationDecoder, ImageDecoder};
@@ -152,6 +153,9 @@ impl GifReader {
         let mut info = VideoInfo::new(path, "gif", width, height, 8);
         info.frame_count = frames.len();
         info.playback_delay_s = most_common(&delays_s);
+        info.set_source("bit_depth", "GIF palette");
+        info.set_source("playback_delay_s", "GIF frame delays");
+        CameraFiles::beside(path)?.fill(&mut info);
         Ok(GifReader { info, frames, delays_s, loop_count })
     }
 

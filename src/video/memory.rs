@@ -65,6 +65,10 @@ impl FrameSource for MemorySource {
         self.info.time_or_nominal_s(self.times_s.as_deref(), index)
     }
 
+    fn has_frame_times(&self) -> bool {
+        self.times_s.is_some()
+    }
+
     fn read_frame(&mut self, index: usize) -> Result<Frame> {
         self.frames.get(index).cloned().ok_or_else(|| {
             Error::input(

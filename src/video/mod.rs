@@ -15,6 +15,7 @@
 //! - [`VideoWriter`] and [`write_video`] write `.cine` (16-bit or packed 10-bit), 16-bit TIFF
 //!   stacks and folders of 16-bit PNGs, atomically.
 
+pub mod camera_files;
 pub mod cine;
 mod cine_write;
 pub mod gif;
@@ -33,6 +34,7 @@ pub use write::{write_video, VideoFormat, VideoWriter};
 
 use crate::error::{Error, Result};
 use serde::Serialize;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// One grey frame at full bit depth: `bit_depth` useful bits in each 16-bit value, row 0 at the
@@ -81,7 +83,28 @@ pub struct VideoInfo {
     /// one: how fast the movie plays, not the camera's frame interval (published movies are
     /// slowed down), so it never stands in for `fps`. The most common delay when frames differ.
     pub playback_delay_s: Option<f64>,
+    /// Where values came from, by field name (`fps`, `exposure_s`, `frame_times`, ...), where
+    /// the reader knows better than "the file": `cine header (FrameRate)`, `Photron .cih file
+    /// X`, `video.json`. See [`VideoInfo::source_of`] for the rest.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub sources: BTreeMap<String, String>,
 }
+
+/// The fields whose origin `splashlab info` reports, in its order.
+pub const SOURCED_FIELDS: &[&str] = &[
+    "fps",
+    "frame_times",
+    "first_frame_number",
+    "bit_depth",
+    "black_level",
+    "white_level",
+    "exposure_s",
+    "sensor_pitch_um",
+    "camera",
+    "trigger_time_unix_s",
+    "export_offset",
+    "playback_delay_s",
+];
 
 impl VideoInfo {
     /// Metadata with only the essentials; every optional field empty, first frame number 0.
@@ -104,6 +127,50 @@ impl VideoInfo {
             trigger_time_unix_s: None,
             export_offset: None,
             playback_delay_s: None,
+            sources: BTreeMap::new(),
+        }
+    }
+
+    /// Record where `field` came from.
+    pub fn set_source(&mut self, field: &str, source: impl Into<String>) {
+        self.sources.insert(field.to_string(), source.into());
+    }
+
+    /// Where `field` (one of [`SOURCED_FIELDS`]) came from: what the reader recorded, else the
+    /// file itself when the value is there, else `not recorded`. `frame_times` is answered from
+    /// the frame rate; a reader whose file carries its own times records their source.
+    pub fn source_of(&self, field: &str) -> String {
+        if let Some(s) = self.sources.get(field) {
+            return s.clone();
+        }
+        let present = match field {
+            "fps" => self.fps.is_some(),
+            "frame_times" => {
+                return match self.fps {
+                    Some(_) => format!("frame number / rate, the rate from {}", self.source_of("fps")),
+                    None => "not recorded".into(),
+                }
+            }
+            "first_frame_number" | "bit_depth" => true,
+            "black_level" => self.black_level.is_some(),
+            "white_level" => self.white_level.is_some(),
+            "exposure_s" => self.exposure_s.is_some(),
+            "sensor_pitch_um" => self.sensor_pitch_um.is_some(),
+            "camera" => self.camera.is_some(),
+            "trigger_time_unix_s" => self.trigger_time_unix_s.is_some(),
+            "export_offset" => self.export_offset.is_some(),
+            "playback_delay_s" => self.playback_delay_s.is_some(),
+            _ => false,
+        };
+        if !present {
+            return "not recorded".into();
+        }
+        match self.format.as_str() {
+            "cine" => "cine header".into(),
+            "tiff" => "TIFF tags and ImageDescription".into(),
+            "gif" => "GIF file".into(),
+            "image-sequence" => "the images and video.json".into(),
+            other => format!("the {other} source"),
         }
     }
 
@@ -146,6 +213,12 @@ pub trait FrameSource: Send {
 
     /// Read frame `index` (0-based, from the first frame in the file).
     fn read_frame(&mut self, index: usize) -> Result<Frame>;
+
+    /// Whether the file carries each frame's own time (a .cine TIME64 block, frame times in
+    /// `video.json`), so that frame times are known even where the rate is not.
+    fn has_frame_times(&self) -> bool {
+        false
+    }
 
     /// Format-specific raw header values (for `splashlab info --json`), when the reader has any.
     fn details(&self) -> Option<serde_json::Value> {

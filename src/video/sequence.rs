@@ -3,10 +3,13 @@
 //! Frames are ordered by the number in each file name (the last run of digits in the stem, so
 //! `drop_9.png` comes before `drop_10.png`), not by the names' alphabetical order. A
 //! `video.json` beside the images (the project's PNG writer makes one) gives the frame rate,
-//! first frame number, bit depth, levels and frame times. Images are decoded one at a time, when
+//! first frame number, bit depth, levels and frame times. What it does not give is taken from
+//! the camera software's files in the folder or beside it ([`super::camera_files`]: Photron
+//! `.cih`/`.cihx`, IDT `_config.xsv`/`.mii`), so a folder exported by the camera knows its rate. Images are decoded one at a time, when
 //! read; a frame that cannot be decoded or differs in size gives an error naming the file and
 //! the frame.
 
+use super::camera_files::CameraFiles;
 use super::tiff_write::{StoredMetadata, SEQUENCE_METADATA_FILE};
 use super::{Frame, FrameSource, VideoInfo};
 use crate::error::{Error, Result};
@@ -127,6 +130,29 @@ impl SequenceReader {
         info.camera = meta.camera;
         info.trigger_time_unix_s = meta.trigger_time_unix_s;
         info.export_offset = meta.export_offset;
+        let from_json = [
+            ("fps", info.fps.is_some()),
+            ("first_frame_number", meta.first_frame_number.is_some()),
+            ("bit_depth", meta.bit_depth.is_some_and(|b| b == bit_depth)),
+            ("black_level", meta.black_level.is_some()),
+            ("white_level", meta.white_level.is_some()),
+            ("exposure_s", meta.exposure_s.is_some()),
+            ("sensor_pitch_um", meta.sensor_pitch_um.is_some()),
+            ("camera", info.camera.is_some()),
+            ("trigger_time_unix_s", meta.trigger_time_unix_s.is_some()),
+            ("export_offset", meta.export_offset.is_some()),
+            ("frame_times", meta.frame_times_s.is_some()),
+        ];
+        for (field, given) in from_json {
+            if given {
+                info.set_source(field, SEQUENCE_METADATA_FILE);
+            }
+        }
+        if !info.sources.contains_key("bit_depth") {
+            info.set_source("bit_depth", format!("the images, {native_bits}-bit"));
+        }
+        let first_name = files[0].file_name().map(|n| n.to_string_lossy().into_owned());
+        CameraFiles::for_folder(dir, first_name.as_deref())?.fill(&mut info);
         if let Some(t) = &meta.frame_times_s {
             if t.len() != files.len() {
                 return Err(Error::input(
@@ -152,6 +178,10 @@ impl FrameSource for SequenceReader {
 
     fn frame_time_s(&self, index: usize) -> f64 {
         self.info.time_or_nominal_s(self.times_s.as_deref(), index)
+    }
+
+    fn has_frame_times(&self) -> bool {
+        self.times_s.is_some()
     }
 
     fn read_frame(&mut self, index: usize) -> Result<Frame> {

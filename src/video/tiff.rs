@@ -10,8 +10,10 @@
 //!
 //! Metadata written by the project's own writer (`splashlab.*` lines of the first page's
 //! ImageDescription) restores frame rate, first frame number, bit depth and levels; ImageJ's
-//! `finterval` gives the frame rate of other stacks.
+//! `finterval` gives the frame rate of other stacks; without either, a camera file named like
+//! the stack beside it (`run1.cih`, see [`super::camera_files`]) gives it.
 
+use super::camera_files::CameraFiles;
 use super::tiff_write::StoredMetadata;
 use super::{Frame, FrameSource, VideoInfo};
 use crate::error::{Error, Result};
@@ -370,6 +372,14 @@ impl TiffReader {
         info.trigger_time_unix_s = meta.trigger_time_unix_s;
         info.export_offset = meta.export_offset;
         let times_s = meta.frame_times_s.filter(|t| t.len() == pages);
+        if info.fps.is_some() {
+            let own =
+                description.as_deref().is_some_and(|d| d.lines().any(|l| l.starts_with("splashlab.fps=")));
+            let field = if own { "splashlab.fps" } else { "ImageJ finterval" };
+            info.set_source("fps", format!("TIFF ImageDescription, {field}"));
+        } else {
+            CameraFiles::beside(path)?.fill(&mut info);
+        }
         Ok(TiffReader { path: path.to_path_buf(), decoder, file_len, info, layout, times_s })
     }
 
@@ -504,6 +514,10 @@ impl FrameSource for TiffReader {
 
     fn frame_time_s(&self, index: usize) -> f64 {
         self.info.time_or_nominal_s(self.times_s.as_deref(), index)
+    }
+
+    fn has_frame_times(&self) -> bool {
+        self.times_s.is_some()
     }
 
     fn read_frame(&mut self, index: usize) -> Result<Frame> {

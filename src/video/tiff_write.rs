@@ -194,7 +194,9 @@ pub(crate) struct PngFolderWriter {
     staged: Option<StagedDir>,
     digits: usize,
     meta: StoredMetadata,
-    times: Vec<f64>,
+    /// Each frame's time, when known (a frame number is no time: without a rate or the
+    /// source's own times, none is stored).
+    times: Vec<Option<f64>>,
     written: usize,
 }
 
@@ -216,7 +218,7 @@ impl PngFolderWriter {
         format!("frame_{index:0digits$}.png")
     }
 
-    pub(crate) fn write_frame(&mut self, frame: &Frame, time_s: f64) -> Result<()> {
+    pub(crate) fn write_frame(&mut self, frame: &Frame, time_s: Option<f64>) -> Result<()> {
         let staged = self.staged.as_ref().expect("open until finish");
         let path = staged.path().join(Self::frame_name(self.digits, self.written));
         let file = File::create(&path).map_err(|e| Error::write(&path, e))?;
@@ -233,7 +235,7 @@ impl PngFolderWriter {
     pub(crate) fn finish(mut self) -> Result<PathBuf> {
         let staged = self.staged.take().expect("open until finish");
         let mut meta = self.meta.clone();
-        meta.frame_times_s = Some(std::mem::take(&mut self.times));
+        meta.frame_times_s = std::mem::take(&mut self.times).into_iter().collect();
         crate::fsutil::write_json_atomic(&staged.path().join(SEQUENCE_METADATA_FILE), &meta)?;
         // Frames of an earlier, longer video in the same folder would be read as part of this
         // one: remove them, now that the new frames are complete.

@@ -146,7 +146,8 @@ impl VideoWriter {
     }
 
     /// Append the next frame, taken at `time_s` after the trigger (stored in .cine files and
-    /// PNG folders; TIFF stacks keep only the frame rate).
+    /// PNG folders; TIFF stacks keep only the frame rate). Give times only where they are
+    /// known: a source without a rate or frame times has frame numbers, not times.
     pub fn write_frame_at(&mut self, frame: &Frame, time_s: f64) -> Result<()> {
         self.write(frame, Some(time_s))
     }
@@ -177,14 +178,14 @@ impl VideoWriter {
                 self.max_value
             )));
         }
-        let nominal = {
-            let n = (self.first_frame_number + i as i64) as f64;
-            self.fps.filter(|f| *f > 0.0).map(|f| n / f).unwrap_or(n)
-        };
+        // Without a rate a frame's nominal time is its number, which a PNG folder does not
+        // store as a time.
+        let n = (self.first_frame_number + i as i64) as f64;
+        let nominal = self.fps.filter(|f| *f > 0.0).map(|f| n / f);
         match &mut self.inner {
             Inner::Cine(w) => w.write_frame(frame, time_s)?,
             Inner::Tiff(w) => w.write_frame(frame)?,
-            Inner::Png(w) => w.write_frame(frame, time_s.unwrap_or(nominal))?,
+            Inner::Png(w) => w.write_frame(frame, time_s.or(nominal))?,
         }
         self.written += 1;
         Ok(())

@@ -92,19 +92,7 @@ fn each_drop_of_the_published_movies_matches_the_independent_measurement() {
         // The rebound: every drop lifts off.
         assert_eq!(s.detached, Some(true), "{label}");
         assert_eq!(s.bounced, Some(true), "{label}");
-        // Known limit (docs/analysis-accuracy.md): the image of the fastest drop (movie5 4) and
-        // of the largest (movie7 2) breaks into pieces while it spreads and recoils, and one or
-        // two of them are taken for ejecta. Every other drop: none.
-        let max_false_ejecta = match (movie.as_str(), drop.as_str()) {
-            ("movie5", "4") => 2,
-            ("movie7", "2") => 1,
-            _ => 0,
-        };
-        assert!(
-            s.ejected_count <= max_false_ejecta,
-            "{label}: {:#?}",
-            a.tracks.iter().filter(|t| t.ejected).collect::<Vec<_>>()
-        );
+        assert!(!s.splashed, "{label}: {:#?}", a.tracks.iter().filter(|t| t.ejected).collect::<Vec<_>>());
         match num(&row, "max_rise_centroid_m") {
             // The reference measures the rise above the centroid's height in the impact frame.
             Some(rise_ref) => {
@@ -143,5 +131,6 @@ fn without_a_region_the_drop_that_reaches_the_plate_is_followed_and_the_others_n
     println!("{s:#?}");
     assert_eq!(s.other_drops, 1, "{:?}", s.warnings);
     assert!(s.warnings.iter().any(|w| w.contains("--roi")), "{:?}", s.warnings);
+    assert!(!s.splashed, "labels, the scale bar and the other drop are not ejecta");
     assert!((s.impact_frame.unwrap() as i64 - 56).abs() <= 1);
 }

@@ -16,7 +16,9 @@
 //! over its track (a label, a needle or dust stays put while the drop moves past it); it
 //! **moves away** when its distance from the drop's centre of mass grows by at least
 //! `min_departure_px` over its track, and it is seen at least that far outside the drop's
-//! bounding box (a dark patch inside a drop's bright centre never is); and it **comes back** when its track ends
+//! bounding box (a dark patch inside a drop's bright centre never is); it is first seen at
+//! the impact or after it (a label fading out before, or a satellite of the drop, is not
+//! ejected by the impact); and it **comes back** when its track ends
 //! before the recording does with its last position within `return_gap_px` of the drop's
 //! bounding box (it merged back into the drop). The simulator applies the same rule to its
 //! particles: separated = not in contact with (or bridged to) the drop's main cluster, moving
@@ -181,11 +183,27 @@ impl EjectaTracker {
     }
 
     /// Judge every track by the splash rule; `last_frame` is the recording's last frame.
-    pub fn finish(self, last_frame: usize, s: &EjectaSettings, m_per_px: f64) -> Vec<EjectaTrack> {
+    /// Objects first seen before `impact_frame` (one frame's slack) were not ejected by the
+    /// impact: a label fading, a satellite of the drop's pinch-off.
+    pub fn finish(
+        self,
+        last_frame: usize,
+        impact_frame: Option<usize>,
+        s: &EjectaSettings,
+        m_per_px: f64,
+    ) -> Vec<EjectaTrack> {
         self.tracks
             .into_iter()
             .enumerate()
-            .map(|(i, points)| judge(i + 1, points, last_frame, s, m_per_px))
+            .map(|(i, points)| {
+                let before = impact_frame.is_some_and(|k| points[0].frame + 1 < k);
+                let mut t = judge(i + 1, points, last_frame, s, m_per_px);
+                if before && t.ejected {
+                    t.ejected = false;
+                    t.reason = "seen before the impact";
+                }
+                t
+            })
             .collect()
     }
 }
@@ -283,7 +301,7 @@ mod tests {
             }
             tr.push(f, &d, &s);
         }
-        let tracks = tr.finish(9, &s, 1e-5);
+        let tracks = tr.finish(9, Some(0), &s, 1e-5);
         let ejected: Vec<_> = tracks.iter().filter(|t| t.ejected).collect();
         assert_eq!(ejected.len(), 2, "{tracks:#?}");
         let right = ejected.iter().find(|t| t.vx_m_s > 0.0).unwrap();

@@ -616,7 +616,7 @@ pub fn analyze_with_progress(
         View::Side => side_impact(&mut a)?,
         View::Bottom => bottom_impact(&mut a),
     }
-    a.tracks = ejecta_tracker.finish(n - 1, &settings.ejecta, a.m_per_px());
+    a.tracks = ejecta_tracker.finish(n - 1, a.impact_frame, &settings.ejecta, a.m_per_px());
     Ok(a)
 }
 

@@ -287,7 +287,11 @@ fn run_one(run: &Run, out: &Path) -> Outcome {
     let result = (|| -> Result<super::Summary> {
         let mut source = crate::video::open(&run.video)?;
         let a = analyze(source.as_mut(), &r.settings)?;
-        let staged = crate::fsutil::StagedDir::new(&out.join("runs").join(&run.run_id))?;
+        let staged = crate::fsutil::StagedDir::replacing(
+            &out.join("runs").join(&run.run_id),
+            "summary.json",
+            &[&run.video],
+        )?;
         super::output::write_all(&a, source.as_mut(), staged.path(), 0)?;
         staged.commit()?;
         Ok(a.summary())

@@ -67,11 +67,12 @@ pub fn run(a: AnalyzeArgs, quiet: bool) -> anyhow::Result<()> {
         ..AnalysisSettings::default()
     };
     let mut source = splashlab::video::open(&a.video)?;
+    // Refused now, before the work, if --out is a folder this command must not replace.
+    let staged = StagedDir::replacing(&a.out, "summary.json", &[&a.video])?;
     let pb = progress_bar(source.len(), quiet, "analysing");
     let analysis =
         analyze_with_progress(source.as_mut(), &settings, &mut |done, _| pb.set_position(done as u64))?;
     pb.finish_and_clear();
-    let staged = StagedDir::new(&a.out)?;
     output::write_all(&analysis, source.as_mut(), staged.path(), a.overlay_every)?;
     let dest = staged.commit()?;
     let s = analysis.summary();

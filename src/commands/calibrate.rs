@@ -22,7 +22,7 @@ pub fn run(a: CalibrateArgs, quiet: bool) -> anyhow::Result<()> {
         },
         None => Executor::Local { jobs: a.jobs },
     };
-    let staged = StagedDir::new(&a.out)?;
+    let staged = StagedDir::merging(&a.out)?;
     let budget = cal.spec.max_evaluations as u64 + 1;
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(budget) };
     bar.set_style(

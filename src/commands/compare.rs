@@ -25,7 +25,7 @@ pub fn run(a: CompareArgs, quiet: bool) -> anyhow::Result<()> {
         packing_fraction: a.phi,
     };
     let inputs = report::load(&req)?;
-    let staged = StagedDir::new(&a.out)?;
+    let staged = StagedDir::merging(&a.out)?;
     let drawn = report::write(&inputs, staged.path())?;
     let dest = staged.commit()?;
     if !quiet {

@@ -16,6 +16,14 @@ pub fn run(a: ConvertArgs, quiet: bool) -> anyhow::Result<()> {
         if x == y {
             return Err(Error::usage("OUT", "is the input itself; choose another name").into());
         }
+        // A folder output is replaced whole, which would delete an input inside it.
+        if x.starts_with(&y) {
+            return Err(Error::usage(
+                "OUT",
+                "holds the input, which replacing it would delete; choose another name",
+            )
+            .into());
+        }
     }
     let format = match a.format {
         Some(ConvertFormat::Tiff) => VideoFormat::Tiff,

@@ -6,7 +6,7 @@ use splashlab::study::demo::{run_demo, StageStatus};
 
 pub fn run(a: DemoArgs, quiet: bool) -> anyhow::Result<()> {
     // The demo owns its folder: a re-run replaces it whole (no stale pictures of renamed runs).
-    let staged = StagedDir::new_replacing(&a.out, "stages.json")?;
+    let staged = StagedDir::replacing(&a.out, "stages.json", &[])?;
     let outcome = run_demo(staged.path(), &mut |msg| {
         if !quiet {
             eprintln!("demo: {msg}");

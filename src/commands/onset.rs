@@ -24,7 +24,7 @@ pub fn run(a: OnsetArgs, quiet: bool) -> anyhow::Result<()> {
     }
     let default_origin = origin_label(&a.origin);
     let onsets = compute_onsets(&table, &OnsetSettings { speed_tolerance_rel: a.speed_tolerance });
-    let staged = StagedDir::new(&a.out)?;
+    let staged = StagedDir::merging(&a.out)?;
     write_atomic(&staged.path().join("onsets.csv"), onsets_csv(&onsets).as_bytes())?;
     write_atomic(&staged.path().join("probabilities.csv"), probabilities_csv(&onsets).as_bytes())?;
     for g in onsets.iter().filter(|g| !g.levels.is_empty()) {

@@ -21,9 +21,10 @@ pub fn run(c: SweepCommand, quiet: bool) -> anyhow::Result<()> {
 
 fn plan(a: SweepPlanArgs, quiet: bool) -> anyhow::Result<()> {
     let manifest = sweep::plan_file(&a.sweep, &runner_for)?;
-    let staged = StagedDir::new(&a.out)?;
-    manifest.write(staged.path())?;
-    let dest = staged.commit()?;
+    // The manifest alone is written (atomically): the folder's finished cases stay for reuse.
+    std::fs::create_dir_all(&a.out).map_err(|e| Error::write(&a.out, e))?;
+    manifest.write(&a.out)?;
+    let dest = a.out.clone();
     let reused = manifest.cases.iter().filter(|c| is_finished(&dest, &c.id)).count();
     if !quiet {
         eprintln!(
@@ -66,12 +67,13 @@ fn run_share(a: SweepRunArgs, quiet: bool) -> anyhow::Result<()> {
     bar.finish_and_clear();
     if !quiet {
         eprintln!(
-            "shard {}/{}: {} cases, {} run now, {} finished before, {} failed, {:.2} s",
+            "shard {}/{}: {} cases, {} run now, {} finished before, {} by another process meanwhile, {} failed, {:.2} s",
             shard.index,
             shard.count,
             report.in_share,
             report.ran,
             report.skipped,
+            report.elsewhere,
             report.failed.len(),
             report.wall_time_s
         );
@@ -140,7 +142,7 @@ fn measure_onset(a: SweepOnsetArgs, quiet: bool) -> anyhow::Result<()> {
     c.positive("--alpha", a.alpha)?;
     c.positive("--s-c-over-r", s_c)?;
     let request = cal.onset_request(a.target, a.alpha, s_c, &cal.seeds);
-    let staged = StagedDir::new(&a.out)?;
+    let staged = StagedDir::merging(&a.out)?;
     if !quiet {
         eprintln!(
             "running {} cases ({} We_p × {} seeds) ...",

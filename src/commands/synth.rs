@@ -36,7 +36,7 @@ pub fn run(a: SynthArgs, quiet: bool) -> anyhow::Result<()> {
         }
     };
     let video = scene.drop.video(&scene.camera);
-    let staged = StagedDir::new(&a.out)?;
+    let staged = StagedDir::replacing(&a.out, "truth.csv", &[&a.scene])?;
     let n = video.frames().len();
     let pb = super::analyze::progress_bar(n, quiet, "rendering");
     let info = splashlab::video::FrameSource::info(&video).clone();

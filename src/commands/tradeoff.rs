@@ -16,7 +16,7 @@ pub fn run(a: TradeoffArgs, quiet: bool) -> anyhow::Result<()> {
     for s in &a.set {
         splashlab::config::Override::parse(s)?;
     }
-    let staged = StagedDir::new(&a.out)?;
+    let staged = StagedDir::merging(&a.out)?;
     if let Some(scene) = &a.scene {
         let ladder = sim_ladder(scene, &a.set, &mut |name| {
             if !quiet {

@@ -682,8 +682,9 @@ pub fn write_timeseries(path: &Path, rows: &[Row]) -> Result<()> {
 }
 
 /// Load, run and write a scene file: `out_dir/summary.json`, `timeseries.csv`, `scene.json`
-/// (the scene as resolved) and `snapshots/` (VTP). The folder is staged and only moved into place
-/// when the run succeeded.
+/// (the scene as resolved) and `snapshots/` (VTP). The folder is staged and swapped in whole
+/// (`fsutil::StagedDir`) when the run succeeded; an existing `out_dir` must be an earlier
+/// output (it holds `summary.json`) or empty.
 pub fn run_scene_file(
     scene_path: &Path,
     overrides: &[Override],
@@ -692,21 +693,30 @@ pub fn run_scene_file(
 ) -> Result<Summary> {
     let materials = Materials::with_user_file(options.materials.as_deref())?;
     let scene = scene::load_scene(scene_path, overrides, &materials)?;
-    let staged = StagedDir::new(out_dir)?;
+    let mut inputs = vec![scene_path];
+    inputs.extend(options.materials.as_deref());
+    let staged = StagedDir::replacing(out_dir, "summary.json", &inputs)?;
+    let summary = run_scene_into(&scene, staged.path(), options)?;
+    staged.commit()?;
+    Ok(summary)
+}
+
+/// Run a resolved scene and write its outputs straight into the existing folder `dir`, for a
+/// caller that stages the folder itself (a sweep's case).
+pub fn run_scene_into(scene: &ResolvedScene, dir: &Path, options: &RunOptions) -> Result<Summary> {
     let mut opts = options.clone();
-    opts.snapshot_dir = Some(staged.path().join("snapshots"));
-    let outcome = simulate(&scene, &opts)?;
+    opts.snapshot_dir = Some(dir.join("snapshots"));
+    let outcome = simulate(scene, &opts)?;
     let t = Instant::now();
-    write_pictures(&scene, &outcome, &staged.path().join("pictures"))?;
+    write_pictures(scene, &outcome, &dir.join("pictures"))?;
     if let (Some(f), Some(r)) = (&outcome.film, &options.render) {
-        write_film(f, scene.dimensions as usize, &staged.path().join(&r.file_name))?;
+        write_film(f, scene.dimensions as usize, &dir.join(&r.file_name))?;
     }
-    write_timeseries(&staged.path().join("timeseries.csv"), &outcome.timeseries)?;
-    write_json_atomic(&staged.path().join("scene.json"), &scene)?;
+    write_timeseries(&dir.join("timeseries.csv"), &outcome.timeseries)?;
+    write_json_atomic(&dir.join("scene.json"), scene)?;
     let mut summary = outcome.summary;
     summary.timing.output_s += t.elapsed().as_secs_f64();
-    write_json_atomic(&staged.path().join("summary.json"), &summary)?;
-    staged.commit()?;
+    write_json_atomic(&dir.join("summary.json"), &summary)?;
     Ok(summary)
 }
 

@@ -14,6 +14,7 @@
 //! What runs a case is a [`CaseRunner`]: the simulator, or the [`synthetic`] model with a known
 //! splash onset that the tests and the calibration's own checks use.
 
+pub mod claim;
 pub mod collect;
 pub mod manifest;
 pub mod onset;

@@ -1,27 +1,31 @@
 //! Running one share of a planned sweep.
 //!
-//! Each case runs in a hidden staging folder `cases/.ID.partial-PID/`; when it succeeded, its
-//! record `case.json` is written there and the whole folder is renamed to `cases/ID/` in one
-//! step. A case is finished when `cases/ID/case.json` exists, so a process killed at any moment
-//! leaves either a finished case or one that the next run does again, never half of one. A failed
-//! case (an error or a panic) gets `cases/ID/failed.json` with the message, and the others go on;
-//! a rerun tries it again.
+//! A case is first claimed (`cases/.ID.claim`, see [`super::claim`]), so that two `sweep run`s on
+//! one folder split the cases and run each once; a claim of a process that is gone is taken over.
+//! The claimant runs the case in a hidden staging folder `cases/.ID.partial-PID/`; when it
+//! succeeded, its record `case.json` is written there and the folder is swapped in as `cases/ID/`
+//! in one step ([`crate::fsutil::swap_dir`]: a single rename when `cases/ID/` is absent). A case is
+//! finished when `cases/ID/case.json` exists, so a process killed at any moment leaves either a
+//! finished case or one that the next run does again, never half of one. A failed case (an error
+//! or a panic) gets `cases/ID/failed.json` with the message, and the others go on; a rerun tries
+//! it again. What killed claimants left of a case (staging folders, also the nested
+//! `..ID.partial-PID.partial-PID` of older builds) is removed by the process that claims it next.
 //!
-//! This is [`crate::fsutil::StagedDir`]'s idea with one difference that matters here: StagedDir
-//! moves the staged files into place one by one and then removes its folder, which is neither one
-//! atomic step nor cheap (an `rmdir` per case was half the wall time of a sweep of short cases on
-//! a busy disk); a single rename of the folder is both.
+//! Cases another running process holds are waited for at the end, and taken over if that process
+//! dies, so that a share is finished when `run` returns without failures.
 
 use crate::error::{Error, Result};
+use crate::sweep::claim::{self, Attempt, Claim};
 use crate::sweep::manifest::{Case, Manifest, CASES_DIR};
 use crate::sweep::runner::CaseRunner;
 use crate::sweep::shard::Shard;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::panic::AssertUnwindSafe;
-use std::path::Path;
-use std::time::Instant;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::{Duration, Instant, SystemTime};
 
 /// The record of a finished case.
 pub const CASE_RECORD: &str = "case.json";
@@ -70,7 +74,9 @@ pub struct RunReport {
     pub skipped: usize,
     /// Run now and finished.
     pub ran: usize,
-    /// Run now and failed: id and message.
+    /// Finished meanwhile by another process running the same folder.
+    pub elsewhere: usize,
+    /// Run now and failed (here or in another process meanwhile): id and message.
     pub failed: Vec<(String, String)>,
     /// Wall time of this run (s).
     pub wall_time_s: f64,
@@ -83,6 +89,8 @@ pub enum CaseOutcome {
     Skipped,
     /// Ran and finished.
     Finished,
+    /// Finished by another process during this run.
+    FinishedElsewhere,
     /// Ran and failed, with the message.
     Failed(String),
 }
@@ -91,6 +99,9 @@ pub enum CaseOutcome {
 pub fn is_finished(dir: &Path, id: &str) -> bool {
     Manifest::case_dir(dir, id).join(CASE_RECORD).is_file()
 }
+
+/// How often the cases held by other processes are looked at, at most.
+const WAIT_POLL: Duration = Duration::from_millis(500);
 
 /// Run the cases of `settings.shard` that are not finished, in parallel, calling `progress`
 /// after each one (from worker threads).
@@ -102,43 +113,102 @@ pub fn run(
     progress: &(dyn Fn(&Case, &CaseOutcome) + Sync),
 ) -> Result<RunReport> {
     let start = Instant::now();
+    let started_at = SystemTime::now();
     let cases_dir = dir.join(CASES_DIR);
     std::fs::create_dir_all(&cases_dir).map_err(|e| Error::write(&cases_dir, e))?;
     let mine: Vec<&Case> =
         manifest.cases.iter().enumerate().filter(|(i, _)| settings.shard.owns(*i)).map(|(_, c)| c).collect();
     let shard_text = format!("{}/{}", settings.shard.index, settings.shard.count);
-    let unfinished: std::collections::BTreeSet<&str> =
-        mine.iter().filter(|c| !is_finished(dir, &c.id)).map(|c| c.id.as_str()).collect();
-    remove_stale_staging(dir, &unfinished);
-    let work = || -> Vec<CaseOutcome> {
+    let leftovers = Leftovers::scan(&cases_dir);
+    let held = Heartbeat::default();
+    // One attempt at a case: `None` when another running process holds it.
+    let attempt = |case: &Case| -> Option<CaseOutcome> {
+        if is_finished(dir, &case.id) {
+            return Some(CaseOutcome::Skipped);
+        }
+        let claim = match claim::try_claim(&cases_dir, &case.id) {
+            Ok(Attempt::Claimed(c)) => c,
+            Ok(Attempt::Held(_)) => return None,
+            Err(e) => return Some(CaseOutcome::Failed(e.to_string())),
+        };
+        // Finished by the claimant just before: nothing to do.
+        if is_finished(dir, &case.id) {
+            return Some(CaseOutcome::Skipped);
+        }
+        held.add(&claim);
+        leftovers.remove(&case.id);
+        let outcome = match run_case(dir, manifest, case, runner, &shard_text) {
+            Ok(true) => CaseOutcome::Finished,
+            Ok(false) => CaseOutcome::FinishedElsewhere,
+            Err(e) => CaseOutcome::Failed(e.to_string()),
+        };
+        held.remove(&claim);
+        claim.release();
+        Some(outcome)
+    };
+    let work = || -> Vec<Option<CaseOutcome>> {
         mine.par_iter()
             .map(|case| {
-                let outcome = if is_finished(dir, &case.id) {
-                    CaseOutcome::Skipped
-                } else {
-                    match run_case(dir, manifest, case, runner, &shard_text) {
-                        Ok(()) => CaseOutcome::Finished,
-                        Err(e) => CaseOutcome::Failed(e.to_string()),
-                    }
-                };
-                progress(case, &outcome);
+                let outcome = attempt(case);
+                if let Some(o) = &outcome {
+                    progress(case, o);
+                }
                 outcome
             })
             .collect()
     };
-    let outcomes = match settings.jobs {
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build()
-            .map_err(|e| Error::Failed(format!("cannot start {n} worker threads: {e}")))?
-            .install(work),
-        None => work(),
+    let pool = match settings.jobs {
+        Some(n) => Some(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n.max(1))
+                .build()
+                .map_err(|e| Error::Failed(format!("cannot start {n} worker threads: {e}")))?,
+        ),
+        None => None,
     };
+    let outcomes = std::thread::scope(|s| {
+        let beat = s.spawn(|| held.beat());
+        let mut outcomes = match &pool {
+            Some(p) => p.install(work),
+            None => work(),
+        };
+        // Cases another process held: wait for them, or take them over if it dies.
+        let mut waiting: Vec<usize> = (0..mine.len()).filter(|&i| outcomes[i].is_none()).collect();
+        while !waiting.is_empty() {
+            std::thread::sleep(WAIT_POLL);
+            waiting.retain(|&i| {
+                let case = mine[i];
+                let outcome = if is_finished(dir, &case.id) {
+                    Some(CaseOutcome::FinishedElsewhere)
+                } else if claim::claim_path(&cases_dir, &case.id).exists() {
+                    // Held still, or taken over here from a process that died.
+                    attempt(case)
+                } else {
+                    match failed_since(dir, &case.id, started_at) {
+                        Some(m) => Some(CaseOutcome::Failed(m)),
+                        None => attempt(case),
+                    }
+                };
+                match outcome {
+                    Some(o) => {
+                        progress(case, &o);
+                        outcomes[i] = Some(o);
+                        false
+                    }
+                    None => true,
+                }
+            });
+        }
+        held.stop();
+        let _ = beat.join();
+        outcomes
+    });
     let mut report = RunReport { in_share: mine.len(), ..Default::default() };
     for (case, outcome) in mine.iter().zip(outcomes) {
-        match outcome {
+        match outcome.expect("every case decided") {
             CaseOutcome::Skipped => report.skipped += 1,
             CaseOutcome::Finished => report.ran += 1,
+            CaseOutcome::FinishedElsewhere => report.elsewhere += 1,
             CaseOutcome::Failed(m) => report.failed.push((case.id.clone(), m)),
         }
     }
@@ -146,18 +216,113 @@ pub fn run(
     Ok(report)
 }
 
-/// Run one case into `cases/ID/`. An error here is the case's failure, already recorded in
-/// `failed.json` when it could be written.
+/// The message of a failure recorded for case `id` since `since` (by another process).
+fn failed_since(dir: &Path, id: &str, since: SystemTime) -> Option<String> {
+    let path = Manifest::case_dir(dir, id).join(FAILED_RECORD);
+    let modified = std::fs::metadata(&path).and_then(|m| m.modified()).ok()?;
+    if modified < since {
+        return None;
+    }
+    let record: CaseRecord = serde_json::from_str(&std::fs::read_to_string(&path).ok()?).ok()?;
+    Some(format!("in another process: {}", record.error.unwrap_or_default()))
+}
+
+/// The claims this process holds, refreshed every [`claim::HEARTBEAT`] by [`Heartbeat::beat`]
+/// until [`Heartbeat::stop`].
+#[derive(Default)]
+struct Heartbeat {
+    held: Mutex<BTreeSet<PathBuf>>,
+    stopped: Mutex<bool>,
+    wake: std::sync::Condvar,
+}
+
+impl Heartbeat {
+    fn add(&self, c: &Claim) {
+        self.held.lock().expect("not poisoned").insert(c.path().to_path_buf());
+    }
+
+    fn remove(&self, c: &Claim) {
+        self.held.lock().expect("not poisoned").remove(c.path());
+    }
+
+    fn beat(&self) {
+        let mut stopped = self.stopped.lock().expect("not poisoned");
+        while !*stopped {
+            let (s, _) = self.wake.wait_timeout(stopped, claim::HEARTBEAT).expect("not poisoned");
+            stopped = s;
+            if !*stopped {
+                for p in self.held.lock().expect("not poisoned").iter() {
+                    Claim::touch(p);
+                }
+            }
+        }
+    }
+
+    fn stop(&self) {
+        *self.stopped.lock().expect("not poisoned") = true;
+        self.wake.notify_all();
+    }
+}
+
+/// What killed processes left in `cases/`, by case id: staging folders `.ID.partial-PID`, nested
+/// ones `..ID.partial-PID.partial-PID`, old folders `.ID.old-PID` of an interrupted swap, and
+/// claim files under private names. Found in one pass at the start (not one per case); a case's
+/// are removed by the process that has just claimed it, which makes them certainly dead ones'.
+struct Leftovers {
+    by_id: Mutex<BTreeMap<String, Vec<PathBuf>>>,
+}
+
+impl Leftovers {
+    fn scan(cases_dir: &Path) -> Self {
+        let mut by_id: BTreeMap<String, Vec<PathBuf>> = BTreeMap::new();
+        if let Ok(entries) = std::fs::read_dir(cases_dir) {
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if let Some(id) = leftover_id(&name) {
+                    by_id.entry(id.to_string()).or_default().push(e.path());
+                }
+            }
+        }
+        Leftovers { by_id: Mutex::new(by_id) }
+    }
+
+    fn remove(&self, id: &str) {
+        let paths = self.by_id.lock().expect("not poisoned").remove(id).unwrap_or_default();
+        let own = std::process::id().to_string();
+        for p in paths {
+            // This process's own staging of the case is made afresh by `run_case`.
+            if p.file_name().is_some_and(|n| n.to_string_lossy().ends_with(&format!(".partial-{own}"))) {
+                continue;
+            }
+            let _ = if p.is_dir() { std::fs::remove_dir_all(&p) } else { std::fs::remove_file(&p) };
+        }
+    }
+}
+
+/// The case id of a leftover's name (see [`Leftovers`]), `None` for anything else.
+fn leftover_id(name: &str) -> Option<&str> {
+    let rest = name.strip_prefix('.')?;
+    let rest = rest.trim_start_matches('.');
+    let (id, tail) = rest.split_once('.')?;
+    let leftover = tail.starts_with("partial-")
+        || tail.starts_with("old-")
+        || (tail.starts_with("claim.") && (tail.ends_with(".tmp") || tail.contains(".stale-")));
+    (leftover && !id.is_empty()).then_some(id)
+}
+
+/// Run one case into `cases/ID/`: `Ok(true)` when this run's result was put in place,
+/// `Ok(false)` when another process finished the case first. An error here is the case's
+/// failure, already recorded in `failed.json` when it could be written.
 fn run_case(
     dir: &Path,
     manifest: &Manifest,
     case: &Case,
     runner: &dyn CaseRunner,
     shard: &str,
-) -> Result<()> {
+) -> Result<bool> {
     let dest = Manifest::case_dir(dir, &case.id);
     let start = Instant::now();
-    let staging = dir.join(CASES_DIR).join(format!(".{}.partial-{}", case.id, std::process::id()));
+    let staging = crate::fsutil::temp_sibling(&dest);
     if staging.exists() {
         std::fs::remove_dir_all(&staging).map_err(|e| Error::write(&staging, e))?;
     }
@@ -193,11 +358,19 @@ fn run_case(
     match result {
         Ok(()) => {
             write_record(&staging.join(CASE_RECORD), &record)?;
-            // A failed attempt before this one left its record: replace the folder whole.
-            if dest.exists() {
-                std::fs::remove_dir_all(&dest).map_err(|e| Error::write(&dest, e))?;
+            if is_finished(dir, &case.id) {
+                let _ = std::fs::remove_dir_all(&staging);
+                return Ok(false);
             }
-            std::fs::rename(&staging, &dest).map_err(|e| Error::write(&dest, e))
+            // A failed attempt before this one left its record: the folder is replaced whole.
+            let swapped = crate::fsutil::swap_dir(&staging, &dest);
+            if swapped.is_err() {
+                let _ = std::fs::remove_dir_all(&staging);
+                if is_finished(dir, &case.id) {
+                    return Ok(false);
+                }
+            }
+            swapped.map(|()| true)
         }
         Err(e) => {
             let _ = std::fs::remove_dir_all(&staging);
@@ -224,16 +397,19 @@ fn write_record(path: &Path, record: &CaseRecord) -> Result<()> {
     })
 }
 
-/// Staging folders of `ids` left by a killed process (`.ID.partial-PID`), removed once at the
-/// start of a run (one pass over the folder, not one per case).
-fn remove_stale_staging(dir: &Path, ids: &std::collections::BTreeSet<&str>) {
-    if let Ok(entries) = std::fs::read_dir(dir.join(CASES_DIR)) {
-        for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            let id = name.strip_prefix('.').and_then(|n| n.split_once(".partial-")).map(|(id, _)| id);
-            if id.is_some_and(|id| ids.contains(id)) {
-                let _ = std::fs::remove_dir_all(e.path());
-            }
-        }
+#[cfg(test)]
+mod tests {
+    use super::leftover_id;
+
+    #[test]
+    fn leftovers_are_known_by_their_case_id() {
+        assert_eq!(leftover_id(".0123abcd.partial-17"), Some("0123abcd"));
+        assert_eq!(leftover_id("..0123abcd.partial-17.partial-18"), Some("0123abcd"));
+        assert_eq!(leftover_id(".0123abcd.old-17"), Some("0123abcd"));
+        assert_eq!(leftover_id(".0123abcd.claim.node1-17.tmp"), Some("0123abcd"));
+        assert_eq!(leftover_id(".0123abcd.claim.stale-node1-17"), Some("0123abcd"));
+        assert_eq!(leftover_id(".0123abcd.claim"), None);
+        assert_eq!(leftover_id("0123abcd"), None);
+        assert_eq!(leftover_id(".results.csv.partial-3"), None);
     }
 }

@@ -3,7 +3,7 @@
 use crate::config::Override;
 use crate::error::Result;
 use crate::materials::Materials;
-use crate::sim::run::{run_scene_file, RunOptions};
+use crate::sim::run::{run_scene_into, RunOptions};
 use crate::sim::scene;
 use crate::sweep::onset::WeberKnob;
 use crate::sweep::runner::{CaseRunner, ImpactScales};
@@ -22,7 +22,9 @@ impl CaseRunner for SimRunner {
 
     fn run(&self, scene_path: &Path, overrides: &[Override], out_dir: &Path) -> Result<()> {
         let options = RunOptions { quiet: true, threads: Some(1), ..Default::default() };
-        run_scene_file(scene_path, overrides, out_dir, &options).map(|_| ())
+        // The sweep stages the case folder itself: write into it directly.
+        let scene = scene::load_scene(scene_path, overrides, &Materials::builtin())?;
+        run_scene_into(&scene, out_dir, &options).map(|_| ())
     }
 
     fn impact_scales(&self, scene_path: &Path, overrides: &[Override]) -> Result<ImpactScales> {

@@ -200,7 +200,7 @@ pub(crate) struct PngFolderWriter {
 
 impl PngFolderWriter {
     pub(crate) fn create(dest: &Path, info: &VideoInfo) -> Result<Self> {
-        let staged = StagedDir::new(dest)?;
+        let staged = StagedDir::replacing(dest, SEQUENCE_METADATA_FILE, &[])?;
         let digits = (info.frame_count.max(1) - 1).to_string().len().max(6);
         Ok(PngFolderWriter {
             staged: Some(staged),
@@ -235,17 +235,8 @@ impl PngFolderWriter {
         let mut meta = self.meta.clone();
         meta.frame_times_s = Some(std::mem::take(&mut self.times));
         crate::fsutil::write_json_atomic(&staged.path().join(SEQUENCE_METADATA_FILE), &meta)?;
-        // Frames of an earlier, longer video in the same folder would be read as part of this
-        // one: remove them, now that the new frames are complete.
-        if let Ok(entries) = std::fs::read_dir(staged.dest()) {
-            for e in entries.flatten() {
-                let name = e.file_name().to_string_lossy().into_owned();
-                if name.starts_with("frame_") && name.ends_with(".png") && !staged.path().join(&name).exists()
-                {
-                    std::fs::remove_file(e.path()).map_err(|err| Error::write(e.path(), err))?;
-                }
-            }
-        }
+        // The folder is replaced whole: no frame of an earlier, longer video stays to be read
+        // as part of this one.
         staged.commit()
     }
 }

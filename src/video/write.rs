@@ -5,6 +5,7 @@ use super::cine_write::{packing_bit_depth, CineWriter};
 use super::tiff_write::{PngFolderWriter, TiffWriter};
 use super::{Frame, VideoInfo};
 use crate::error::{Error, Result};
+use crate::fsutil::temp_sibling;
 use std::path::{Path, PathBuf};
 
 /// An output format.
@@ -91,11 +92,6 @@ pub struct VideoWriter {
     fps: Option<f64>,
 }
 
-fn temp_sibling(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.partial-{}", std::process::id()))
-}
-
 impl VideoWriter {
     /// Start writing `info.frame_count` frames of `info.width × info.height` to `path`.
     /// `info` supplies the metadata written (frame rate, first frame number, levels, exposure,
@@ -121,6 +117,9 @@ impl VideoWriter {
         if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent).map_err(|e| Error::write(parent, e))?;
         }
+        // A file is written under `.NAME.partial-PID` and renamed; a folder is staged and swapped
+        // (`fsutil`): either way what a killed run left beside `path` is cleaned first.
+        crate::fsutil::remove_leftovers(path)?;
         let inner = match (format, format.packing()) {
             (_, Some(p)) => Inner::Cine(CineWriter::create(path, temp_sibling(path), p, info)?),
             (VideoFormat::Tiff, None) => Inner::Tiff(TiffWriter::create(path, temp_sibling(path), info)?),

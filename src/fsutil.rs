@@ -169,8 +169,10 @@ fn swap(staging: &Path, dest: &Path, by_renames: bool) -> Result<()> {
     }
     if !by_renames && exchange(staging, dest).map_err(|e| Error::write(dest, e))? {
         test_pause("after-swap", dest);
-        // `staging` now holds the old result.
-        return remove_any(staging);
+        // `staging` now holds the old result. The new one is in place whatever happens here:
+        // what cannot be removed now is a leftover for the next run.
+        let _ = remove_any(staging);
+        return Ok(());
     }
     let aside = sibling(dest, "old");
     fs::rename(dest, &aside).map_err(|e| Error::write(dest, e))?;
@@ -180,7 +182,8 @@ fn swap(staging: &Path, dest: &Path, by_renames: bool) -> Result<()> {
         return Err(Error::write(dest, e));
     }
     test_pause("after-swap", dest);
-    remove_any(&aside)
+    let _ = remove_any(&aside);
+    Ok(())
 }
 
 /// Exchange two paths atomically; `Ok(false)` where the system or filesystem cannot.

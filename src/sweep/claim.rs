@@ -107,7 +107,7 @@ pub fn try_claim(cases_dir: &Path, id: &str) -> Result<Attempt> {
                 }
             }
             let holder = read_claim(&path);
-            if !is_stale(&path, holder.as_ref()) {
+            if !is_stale_held(&path, holder.as_ref()) {
                 return Ok(Attempt::Held(holder));
             }
             if !take_over(&path, holder.as_ref(), &me)? {
@@ -129,8 +129,13 @@ pub fn read_claim(path: &Path) -> Option<Claimant> {
     fs::read_to_string(path).ok().and_then(|t| serde_json::from_str(&t).ok())
 }
 
-/// Whether the claim at `path` (naming `holder`) belongs to a process that is gone.
-fn is_stale(path: &Path, holder: Option<&Claimant>) -> bool {
+/// Whether the claim at `path` belongs to a process that is gone.
+pub fn is_stale(path: &Path) -> bool {
+    path.exists() && is_stale_held(path, read_claim(path).as_ref())
+}
+
+/// Whether the claim at `path`, naming `holder`, belongs to a process that is gone.
+fn is_stale_held(path: &Path, holder: Option<&Claimant>) -> bool {
     let age = fs::metadata(path)
         .and_then(|m| m.modified())
         .ok()

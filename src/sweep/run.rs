@@ -120,6 +120,7 @@ pub fn run(
         manifest.cases.iter().enumerate().filter(|(i, _)| settings.shard.owns(*i)).map(|(_, c)| c).collect();
     let shard_text = format!("{}/{}", settings.shard.index, settings.shard.count);
     let leftovers = Leftovers::scan(&cases_dir);
+    leftovers.remove_of_finished(dir);
     let held = Heartbeat::default();
     // One attempt at a case: `None` when another running process holds it.
     let attempt = |case: &Case| -> Option<CaseOutcome> {
@@ -286,10 +287,36 @@ impl Leftovers {
         Leftovers { by_id: Mutex::new(by_id) }
     }
 
+    /// Those of finished cases whose process is gone (a run killed after its swap leaves the
+    /// old folder; no process claims a finished case again to remove it).
+    fn remove_of_finished(&self, dir: &Path) {
+        let mut by_id = self.by_id.lock().expect("not poisoned");
+        for (id, paths) in by_id.iter_mut() {
+            if !is_finished(dir, id) {
+                continue;
+            }
+            paths.retain(|p| {
+                let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                let dead = if name.ends_with(".claim") {
+                    claim::is_stale(p)
+                } else {
+                    last_pid(&name).is_some_and(|pid| !crate::fsutil::process_alive(pid))
+                };
+                if dead {
+                    let _ = if p.is_dir() { std::fs::remove_dir_all(p) } else { std::fs::remove_file(p) };
+                }
+                !dead
+            });
+        }
+    }
+
     fn remove(&self, id: &str) {
         let paths = self.by_id.lock().expect("not poisoned").remove(id).unwrap_or_default();
         let own = std::process::id().to_string();
         for p in paths {
+            if p.to_string_lossy().ends_with(".claim") {
+                continue; // this process's claim now
+            }
             // This process's own staging of the case is made afresh by `run_case`.
             if p.file_name().is_some_and(|n| n.to_string_lossy().ends_with(&format!(".partial-{own}"))) {
                 continue;
@@ -299,12 +326,20 @@ impl Leftovers {
     }
 }
 
+/// The PID a leftover's name ends with (`.ID.partial-PID`, `.ID.claim.HOST-PID.tmp`, ...).
+fn last_pid(name: &str) -> Option<u32> {
+    let name = name.strip_suffix(".tmp").unwrap_or(name);
+    let digits = name.rsplit('-').next()?;
+    (!digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit())).then(|| digits.parse().ok()).flatten()
+}
+
 /// The case id of a leftover's name (see [`Leftovers`]), `None` for anything else.
 fn leftover_id(name: &str) -> Option<&str> {
     let rest = name.strip_prefix('.')?;
     let rest = rest.trim_start_matches('.');
     let (id, tail) = rest.split_once('.')?;
-    let leftover = tail.starts_with("partial-")
+    let leftover = tail == "claim"
+        || tail.starts_with("partial-")
         || tail.starts_with("old-")
         || (tail.starts_with("claim.") && (tail.ends_with(".tmp") || tail.contains(".stale-")));
     (leftover && !id.is_empty()).then_some(id)
@@ -374,6 +409,11 @@ fn run_case(
         }
         Err(e) => {
             let _ = std::fs::remove_dir_all(&staging);
+            // Another process finished the case meanwhile (its takeover of a claim judged
+            // stale removed this staging): its result stands.
+            if is_finished(dir, &case.id) {
+                return Ok(false);
+            }
             record.error = Some(e.to_string());
             std::fs::create_dir_all(&dest).map_err(|e| Error::write(&dest, e))?;
             write_record(&dest.join(FAILED_RECORD), &record)?;
@@ -408,8 +448,11 @@ mod tests {
         assert_eq!(leftover_id(".0123abcd.old-17"), Some("0123abcd"));
         assert_eq!(leftover_id(".0123abcd.claim.node1-17.tmp"), Some("0123abcd"));
         assert_eq!(leftover_id(".0123abcd.claim.stale-node1-17"), Some("0123abcd"));
-        assert_eq!(leftover_id(".0123abcd.claim"), None);
+        assert_eq!(leftover_id(".0123abcd.claim"), Some("0123abcd"));
         assert_eq!(leftover_id("0123abcd"), None);
         assert_eq!(leftover_id(".results.csv.partial-3"), None);
+        assert_eq!(super::last_pid("..0123abcd.partial-17.partial-18"), Some(18));
+        assert_eq!(super::last_pid(".0123abcd.claim.node-1-17.tmp"), Some(17));
+        assert_eq!(super::last_pid(".0123abcd.claim.stale-node1-17"), Some(17));
     }
 }

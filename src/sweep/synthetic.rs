@@ -83,6 +83,9 @@ pub struct SyntheticConstants {
     pub delay_s: f64,
     /// Make every case fail (testing failure records).
     pub fail: bool,
+    /// Append a line `seed speed_m_s alpha` to this file at every run of a case (tests count
+    /// how often each case ran).
+    pub run_log: Option<std::path::PathBuf>,
 }
 
 impl Default for SyntheticConstants {
@@ -93,6 +96,7 @@ impl Default for SyntheticConstants {
             width: 1.0,
             delay_s: 0.0,
             fail: false,
+            run_log: None,
         }
     }
 }
@@ -150,6 +154,16 @@ impl CaseRunner for SyntheticRunner {
 
     fn run(&self, scene: &Path, overrides: &[Override], out_dir: &Path) -> Result<()> {
         let s = SyntheticScene::load(scene, overrides)?;
+        if let Some(log) = &s.model.run_log {
+            use std::io::Write;
+            let line = format!("{} {} {}\n", s.seed, s.impact.speed_m_s, s.capillary.alpha);
+            std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(log)
+                .and_then(|mut f| f.write_all(line.as_bytes()))
+                .map_err(|e| Error::write(log, e))?;
+        }
         if s.model.delay_s > 0.0 {
             std::thread::sleep(std::time::Duration::from_secs_f64(s.model.delay_s));
         }

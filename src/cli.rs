@@ -255,6 +255,10 @@ pub struct CheckArgs {
     /// Print the resolved scene as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Accept a scene larger than this machine seems able to run (memory, or more than 30 days
+    /// of steps): the same as --set run.allow_huge=true.
+    #[arg(long)]
+    pub allow_huge: bool,
 }
 
 /// `splashlab simulate`.
@@ -262,12 +266,17 @@ pub struct CheckArgs {
 pub struct SimulateArgs {
     /// The scene file (TOML).
     pub scene: PathBuf,
-    /// Output folder (written in full or not at all).
+    /// Output folder, replaced whole in one step when the run succeeded (an existing one must hold
+    /// an earlier run's summary.json or be empty).
     #[arg(long)]
     pub out: PathBuf,
     /// Override a scene field by its dotted path, e.g. --set liquid.viscosity_pa_s=0.5 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Accept a scene larger than this machine seems able to run (memory, or more than 30 days
+    /// of steps): the same as --set run.allow_huge=true.
+    #[arg(long)]
+    pub allow_huge: bool,
     /// Worker threads (default: one per core); results are the same for any count.
     #[arg(long)]
     pub threads: Option<usize>,

@@ -145,3 +145,39 @@ fn quiet_prints_no_end_of_run_block() {
         .success()
         .stderr(predicate::str::is_empty());
 }
+
+#[test]
+fn an_unconverged_drag_solve_is_a_warning_in_the_summary_and_on_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("s.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let out = dir.path().join("run");
+    let run = |extra: &[&str]| {
+        Command::cargo_bin("splashlab")
+            .unwrap()
+            .args(["simulate", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
+            .args(["--set", "run.duration_t0=1", "--set", "run.snapshot_interval_t0=0"])
+            // Every step solves the drag.
+            .args(["--set", "numerics.explicit_drag_limit=0", "--set", "numerics.corrected_drag_limit=0"])
+            .args(extra)
+            .assert()
+            .success()
+    };
+    let summary = || -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+    };
+    run(&[]).stderr(predicate::str::contains("warning").not());
+    let s = summary();
+    assert_eq!(s["status"], "ok");
+    assert_eq!(s["warnings"].as_array().unwrap().len(), 0);
+    assert!(s["solver"]["solves"].as_u64().unwrap() > 0);
+    // One iteration cannot reach the tolerance.
+    run(&["--set", "numerics.solver_max_iterations=1"])
+        .stderr(predicate::str::contains("warning: ").and(predicate::str::contains("drag solves stopped")));
+    let s = summary();
+    assert_eq!(s["status"], "warnings");
+    let unconverged = s["solver"]["unconverged"].as_u64().unwrap();
+    assert!(unconverged > 0);
+    let w = s["warnings"][0].as_str().unwrap();
+    assert!(w.starts_with(&format!("{unconverged} of ")), "{w}");
+}

@@ -214,3 +214,70 @@ fn each_validation_rule_rejects_with_status_2_naming_the_field() {
 fn missing_scene_file_is_bad_input() {
     splashlab().args(["check", "/nonexistent/scene.toml"]).assert().code(2);
 }
+
+/// Scenes that cannot run: (override, the field the message must name, whether `--allow-huge`
+/// lets it through). The machine's limits can be lifted; the model's cannot.
+const REFUSED: &[(&str, &str, bool)] = &[
+    // About 2.8e10 particles: terabytes of memory.
+    ("drop.diameter_m=1", "drop.diameter_m", true),
+    // About 5e11 steps: 920 days on 2 threads (the rule scales with the machine's threads: this
+    // row is checked on machines with up to 32), and 5e13 steps, centuries, on any machine.
+    ("run.duration_t0=1e9", "run.duration_t0", true),
+    ("run.duration_t0=1e11", "run.duration_t0", true),
+    // Past 2^52 steps the time stops advancing.
+    ("run.duration_t0=1e308", "run.duration_t0", false),
+    // Stiffer than any solid (and 1.8e13 steps).
+    ("particle.youngs_modulus_pa=1e30", "particle.youngs_modulus_pa", false),
+    // A drag the solve cannot converge in double precision.
+    ("liquid.viscosity_pa_s=1e30", "liquid.viscosity_pa_s", false),
+    // Contacts overlapping far beyond the Hertz law (and a step 725 times the run).
+    ("drop.speed_m_s=1e9", "drop.speed_m_s", false),
+    // Denser than any solid (and a step of hours).
+    ("particle.density_kg_m3=1e30", "particle.density_kg_m3", false),
+    // A run shorter than one step.
+    ("run.duration_t0=1e-6", "run.duration_t0", false),
+];
+
+#[test]
+fn scenes_that_cannot_run_are_refused_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(&dir, "base.toml", BASE);
+    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    for (set, field, liftable) in REFUSED {
+        if *set == "run.duration_t0=1e9" && threads > 32 {
+            eprintln!("skipping {set}: this machine's {threads} threads would run it within 30 days");
+            continue;
+        }
+        let out = splashlab().arg("check").arg(&p).args(["--set", set]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{set}: {err}");
+        assert!(err.contains(&format!("base.toml: {field}:")), "{set}: message lacks `{field}`: {err}");
+        let lifted = splashlab().arg("check").arg(&p).args(["--set", set, "--allow-huge"]).output().unwrap();
+        assert_eq!(lifted.status.success(), *liftable, "{set} with --allow-huge: {lifted:?}");
+    }
+    // The scene field does what the flag does, and the estimate is printed.
+    splashlab()
+        .arg("check")
+        .arg(&p)
+        .args(["--set", "drop.diameter_m=1", "--set", "run.allow_huge=true"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("cost       about 2").and(predicate::str::contains("TB")));
+}
+
+#[test]
+fn simulate_refuses_what_check_refuses_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(&dir, "base.toml", BASE);
+    let out = dir.path().join("run");
+    splashlab()
+        .arg("simulate")
+        .arg(&p)
+        .args(["--set", "drop.diameter_m=1", "--out"])
+        .arg(&out)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("drop.diameter_m").and(predicate::str::contains("--allow-huge")));
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "only the scene");
+}

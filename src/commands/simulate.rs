@@ -6,7 +6,10 @@ use splashlab::sim::{end_of_run_block, run_scene_file, RenderOptions, RunOptions
 use splashlab::Error;
 
 pub fn run(a: SimulateArgs, quiet: bool) -> anyhow::Result<()> {
-    let overrides = a.set.iter().map(|s| Override::parse(s)).collect::<splashlab::Result<Vec<_>>>()?;
+    let mut overrides = a.set.iter().map(|s| Override::parse(s)).collect::<splashlab::Result<Vec<_>>>()?;
+    if a.allow_huge {
+        overrides.push(Override::parse("run.allow_huge=true")?);
+    }
     if a.threads == Some(0) {
         return Err(Error::usage("--threads", "expected at least 1").into());
     }
@@ -36,6 +39,10 @@ pub fn run(a: SimulateArgs, quiet: bool) -> anyhow::Result<()> {
     let summary = run_scene_file(&a.scene, &overrides, &a.out, &options)?;
     if !quiet {
         eprint!("{}", end_of_run_block(&summary));
+    }
+    // Shown even with --quiet: the run finished, but not quite as the scene asked.
+    for w in &summary.warnings {
+        eprintln!("warning: {w}");
     }
     println!(
         "{}: {} particles, {} steps; restored energy {:.4}, ejected {}, splashed {}, bounced {}",

@@ -17,6 +17,7 @@
 
 pub mod effects;
 pub mod ejection;
+pub mod feasibility;
 pub mod integrate;
 pub mod neighbours;
 pub mod observe;

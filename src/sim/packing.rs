@@ -189,16 +189,21 @@ fn particle_measure(r: f64, two_d: bool) -> f64 {
 
 /// The number of particles a scene's drop will hold, to within the radius draws.
 pub fn expected_count(scene: &ResolvedScene) -> usize {
+    expected_count_f64(scene) as usize
+}
+
+/// [`expected_count`] before rounding to an integer (it may exceed any integer type).
+pub fn expected_count_f64(scene: &ResolvedScene) -> f64 {
     if scene.drop.shape == Shape::Single {
-        return 1;
+        return 1.0;
     }
     if let Some(n) = scene.drop.particle_count {
-        return n;
+        return n as f64;
     }
     let two_d = scene.dimensions == 2;
     let region = region_for(scene, scene.drop.diameter_m.unwrap_or(0.0));
     (scene.drop.packing_fraction * region.measure() / particle_measure(scene.particle.radius_m, two_d))
-        .round() as usize
+        .round()
 }
 
 fn draw_radius(rng: &mut ChaCha8Rng, mean: f64, spread: f64) -> f64 {

@@ -143,6 +143,13 @@ pub struct EnergyBudget {
 /// `summary.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
+    /// `"ok"`, or `"warnings"` when the run finished but [`warnings`](Summary::warnings) says
+    /// where its results may not be what the scene asked (a drag solve stopped unconverged).
+    #[serde(default = "ok_status")]
+    pub status: String,
+    /// What the run could not do as asked, one sentence each (also printed on stderr).
+    #[serde(default)]
+    pub warnings: Vec<String>,
     /// Number of particles.
     pub particles: usize,
     /// 2 or 3.
@@ -233,6 +240,25 @@ pub struct Outcome {
     pub pictures: Vec<PictureState>,
     /// The film's states, when [`RunOptions::render`] asked for one.
     pub film: Option<FilmRecord>,
+}
+
+fn ok_status() -> String {
+    "ok".into()
+}
+
+/// The warnings a run's solver statistics call for.
+pub fn solver_warnings(s: &SolverStats, tolerance: f64, max_iterations: usize) -> Vec<String> {
+    let mut w = Vec::new();
+    if s.unconverged > 0 {
+        w.push(format!(
+            "{} of {} drag solves stopped at numerics.solver_max_iterations = {max_iterations} before \
+             reaching numerics.solver_tolerance = {tolerance:e}: their velocities carry the residual left \
+             (raise numerics.solver_max_iterations, or numerics.steps_per_contact for a shorter step \
+             and a lighter drag load)",
+            s.unconverged, s.solves
+        ));
+    }
+    w
 }
 
 fn finite(x: f64) -> Option<f64> {
@@ -525,7 +551,11 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
     let ejected = ejection.ejected_count;
     let restored = (max_up / u0).powi(2);
     let n_num = &scene.numbers;
+    let warnings =
+        solver_warnings(&sim.solver, scene.numerics.solver_tolerance, scene.numerics.solver_max_iterations);
     let summary = Summary {
+        status: if warnings.is_empty() { ok_status() } else { "warnings".into() },
+        warnings,
         particles: n,
         dimensions: scene.dimensions,
         effects: scene.effects_on(),

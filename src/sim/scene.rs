@@ -511,6 +511,11 @@ pub struct RunSpec {
     /// Seed of the packing and the radius draws.
     #[serde(default = "default_seed")]
     pub seed: u64,
+    /// Run a scene larger than this machine seems able to (more memory than it has available,
+    /// or more than 30 days of steps at the estimated speed; `sim::feasibility`). The model's
+    /// own limits stay.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub allow_huge: bool,
 }
 
 fn default_output_interval() -> f64 {
@@ -531,6 +536,7 @@ impl Default for RunSpec {
             output_interval_t0: default_output_interval(),
             snapshot_interval_t0: default_snapshot_interval(),
             seed: default_seed(),
+            allow_huge: false,
         }
     }
 }
@@ -721,7 +727,19 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
         ));
     }
     c.positive("particle.density_kg_m3", density)?;
+    if density > MOST_DENSITY_KG_M3 {
+        return Err(c.fail(
+            "particle.density_kg_m3",
+            format!("expected at most {MOST_DENSITY_KG_M3:e} kg/m³ (the densest solids are about 2.3e4), got {density:e}"),
+        ));
+    }
     c.positive("particle.youngs_modulus_pa", youngs)?;
+    if youngs > MOST_YOUNGS_MODULUS_PA {
+        return Err(c.fail(
+            "particle.youngs_modulus_pa",
+            format!("expected at most {MOST_YOUNGS_MODULUS_PA:e} Pa (diamond's is 1.2e12), got {youngs:e}"),
+        ));
+    }
     c.strictly_within("particle.roughness_over_radius", s.particle.roughness_over_radius, 0.0, 1.0)?;
     let particle = ResolvedParticle {
         name: s.particle.name.clone(),
@@ -834,6 +852,14 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
             let rho_l = l.density_kg_m3.or(base.as_ref().map(|b| b.density_kg_m3)).unwrap_or(1000.0);
             c.non_negative("liquid.surface_tension_n_m", sigma)?;
             c.positive("liquid.density_kg_m3", rho_l)?;
+            if rho_l > MOST_DENSITY_KG_M3 {
+                return Err(c.fail(
+                    "liquid.density_kg_m3",
+                    format!(
+                        "expected at most {MOST_DENSITY_KG_M3:e} kg/m³ (mercury's is 1.35e4), got {rho_l:e}"
+                    ),
+                ));
+            }
             ResolvedLiquid {
                 name: l.name.clone(),
                 present: true,
@@ -939,8 +965,19 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
     scene.dt_s = dt;
     scene.limiting_effect = limiting;
     scene.dt_limits = limits;
+    let viscosity_field = match &s.liquid {
+        Some(l) if l.stokes.is_some() => "liquid.stokes",
+        Some(l) if l.viscosity_pa_s.is_none() && l.name.is_some() => "liquid.name",
+        _ => "liquid.viscosity_pa_s",
+    };
+    crate::sim::feasibility::check(&c, &scene, &s.run, viscosity_field)?;
     Ok(scene)
 }
+
+/// The densest particle or liquid a scene may have (kg/m³): well above any solid's.
+pub const MOST_DENSITY_KG_M3: f64 = 1e5;
+/// The stiffest particle a scene may have (Pa): well above diamond's.
+pub const MOST_YOUNGS_MODULUS_PA: f64 = 1e13;
 
 fn decide_effects(
     c: &Checker,
@@ -1138,6 +1175,18 @@ impl ResolvedScene {
             self.duration_s / self.t0_s,
             self.steps(),
             self.seed
+        );
+        let e = crate::sim::feasibility::Estimate::of(self);
+        let _ = writeln!(o, "  cost       {}", e.describe());
+        let _ = writeln!(
+            o,
+            "             peak contact overlap {:.3} r_p at the closing speed{}",
+            e.peak_overlap_over_radius,
+            if e.drag_load > 0.0 {
+                format!(", drag load at contact {:.3e}", e.drag_load)
+            } else {
+                String::new()
+            }
         );
         o
     }

@@ -155,6 +155,24 @@ pub fn time_step(scene: &ResolvedScene) -> (f64, String, Vec<TimeStepLimit>) {
     (best.dt_s, best.effect.clone(), limits)
 }
 
+/// The bound dt·Z·c/m of the drag's load on a particle held by [`crate::physics::CLOSE_NEIGHBOURS`]
+/// lubricated pairs at contact (the smallest particle, the scene's step): the ratio of the drag
+/// to the inertia in the solve's matrix M + dt C.
+pub fn drag_load_at_contact(scene: &ResolvedScene) -> f64 {
+    let p = &scene.particle;
+    let r = p.min_radius_m();
+    let m = crate::physics::sphere_mass_kg(r, p.density_kg_m3);
+    let at_contact = lubrication::Law::pair(
+        scene.lubrication_geometry,
+        scene.liquid.viscosity_pa_s,
+        0.5 * r,
+        p.roughness_over_radius,
+        scene.numerics.lubrication_cutoff_over_radius,
+    )
+    .coefficient(0.0);
+    scene.dt_s * crate::physics::CLOSE_NEIGHBOURS * at_contact / m
+}
+
 /// The plug-in effects a scene needs, built for its particles: the capillary bridges when
 /// `scene.has(Effect::Capillary)` (σ > 0 and the effects call for it). Without it nothing is
 /// built: no surface detection runs and no bridge state exists.

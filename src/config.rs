@@ -85,7 +85,8 @@ pub fn load<T: DeserializeOwned>(path: &Path, overrides: &[Override]) -> Result<
     from_text(path, &text, overrides)
 }
 
-/// As [`load`], from text already read.
+/// As [`load`], from text already read. An error names the dotted field it is about and says
+/// what the field expects (`drop.diameter_m: expected a number, got the string "big"`).
 pub fn from_text<T: DeserializeOwned>(path: &Path, text: &str, overrides: &[Override]) -> Result<T> {
     let mut table = parse_table(path, text)?;
     for o in overrides {
@@ -94,14 +95,117 @@ pub fn from_text<T: DeserializeOwned>(path: &Path, text: &str, overrides: &[Over
     // Re-serialising puts the overridden document through the same typed reader; spans then
     // refer to the re-serialised text, so locate errors by field rather than line when overridden.
     if overrides.is_empty() {
-        toml::from_str::<T>(text)
-            .map_err(|e| Error::input(path, locate(text, e.span()), e.message().to_string()))
+        typed(text).map_err(|(field, e)| {
+            Error::input(path, with_field(locate(text, e.span()), &field), plain_message(e.message()))
+        })
     } else {
         let merged = toml::to_string(&table).map_err(|e| Error::Failed(e.to_string()))?;
-        toml::from_str::<T>(&merged).map_err(|e| {
+        typed(&merged).map_err(|(field, e)| {
+            let message = plain_message(e.message());
+            if overrides.iter().any(|o| !field.is_empty() && field.starts_with(&o.path)) {
+                return Error::input(path, field, format!("{message} (given with --set)"));
+            }
             let names: Vec<&str> = overrides.iter().map(|o| o.path.as_str()).collect();
-            Error::input(path, format!("with --set {}", names.join(", ")), e.message().to_string())
+            let place = format!("with --set {}", names.join(", "));
+            Error::input(path, with_field(place, &field), message)
         })
+    }
+}
+
+/// Deserialise, keeping the dotted path of the field an error is about ("" for the document).
+fn typed<T: DeserializeOwned>(text: &str) -> std::result::Result<T, (String, toml::de::Error)> {
+    serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| {
+        let field = e.path().to_string();
+        let field = if field == "." { String::new() } else { field };
+        (field, e.into_inner())
+    })
+}
+
+fn with_field(place: String, field: &str) -> String {
+    if field.is_empty() {
+        place
+    } else {
+        format!("{place}: {field}")
+    }
+}
+
+/// Serde's wording of a type error, in the user's terms: `invalid type: string "big", expected
+/// f64` becomes `expected a number, got the string "big"`; an untagged enum's says which forms
+/// the field accepts.
+pub fn plain_message(message: &str) -> String {
+    if let Some(rest) = message.strip_prefix("invalid type: ") {
+        if let Some((got, expected)) = rest.rsplit_once(", expected ") {
+            return format!("expected {}, got {}", plain_expected(expected), plain_got(got));
+        }
+    }
+    if let Some(rest) = message.strip_prefix("invalid value: ") {
+        if let Some((got, expected)) = rest.rsplit_once(", expected ") {
+            return format!("expected {}, got {}", plain_expected(expected), plain_got(got));
+        }
+    }
+    if let Some(name) = message.strip_prefix("data did not match any variant of untagged enum ") {
+        let name = name.trim();
+        return match UNTAGGED_FORMS.iter().find(|(n, _)| *n == name) {
+            Some((_, forms)) => format!("expected {forms}"),
+            None => format!("expected one of the forms of {name}"),
+        };
+    }
+    if message == "wanted string or table" {
+        // toml's word for an enum given as something else.
+        return "expected one of its names, as a string".into();
+    }
+    message.to_string()
+}
+
+/// The forms each untagged enum of the input files accepts (serde only names the enum).
+const UNTAGGED_FORMS: &[(&str, &str)] = &[
+    (
+        "EffectsChoice",
+        "\"auto\" or a list of effect names, such as [\"hertz\", \"lubrication\"] (hertz, lubrication, \
+         gravity, dry_restitution, capillary)",
+    ),
+    ("Seeds", "a list of seeds, such as [1, 2, 3], or a table such as { first = 1, count = 8 }"),
+    (
+        "Values",
+        "a list of values, such as [0.5, 1.0], or a range such as { from = 0.5, to = 2.0, count = 4 } \
+         (with spacing = \"linear\" or \"log\")",
+    ),
+];
+
+fn plain_expected(expected: &str) -> String {
+    let e = expected.trim();
+    match e {
+        "f64" | "f32" => "a number".into(),
+        "u64" | "u32" | "u16" | "u8" | "usize" => "a whole number ≥ 0".into(),
+        "i64" | "i32" | "i16" | "i8" | "isize" => "a whole number".into(),
+        "a boolean" => "true or false".into(),
+        "a sequence" => "a list".into(),
+        "a map" => "a table".into(),
+        _ if e.starts_with("struct ") => "a table".into(),
+        _ if e.starts_with("a sequence") => "a list".into(),
+        _ => e.to_string(),
+    }
+}
+
+fn plain_got(got: &str) -> String {
+    let g = got.trim();
+    let quoted = |prefix: &str| g.strip_prefix(prefix).map(|v| v.trim_matches('`').to_string());
+    if let Some(v) = g.strip_prefix("string ") {
+        return format!("the string {v}");
+    }
+    if let Some(v) = quoted("integer ") {
+        return format!("the whole number {v}");
+    }
+    if let Some(v) = quoted("floating point ") {
+        return format!("the number {v}");
+    }
+    if let Some(v) = quoted("boolean ") {
+        return v;
+    }
+    match g {
+        "sequence" => "a list".into(),
+        "map" => "a table".into(),
+        _ => g.to_string(),
     }
 }
 
@@ -230,6 +334,26 @@ mod tests {
                 .unwrap_err();
         let msg = e.to_string();
         assert!(msg.contains("line 4") && msg.contains("colour"), "{msg}");
+    }
+
+    #[test]
+    fn type_errors_name_the_dotted_field_and_what_it_expects() {
+        let e = from_text::<Doc>(Path::new("s.toml"), "name = \"a\"\n[drop]\nspeed_m_s = \"big\"\n", &[])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 3, column 13: drop.speed_m_s: expected a number, got the string \"big\""),
+            "{e}"
+        );
+        let o = Override::parse("drop.speed_m_s=true").unwrap();
+        let e = from_text::<Doc>(Path::new("s.toml"), "name = \"a\"\n[drop]\nspeed_m_s = 1.0\n", &[o])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("s.toml: drop.speed_m_s: expected a number, got true (given with --set)"), "{e}");
+        let e = from_text::<Doc>(Path::new("s.toml"), "name = 3\n[drop]\nspeed_m_s = 1.0\n", &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("name: expected a string, got the whole number 3"), "{e}");
     }
 
     #[test]

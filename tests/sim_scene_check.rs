@@ -143,7 +143,7 @@ const RULES: &[(&str, &str, &str)] = &[
     (
         "shape = \"sphere\"",
         "shape = \"cube\"",
-        "line 12, column 9: unknown variant `cube`, expected one of `sphere`",
+        "line 12, column 9: drop.shape: unknown variant `cube`, expected one of `sphere`",
     ),
     ("shape = \"sphere\"", "shape = \"disc\"", "drop.shape"),
     ("diameter_m = 2e-3", "diameter_m = -2e-3", "drop.diameter_m"),
@@ -188,8 +188,25 @@ const RULES: &[(&str, &str, &str)] = &[
     (
         "duration_t0 = 5",
         "duration_t0 = 5\nseed = -1",
-        "line 22, column 8: invalid value: integer `-1`, expected u64",
+        "line 22, column 8: run.seed: expected a whole number ≥ 0, got the whole number -1",
     ),
+    // Type errors name the dotted field and what it expects.
+    (
+        "diameter_m = 2e-3",
+        "diameter_m = \"big\"",
+        "line 13, column 14: drop.diameter_m: expected a number, got the string \"big\"",
+    ),
+    ("speed_m_s = 1.0", "speed_m_s = true", "drop.speed_m_s: expected a number, got true"),
+    ("diameter_m = 2e-3", "particle_count = 2.5", "drop.particle_count: expected a whole number ≥ 0, got the number 2.5"),
+    ("shape = \"sphere\"", "shape = 5", "drop.shape: expected one of its names, as a string"),
+    ("beta = 0.5", "beta = [0.5]", "wall.beta: expected a number, got a list"),
+    ("dimensions = 3", "dimensions = 3\ndry_limit = 3", "dry_limit: expected a table, got the whole number 3"),
+    ("duration_t0 = 5", "duration_t0 = 5\nseed = \"one\"", "run.seed: expected a whole number ≥ 0, got the string \"one\""),
+    ("[run]", "[numerics]\ndrag_after_kick = \"yes\"\n[run]", "numerics.drag_after_kick: expected true or false, got the string \"yes\""),
+    ("name = \"P2\"", "name = 2", "particle.name: expected a string, got the whole number 2"),
+    // The untagged enum says which forms it accepts.
+    ("effects = \"auto\"", "effects = 3", "effects: expected \"auto\" or a list of effect names"),
+    ("effects = \"auto\"", "effects = { hertz = true }", "effects: expected \"auto\" or a list of effect names"),
 ];
 
 #[test]

@@ -43,8 +43,11 @@ fn kill_at(cmd: &mut Command, point: &str, by_renames: bool) {
     panic!("{cmd:?} ended ({:?}) without pausing at {point}: {said}", child.wait());
 }
 
-/// Every file under `dir` (relative path → bytes); empty when `dir` is missing.
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+/// A folder's files: relative path → bytes.
+type Files = BTreeMap<String, Vec<u8>>;
+
+/// Every file under `dir`; empty when `dir` is missing.
+fn files(dir: &Path) -> Files {
     fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
         for e in std::fs::read_dir(dir).unwrap().flatten() {
             let p = e.path();
@@ -75,7 +78,7 @@ fn siblings(out: &Path) -> Vec<String> {
     names
 }
 
-fn names(files: &BTreeMap<String, Vec<u8>>) -> Vec<&str> {
+fn names(files: &Files) -> Vec<&str> {
     files.keys().map(|k| k.as_str()).collect()
 }
 
@@ -86,7 +89,7 @@ fn kill_at_every_point(
     tmp: &Path,
     old: &dyn Fn(&Path) -> Command,
     new: &dyn Fn(&Path) -> Command,
-    same_result: &dyn Fn(&BTreeMap<String, Vec<u8>>, &BTreeMap<String, Vec<u8>>) -> bool,
+    same_result: &dyn Fn(&Files, &Files) -> bool,
 ) {
     let out = tmp.join("out");
     run_ok(&mut old(&out));
@@ -154,7 +157,7 @@ fn simulate_killed_at_the_swap_leaves_a_whole_result() {
     // The old run writes snapshots and pictures; the new one neither, and runs longer.
     let old = |out: &Path| sim(out, &["--snapshot-times", "0.5,1"]);
     let new = |out: &Path| sim(out, &["--set", "run.snapshot_interval_t0=0", "--set", "run.duration_t0=3"]);
-    let same = |a: &BTreeMap<String, Vec<u8>>, b: &BTreeMap<String, Vec<u8>>| {
+    let same = |a: &Files, b: &Files| {
         // The timings in summary.json differ from run to run; the rest is the same bits.
         names(a) == names(b) && a.get("timeseries.csv") == b.get("timeseries.csv")
     };
@@ -188,9 +191,7 @@ fn analyze_killed_at_the_swap_leaves_a_whole_result() {
     // The old run writes an overlay every 2 frames, the new one only at the events.
     let old = |out: &Path| analyze(out, "2");
     let new = |out: &Path| analyze(out, "0");
-    let same = |a: &BTreeMap<String, Vec<u8>>, b: &BTreeMap<String, Vec<u8>>| {
-        names(a) == names(b) && a.get("frames.csv") == b.get("frames.csv")
-    };
+    let same = |a: &Files, b: &Files| names(a) == names(b) && a.get("frames.csv") == b.get("frames.csv");
     kill_at_every_point(tmp.path(), &old, &new, &same);
 }
 
@@ -216,7 +217,7 @@ fn convert_to_a_folder_killed_at_the_swap_leaves_a_whole_result() {
     };
     let old = |out: &Path| convert(out, "0..");
     let new = |out: &Path| convert(out, "2..7");
-    let same = |a: &BTreeMap<String, Vec<u8>>, b: &BTreeMap<String, Vec<u8>>| a == b;
+    let same = |a: &Files, b: &Files| a == b;
     kill_at_every_point(tmp.path(), &old, &new, &same);
     assert_eq!(files(&tmp.path().join("out")).len(), 6, "five frames and video.json");
 }

@@ -8,8 +8,8 @@
 //! finished when `cases/ID/case.json` exists, so a process killed at any moment leaves either a
 //! finished case or one that the next run does again, never half of one. A failed case (an error
 //! or a panic) gets `cases/ID/failed.json` with the message, and the others go on; a rerun tries
-//! it again. What killed claimants left of a case (staging folders, also the nested
-//! `..ID.partial-PID.partial-PID` of older builds) is removed by the process that claims it next.
+//! it again. What killed claimants left of a case (staging folders, nested ones
+//! `..ID.partial-PID.partial-PID` included) is removed by the process that claims it next.
 //!
 //! Cases another running process holds are waited for at the end, and taken over if that process
 //! dies, so that a share is finished when `run` returns without failures.

@@ -273,8 +273,9 @@ impl StagedDir {
         Self::start(dest, Policy::Replace)
     }
 
-    /// Stage a folder whose commit keeps the entries of an earlier result that this run does not
-    /// write (a report folder's notes), replacing the rest; still swapped in one step.
+    /// Stage a folder whose commit keeps the top-level entries (files and folders) of an earlier
+    /// result that this run does not write (a report folder's notes), replacing the rest; still
+    /// swapped in one step.
     pub fn merging(dest: &Path) -> Result<Self> {
         let dest = resolve_dest(dest)?;
         if dest.exists() && !dest.is_dir() {

@@ -307,6 +307,16 @@ fn sweep_run_killed_at_a_case_swap_loses_and_repeats_nothing() {
     whole("mid-swap");
     kill_at(&mut run(), "after-swap", false);
     whole("after-swap");
+    // Nested staging folders that a case run through a staged simulator output leaves when
+    // killed, of a process that is gone: cleaned like the others.
+    let mut child = Command::new("true").spawn().unwrap();
+    let dead = child.id();
+    child.wait().unwrap();
+    for case in manifest["cases"].as_array().unwrap() {
+        let id = case["id"].as_str().unwrap();
+        let nested = dir.join("cases").join(format!("..{id}.partial-{dead}.partial-{dead}"));
+        std::fs::create_dir_all(nested.join("snapshots")).unwrap();
+    }
     let out = run().output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let finished =

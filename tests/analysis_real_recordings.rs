@@ -106,10 +106,7 @@ fn each_drop_of_the_published_movies_matches_the_independent_measurement() {
                 assert_eq!(s.rising_at_end, Some(false), "{label}");
             }
             // The film ends before the apex: the rise is a lower bound, and flagged as one.
-            None => println!(
-                "{label}: film ends before the apex; rising_at_end {:?}, max rise {:?} m",
-                s.rising_at_end, s.max_rise_m
-            ),
+            None => assert_eq!(s.rising_at_end, Some(true), "{label}: the film ends while the drop rises"),
         }
         checked += 1;
     }

@@ -15,6 +15,9 @@
 //! | `packing_fraction` | no | φ, for the droplet's E_p (default 0.59, the paper's) |
 //! | `impact_speed_m_s` | no | U when the view cannot measure it (bottom views), e.g. from the release height |
 //! | `plate_row`, `threshold` | no | as `--plate-row`, `--threshold` of `analyze` |
+//! | `roi` | no | as `--roi`: `X0 Y0 X1 Y1` (or comma-separated in a quoted cell), one drop of several |
+//! | `background` | no | as `--background`: an image of the empty scene, relative to the manifest's folder |
+//! | `background_frames` | no | as `--background-frames`: `A..B`, 0-based, B excluded |
 //!
 //! `outcomes.csv` starts with exactly the columns of [`OUTCOME_COLUMNS`] (the `onset` command
 //! reads them) and then a few more. A run that fails is reported with `status = failed` and its
@@ -23,6 +26,7 @@
 //! size and modification time and the manifest row): a rerun reuses runs whose inputs did not
 //! change.
 
+use super::background::BackgroundSource;
 use super::{analyze, AnalysisSettings, DropletMaterial, View};
 use crate::error::{Error, Result};
 use crate::materials::{Materials, Origin};
@@ -71,6 +75,9 @@ const MANIFEST_COLUMNS: &[&str] = &[
     "impact_speed_m_s",
     "plate_row",
     "threshold",
+    "roi",
+    "background",
+    "background_frames",
 ];
 
 /// One row of `outcomes.csv`.
@@ -451,7 +458,47 @@ fn resolve<'a>(
         }
     };
     let threshold = num("threshold")?;
+    let roi = match get("roi") {
+        None => None,
+        Some(v) => Some(
+            v.replace(char::is_whitespace, ",")
+                .split(',')
+                .filter(|p| !p.is_empty())
+                .collect::<Vec<_>>()
+                .join(",")
+                .parse::<super::Roi>()
+                .map_err(|e| at("roi", e))?,
+        ),
+    };
+    let background = match (get("background"), get("background_frames")) {
+        (Some(_), Some(_)) => {
+            return Err(at("background_frames", "give `background` or `background_frames`, not both".into()))
+        }
+        (Some(file), None) => {
+            BackgroundSource::File(path.parent().map(Path::to_path_buf).unwrap_or_default().join(file))
+        }
+        (None, Some(v)) => {
+            let bad = || {
+                at(
+                    "background_frames",
+                    format!("expected A..B (0-based frames, B excluded, A < B), got `{v}`"),
+                )
+            };
+            let (a, b) = v.split_once("..").ok_or_else(bad)?;
+            let (a, b) = (
+                a.trim().parse::<usize>().map_err(|_| bad())?,
+                b.trim().parse::<usize>().map_err(|_| bad())?,
+            );
+            if a >= b {
+                return Err(bad());
+            }
+            BackgroundSource::Frames { start: a, end: b }
+        }
+        (None, None) => BackgroundSource::Auto,
+    };
     let settings = AnalysisSettings {
+        roi,
+        background,
         view,
         um_per_px: scale,
         fps: num("fps")?,
@@ -510,5 +557,33 @@ mod tests {
         assert!(c.contains("column view"), "{c}");
         std::fs::write(&m, "video,view,scale_um_per_px\nx/a.tif,side,20\ny/a.tif,side,20\n").unwrap();
         assert!(read_manifest(&m, &mats).unwrap_err().to_string().contains("appears twice"));
+    }
+
+    #[test]
+    fn region_and_background_columns_reach_the_settings_and_bad_ones_fail_their_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = dir.path().join("m.csv");
+        let mats = Materials::builtin();
+        std::fs::write(
+            &m,
+            "run_id,video,view,scale_um_per_px,roi,background,background_frames\n\
+             a,a.gif,side,5,10 0 120 336,white.png,\n\
+             b,a.gif,side,5,\"130,0,250,336\",,0..4\n\
+             c,a.gif,side,5,9 9 3 3,,\n\
+             d,a.gif,side,5,,white.png,0..4\n\
+             e,a.gif,side,5,,,4..2\n",
+        )
+        .unwrap();
+        let runs = read_manifest(&m, &mats).unwrap();
+        let a = &runs[0].resolved.as_ref().unwrap().settings;
+        assert_eq!(a.roi, Some(super::super::Roi { x0: 10, y0: 0, x1: 120, y1: 336 }));
+        assert_eq!(a.background, BackgroundSource::File(dir.path().join("white.png")));
+        let b = &runs[1].resolved.as_ref().unwrap().settings;
+        assert_eq!(b.roi.map(|r| r.x0), Some(130));
+        assert_eq!(b.background, BackgroundSource::Frames { start: 0, end: 4 });
+        for (k, col) in [(2, "column roi"), (3, "not both"), (4, "column background_frames")] {
+            let e = runs[k].resolved.as_ref().unwrap_err();
+            assert!(e.contains(col), "row {k}: {e}");
+        }
     }
 }

@@ -32,9 +32,9 @@ pub struct Bounce {
     pub bounced: Option<bool>,
     /// The drop left the plate completely in some frame after impact.
     pub detached: bool,
-    /// The centre of mass was highest in the last frame, or the drop was in flight and rising
-    /// over the last two frames: the film ended before the apex, so `max_rise_m` and
-    /// `ep_over_ek` are lower bounds.
+    /// The centre of mass was highest in the last frame, or the drop was in flight on an arc
+    /// whose apex comes after the last frame: the film ended before the apex, so `max_rise_m`
+    /// and `ep_over_ek` are lower bounds.
     pub rising_at_end: bool,
 }
 
@@ -74,10 +74,16 @@ pub fn measure(
         Some((t, h)) if h > 0.0 => (h, Some(t)),
         _ => (0.0, None),
     };
-    // Still in flight and still rising over the last two frames: the apex is not filmed.
+    // Still in flight at the end, on a ballistic arc whose apex lies after the last frame: the
+    // apex is not filmed (a fit of the whole flight, so the centroid's wobble does not decide).
     let n = rise_m.len();
-    let rising_in_flight =
-        n >= 3 && !touching[n - 1] && rise_m[n - 1] > rise_m[n - 2] && rise_m[n - 2] > rise_m[n - 3];
+    let flight_start = touching.iter().rposition(|&t| t).map_or(0, |k| k + 1);
+    let rising_in_flight = n >= 3 && !touching[n - 1] && n - flight_start >= 3 && {
+        // Times from the last frame: the fitted velocity and its error are the last frame's.
+        let t: Vec<f64> = t_s[flight_start..].iter().map(|&t| t - t_s[n - 1]).collect();
+        super::impact::fit_free_fall(&t, &rise_m[flight_start..], -gravity_m_s2)
+            .is_some_and(|f| f.v_px_s > 2.0 * f.v_err_px_s)
+    };
     let last_is_highest = last_is_highest || rising_in_flight;
     let bounced = detached || max_rise_m >= min_rise_m;
     Bounce {

@@ -904,8 +904,14 @@ fn side_impact(a: &mut Analysis) -> Result<()> {
     a.fall_feature = Some(feature);
 
     // The bounce: trusted frames from the impact on.
-    let after: Vec<&FrameRecord> =
-        a.frames[k..].iter().filter(|r| r.drop.as_ref().is_some_and(|d| d.trusted)).collect();
+    // A drop exactly as in the frame before that showed it is a held copy (an animation holding
+    // its last picture), not the drop at rest: left out, or the apex would seem filmed.
+    let mut after: Vec<&FrameRecord> = Vec::new();
+    for r in a.frames[k..].iter().filter(|r| r.drop.as_ref().is_some_and(|d| d.trusted)) {
+        if after.last().is_none_or(|p| p.drop != r.drop) {
+            after.push(r);
+        }
+    }
     let ts: Vec<f64> = after.iter().map(|r| r.time_s).collect();
     let rise: Vec<f64> =
         after.iter().map(|r| (plate_y - r.drop.as_ref().unwrap().com_y_px - offset) * s).collect();

@@ -33,9 +33,11 @@ pub enum Command {
     Convert(ConvertArgs),
     // ---- analysis
     /// Analyse one impact recording: centre of mass, h(t), impact speed, E_p/E_k, ejected
-    /// particles; writes frames.csv, ejecta.csv, summary.json, overlays and an h(t) plot.
+    /// particles; writes frames.csv, ejecta.csv, summary.json, overlays, an h(t) plot and
+    /// review.html (the frames with what the analysis saw, to check it).
     Analyze(AnalyzeArgs),
-    /// Analyse many recordings listed in a manifest, in parallel, into outcomes.csv.
+    /// Analyse many recordings listed in a manifest, in parallel, into outcomes.csv and an
+    /// index.html of the runs' review pages.
     Batch(BatchArgs),
     /// Render a synthetic impact video with known truth (a scene TOML) and its truth table.
     Synth(SynthArgs),
@@ -222,8 +224,8 @@ pub struct AnalyzeArgs {
 pub struct BatchArgs {
     /// Manifest CSV: one row per recording (columns: see `splashlab::analysis::batch`).
     pub manifest: PathBuf,
-    /// Output folder: outcomes.csv, runs/RUN_ID/, and the cache that lets a rerun skip
-    /// unchanged runs.
+    /// Output folder: outcomes.csv, index.html, runs/RUN_ID/, and the cache that lets a rerun
+    /// skip unchanged runs.
     #[arg(long)]
     pub out: PathBuf,
     /// Extra materials file laid over the shipped one.

@@ -74,7 +74,7 @@ fn synth_then_analyze_writes_every_output() {
     assert_eq!(s["bounced"], true);
     assert_eq!(s["splashed"], false);
     assert!(s["droplet_ep_max_j"].as_f64().unwrap() > 0.0);
-    for f in ["frames.csv", "ejecta.csv", "height.svg", "overlays/frame_00034.png"] {
+    for f in ["frames.csv", "ejecta.csv", "height.svg", "review.html", "overlays/frame_00034.png"] {
         assert!(dir.path().join("a").join(f).exists(), "{f}");
     }
 }
@@ -220,6 +220,18 @@ fn batch_keeps_the_good_runs_reports_the_bad_and_skips_unchanged_runs_on_rerun()
     assert_eq!(&rows[3][status], "failed");
     assert!(rows[3][error].contains("unknown liquid `honey`") && rows[3][error].contains("line 5"));
     assert!(out.join("runs/b1/summary.json").exists());
+    // index.html: every run with its status, the good ones linked to their review pages.
+    let index = std::fs::read_to_string(out.join("index.html")).unwrap();
+    for id in ["b1", "s1"] {
+        assert!(index.contains(&format!("<a href=\"runs/{id}/review.html\">{id}</a>")), "{id} not linked");
+        assert!(out.join("runs").join(id).join("review.html").is_file(), "{id}: no review.html");
+        assert!(index.contains(&format!("<tr data-run=\"{id}\" data-status=\"ok\">")));
+    }
+    for id in ["gone", "honey"] {
+        assert!(index.contains(&format!("<tr data-run=\"{id}\" data-status=\"failed\">")), "{id}");
+        assert!(!index.contains(&format!("runs/{id}/")), "{id} has no page to link");
+    }
+    assert!(index.contains("unknown liquid `honey`"));
 
     // Rerun: both good runs come from the cache; touching one video reanalyses it.
     bin()

@@ -18,8 +18,9 @@
 //!
 //! `outcomes.csv` starts with exactly the columns of [`OUTCOME_COLUMNS`] (the `onset` command
 //! reads them) and then a few more. A run that fails is reported with `status = failed` and its
-//! error, and the others go on. Each run's own `summary.json`, `frames.csv` and `ejecta.csv` go
-//! to `runs/RUN_ID/`. A cache file in the output folder remembers each run's inputs (the video's
+//! error, and the others go on. Each run's own `summary.json`, `frames.csv`, `ejecta.csv` and
+//! `review.html` go to `runs/RUN_ID/`, and `index.html` links every run's page with its status
+//! and key numbers. A cache file in the output folder remembers each run's inputs (the video's
 //! size and modification time and the manifest row): a rerun reuses runs whose inputs did not
 //! change.
 
@@ -161,7 +162,7 @@ struct CacheEntry {
 pub const CACHE_FILE: &str = ".splashlab-batch-cache.json";
 
 /// Run a batch: read `manifest`, analyse every run (in parallel) into `out`, write
-/// `out/outcomes.csv`. `on_done` is called after each run (for a progress bar). A manifest that
+/// `out/outcomes.csv` and `out/index.html`. `on_done` is called after each run (for a progress bar). A manifest that
 /// cannot be read or whose header is wrong is an error; a bad row only fails its run.
 pub fn run_batch(
     manifest: &Path,
@@ -182,6 +183,7 @@ pub fn run_batch(
                 if &e.key == k
                     && e.outcome.status == "ok"
                     && out.join("runs").join(&run.run_id).join("summary.json").exists()
+                    && out.join("runs").join(&run.run_id).join("review.html").exists()
                 {
                     on_done(&e.outcome);
                     return (e.outcome.clone(), key, true);
@@ -201,6 +203,11 @@ pub fn run_batch(
     }
     let outcomes: Vec<Outcome> = results.into_iter().map(|r| r.0).collect();
     crate::fsutil::write_atomic(&out.join("outcomes.csv"), &outcomes_csv(&outcomes)?)?;
+    let has_page = |id: &str| out.join("runs").join(id).join("review.html").is_file();
+    crate::fsutil::write_atomic(
+        &out.join("index.html"),
+        super::review::batch_index(&outcomes, &has_page).as_bytes(),
+    )?;
     crate::fsutil::write_json_atomic(&cache_path, &new_cache)?;
     Ok(BatchReport { outcomes, reused })
 }

@@ -21,6 +21,7 @@ pub mod bounce;
 pub mod ejecta;
 pub mod impact;
 pub mod output;
+pub mod review;
 pub mod segment;
 pub mod svg;
 pub mod track;

@@ -1,5 +1,5 @@
-//! What `splashlab analyze` writes: `frames.csv`, `ejecta.csv`, `summary.json`, overlay PNGs and
-//! the h(t) plot (SVG).
+//! What `splashlab analyze` writes: `frames.csv`, `ejecta.csv`, `summary.json`, overlay PNGs,
+//! the h(t) plot (SVG) and the review page ([`super::review`]).
 //!
 //! Every coordinate follows [`super::PIXEL_CONVENTION`] (pixel centres at integers, y down),
 //! which `summary.json` repeats. Heights are in metres above the plate.
@@ -174,16 +174,19 @@ pub fn overlay_frames(a: &Analysis, every: usize) -> Vec<usize> {
     let n = a.frames.len();
     let mut v: Vec<usize> = if every > 0 { (0..n).step_by(every).collect() } else { Vec::new() };
     v.extend(a.impact_frame);
-    if let (Some(b), Some(t0)) = (a.bounce.as_ref(), a.frames.first().map(|r| r.time_s)) {
-        if let Some(t) = b.max_rise_time_s {
-            let k = ((t - t0) * a.fps).round().clamp(0.0, (n - 1) as f64) as usize;
-            v.push(k);
-        }
-    }
+    v.extend(max_rise_frame(a));
     v.extend(a.tracks.iter().filter(|t| t.ejected).map(|t| t.points[0].frame));
     v.sort_unstable();
     v.dedup();
     v
+}
+
+/// Side views: the frame of the highest rise after impact, when there is one.
+pub fn max_rise_frame(a: &Analysis) -> Option<usize> {
+    let t = a.bounce.as_ref()?.max_rise_time_s?;
+    let t0 = a.frames.first()?.time_s;
+    let n = a.frames.len();
+    Some(((t - t0) * a.fps).round().clamp(0.0, (n - 1) as f64) as usize)
 }
 
 /// Draw what the analysis saw on a frame: the drop's contour (green), its centre of mass (red
@@ -297,9 +300,9 @@ pub fn height_plot_svg(a: &Analysis) -> Result<String> {
     Ok(svg)
 }
 
-/// Write everything into `dir`: `frames.csv`, `ejecta.csv`, `summary.json`, `overlays/*.png`
-/// (every `overlay_every`-th frame and the events; none when 0 and no events), and in side views
-/// `height.svg`. `source` is read again for the overlay frames.
+/// Write everything into `dir`: `frames.csv`, `ejecta.csv`, `summary.json`, `review.html`,
+/// `overlays/*.png` (every `overlay_every`-th frame and the events; none when 0 and no events),
+/// and in side views `height.svg`. `source` is read again for the review page and the overlays.
 pub fn write_all(a: &Analysis, source: &mut dyn FrameSource, dir: &Path, overlay_every: usize) -> Result<()> {
     write_atomic(&dir.join("frames.csv"), &frames_csv(a)?)?;
     write_atomic(&dir.join("ejecta.csv"), &ejecta_csv(a)?)?;
@@ -307,6 +310,7 @@ pub fn write_all(a: &Analysis, source: &mut dyn FrameSource, dir: &Path, overlay
     if a.settings.view == View::Side {
         write_atomic(&dir.join("height.svg"), height_plot_svg(a)?.as_bytes())?;
     }
+    write_atomic(&dir.join("review.html"), super::review::page(a, source)?.as_bytes())?;
     let frames = overlay_frames(a, overlay_every);
     if !frames.is_empty() {
         let odir = dir.join("overlays");

@@ -1,4 +1,5 @@
-//! `splashlab analyze`: one recording to frames.csv, ejecta.csv, summary.json, overlays and h(t).
+//! `splashlab analyze`: one recording to frames.csv, ejecta.csv, summary.json, overlays, h(t)
+//! and review.html.
 
 use crate::cli::AnalyzeArgs;
 use indicatif::{ProgressBar, ProgressStyle};

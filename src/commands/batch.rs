@@ -1,4 +1,4 @@
-//! `splashlab batch`: many recordings, in parallel, into outcomes.csv.
+//! `splashlab batch`: many recordings, in parallel, into outcomes.csv and index.html.
 
 use crate::cli::BatchArgs;
 use splashlab::analysis::batch::run_batch;

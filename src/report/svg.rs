@@ -138,6 +138,39 @@ pub struct Plot {
     pub height: f64,
 }
 
+/// Data values to SVG user units for one drawn [`Plot`]: per axis its scale, its value range and
+/// the pixel positions of the range's ends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mapping {
+    x: (Scale, (f64, f64), (f64, f64)),
+    y: (Scale, (f64, f64), (f64, f64)),
+}
+
+impl Mapping {
+    fn map((scale, (lo, hi), (a, b)): (Scale, (f64, f64), (f64, f64)), v: f64) -> f64 {
+        let t = match scale {
+            Scale::Linear => (v - lo) / (hi - lo),
+            Scale::Log => (v.log10() - lo.log10()) / (hi.log10() - lo.log10()),
+        };
+        a + t * (b - a)
+    }
+
+    /// The x position of value `v`.
+    pub fn x_px(&self, v: f64) -> f64 {
+        Self::map(self.x, v)
+    }
+
+    /// The y position of value `v`.
+    pub fn y_px(&self, v: f64) -> f64 {
+        Self::map(self.y, v)
+    }
+
+    /// The y positions of the value range's ends (bottom, top).
+    pub fn y_ends_px(&self) -> (f64, f64) {
+        self.y.2
+    }
+}
+
 /// A colour cycle that stays distinguishable for the colour-blind (Okabe–Ito).
 pub const PALETTE: [&str; 8] =
     ["#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442"];
@@ -214,22 +247,24 @@ impl Plot {
         }
     }
 
+    /// Where data values land in the SVG (its user units, as `to_svg` draws them), for marks
+    /// a page adds on top of the plot.
+    pub fn mapping(&self) -> Mapping {
+        Mapping {
+            x: (self.x.scale, self.data_range(true), (MARGIN_LEFT, self.width - LEGEND_WIDTH)),
+            y: (self.y.scale, self.data_range(false), (self.height - MARGIN_BOTTOM, MARGIN_TOP)),
+        }
+    }
+
     /// The SVG text.
     pub fn to_svg(&self) -> String {
         let (w, h) = (self.width, self.height);
         let (px0, px1) = (MARGIN_LEFT, w - LEGEND_WIDTH);
         let (py0, py1) = (MARGIN_TOP, h - MARGIN_BOTTOM);
-        let (xlo, xhi) = self.data_range(true);
-        let (ylo, yhi) = self.data_range(false);
-        let map = |scale: Scale, v: f64, lo: f64, hi: f64, a: f64, b: f64| -> f64 {
-            let t = match scale {
-                Scale::Linear => (v - lo) / (hi - lo),
-                Scale::Log => (v.log10() - lo.log10()) / (hi.log10() - lo.log10()),
-            };
-            a + t * (b - a)
-        };
-        let mx = |v: f64| map(self.x.scale, v, xlo, xhi, px0, px1);
-        let my = |v: f64| map(self.y.scale, v, ylo, yhi, py1, py0);
+        let m = self.mapping();
+        let ((xlo, xhi), (ylo, yhi)) = (m.x.1, m.y.1);
+        let mx = |v: f64| m.x_px(v);
+        let my = |v: f64| m.y_px(v);
         let clip = format!("clip-{}", self.id);
         let mut s = String::new();
         let _ = write!(

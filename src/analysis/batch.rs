@@ -162,8 +162,9 @@ struct CacheEntry {
 pub const CACHE_FILE: &str = ".splashlab-batch-cache.json";
 
 /// Run a batch: read `manifest`, analyse every run (in parallel) into `out`, write
-/// `out/outcomes.csv` and `out/index.html`. `on_done` is called after each run (for a progress bar). A manifest that
-/// cannot be read or whose header is wrong is an error; a bad row only fails its run.
+/// `out/outcomes.csv` and `out/index.html`. `on_done` is called after each run (for a progress
+/// bar). A manifest that cannot be read or whose header is wrong is an error; a bad row only
+/// fails its run.
 pub fn run_batch(
     manifest: &Path,
     out: &Path,

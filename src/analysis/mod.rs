@@ -2,14 +2,18 @@
 //! impact speed, E_p/E_k, ejected particles).
 //!
 //! [`analyze`] runs the whole chain on any [`FrameSource`]:
-//! 1. background: the per-pixel median of the frames before the drop arrives (the first frames
-//!    that differ from frame 0 by no more than noise), and the noise from two of them;
+//! 1. background ([`background`]): the per-pixel median of empty leading frames when the
+//!    recording has them, else of the frames in which each pixel is not covered, or what the
+//!    user gives; and the noise of one frame against it;
 //! 2. the plate line (side views): found in the background, or given (`plate_row`);
 //! 3. the threshold: Otsu's method on a 16-bit histogram of relative darkness pooled over up to
 //!    24 frames spread over the recording, or given;
-//! 4. per frame (in parallel with rayon, frames read in order): components ([`segment`]), the
-//!    drop linked from the last frame ([`track`]), the other objects as ejecta candidates;
-//! 5. impact and impact speed ([`impact`]), the bounce ([`bounce`]), ejected particles
+//! 4. per frame (in parallel with rayon, frames read in order): components ([`segment`]) inside
+//!    the region of interest; frames that repeat the one before exactly are left out;
+//! 5. the drop: the large objects linked into tracks ([`track::link_objects`]) and one chosen,
+//!    the one that reaches the plate (side) or leaves a footprint (bottom), never swapped for
+//!    another object; the other objects as ejecta candidates;
+//! 6. impact and impact speed ([`impact`]), the bounce ([`bounce`]), ejected particles
 //!    ([`ejecta`]).
 //!
 //! Pixel convention of every coordinate in the outputs: pixel centres at integers, (0, 0) the

@@ -2,11 +2,13 @@
 //! components with area, centroid and bounding box.
 //!
 //! The picture is a backlit shadowgraph, so objects are darker than the background. Each pixel's
-//! **relative darkness** d = (B − I) / B against a background B made from frames before the drop
-//! arrives is the fraction of light the objects take away: it does not depend on how brightly
+//! **relative darkness** d = (B − I) / B against a background B (the scene without the drop,
+//! [`super::background`]) is the fraction of light the objects take away: it does not depend on how brightly
 //! that part of the frame is lit, so uneven illumination and a static dust spot (both part of B)
 //! drop out. A pixel is foreground when d ≥ T. Since T is one number per video, the test is done
-//! as I ≤ B (1 − T) against a precomputed cut-off image: one comparison per pixel.
+//! as I < ⌊B (1 − T)⌋ + 1 against a precomputed cut-off image: one comparison per pixel; a
+//! cut-off of 0 (a pixel outside the region of interest, or one the backlight leaves unlit)
+//! is never foreground.
 //!
 //! Components are found on row runs (union–find over runs, 8-connected), which costs a few
 //! operations per pixel plus a little per run, and their statistics come from the runs in closed

@@ -60,6 +60,31 @@ fn drop_in_view_from_frame_0_needs_no_empty_frame() {
     assert_close("max rise (m)", s.max_rise_m.unwrap(), drop.max_rise_m(), 0.03);
     assert_eq!((s.bounced, s.detached, s.splashed), (Some(true), Some(true), false), "{:?}", s.warnings);
     assert!((s.plate_y_px.unwrap() - cam.plate_y_px).abs() < 0.2);
+    assert!(!s.warnings.iter().any(|w| w.contains("accelerates")), "{:?}", s.warnings);
+    assert_close("fall acceleration (m/s²)", s.fall_acceleration_m_s2.unwrap(), 9.80665, 0.1);
+}
+
+#[test]
+fn a_scale_given_in_the_wrong_unit_is_caught_and_the_right_one_named() {
+    let cam = camera(120, 240, 204.5, 19);
+    let drop = bounce(30, 56, 0.3);
+    // 20 µm/px typed as 0.02 (millimetres): the fall then accelerates at 1/1000 of g.
+    let st = AnalysisSettings { um_per_px: 0.02, ..settings(&cam) };
+    let s = analyze(&mut drop.video(&cam), &st).unwrap().summary();
+    let w =
+        s.warnings.iter().find(|w| w.contains("accelerates")).unwrap_or_else(|| panic!("{:?}", s.warnings));
+    println!("{w}");
+    assert!(w.contains("--scale-um-per-px") && w.contains("--fps"), "{w}");
+    // The scale it names is the camera's, to 5 %.
+    let named: f64 = w.split("a scale of ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert_close("named scale (µm/px)", named, cam.um_per_px, 0.05);
+    // A frame rate twice the camera's: the same warning, naming the camera's rate.
+    let st = AnalysisSettings { fps: Some(2.0 * cam.fps), ..settings(&cam) };
+    let s = analyze(&mut drop.video(&cam), &st).unwrap().summary();
+    let w =
+        s.warnings.iter().find(|w| w.contains("accelerates")).unwrap_or_else(|| panic!("{:?}", s.warnings));
+    let named: f64 = w.split("a rate of ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert_close("named rate (frames/s)", named, cam.fps, 0.05);
 }
 
 #[test]

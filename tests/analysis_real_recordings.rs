@@ -89,6 +89,8 @@ fn each_drop_of_the_published_movies_matches_the_independent_measurement() {
             "{label}: U = {u} ± {u_err} against {u_ref} ± {u_ref_err}"
         );
         assert!((u / u_ref - 1.0).abs() < 0.10, "{label}: U = {u} against {u_ref}");
+        // Scale and rate as the README infers them agree with gravity: no warning.
+        assert!(!s.warnings.iter().any(|w| w.contains("accelerates")), "{label}: {:?}", s.warnings);
         // The rebound: every drop lifts off.
         assert_eq!(s.detached, Some(true), "{label}");
         assert_eq!(s.bounced, Some(true), "{label}");

@@ -66,6 +66,28 @@ pub fn fit_free_fall(t: &[f64], y: &[f64], g_px_s2: f64) -> Option<FreeFallFit> 
     })
 }
 
+/// The acceleration (px/s², down positive) of a least-squares parabola y = a + v t + ½ A t²
+/// through (t, y), with its standard error: the check that the scale and frame rate agree with
+/// gravity. Needs at least five points with distinct times.
+pub fn fitted_acceleration(t: &[f64], y: &[f64]) -> Option<(f64, f64)> {
+    let n = t.len();
+    if n < 5 || y.len() != n {
+        return None;
+    }
+    let mut m = nalgebra::Matrix3::<f64>::zeros();
+    let mut r = nalgebra::Vector3::<f64>::zeros();
+    for (&t, &y) in t.iter().zip(y) {
+        let v = nalgebra::Vector3::new(1.0, t, 0.5 * t * t);
+        m += v * v.transpose();
+        r += v * y;
+    }
+    let inv = m.try_inverse()?;
+    let c = inv * r;
+    let rss: f64 = t.iter().zip(y).map(|(&t, &y)| (y - c[0] - c[1] * t - 0.5 * c[2] * t * t).powi(2)).sum();
+    let s2 = rss / (n - 3) as f64;
+    Some((c[2], (s2 * inv[(2, 2)]).max(0.0).sqrt()))
+}
+
 /// Where the fitted fall meets the plate: the time in `[t_lo, t_hi]` at which the drop's lowest
 /// point, `bottom_offset_px` below its centre of mass, reaches `plate_y_px`; the interval's end
 /// nearest to it when the root lies outside.

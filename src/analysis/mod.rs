@@ -193,6 +193,9 @@ pub struct Analysis {
     pub fall: Option<impact::FreeFallFit>,
     /// Side views: what the free-fall fit followed.
     pub fall_feature: Option<FallFeature>,
+    /// Side views: the fall's own acceleration (m/s², down) and its standard error, from a fit
+    /// with the acceleration free (five frames at least).
+    pub fall_acceleration_m_s2: Option<(f64, f64)>,
     /// Side views: U (m/s) and its standard error.
     pub impact_speed_m_s: Option<(f64, f64)>,
     /// Side views: the drop's centre of mass above its lowest point at contact (px).
@@ -230,6 +233,10 @@ pub struct Summary {
     pub fit_rms_px: Option<f64>,
     /// What the free-fall fit followed: `centre_of_mass` or `leading_edge`.
     pub fit_feature: Option<FallFeature>,
+    /// The fall's own acceleration (m/s², down positive) and its error, from a fit with the
+    /// acceleration free: far from `gravity_m_s2` means a wrong scale or frame rate.
+    pub fall_acceleration_m_s2: Option<f64>,
+    pub fall_acceleration_err_m_s2: Option<f64>,
     pub max_rise_m: Option<f64>,
     pub max_rise_time_s: Option<f64>,
     pub upward_rise_m: Option<f64>,
@@ -294,6 +301,8 @@ impl Analysis {
             fit_frames: self.fall.map(|f| f.n),
             fit_rms_px: self.fall.map(|f| f.rms_px),
             fit_feature: self.fall_feature,
+            fall_acceleration_m_s2: self.fall_acceleration_m_s2.map(|a| a.0),
+            fall_acceleration_err_m_s2: self.fall_acceleration_m_s2.map(|a| a.1),
             max_rise_m: self.bounce.as_ref().map(|b| b.max_rise_m),
             max_rise_time_s: self.bounce.as_ref().and_then(|b| b.max_rise_time_s),
             upward_rise_m: self.bounce.as_ref().map(|b| b.upward_rise_m),
@@ -608,6 +617,7 @@ pub fn analyze_with_progress(
         impact_time_s: None,
         fall: None,
         fall_feature: None,
+        fall_acceleration_m_s2: None,
         impact_speed_m_s: None,
         contact_height_px: None,
         bounce: None,
@@ -624,6 +634,16 @@ pub fn analyze_with_progress(
     a.tracks = ejecta_tracker.finish(n - 1, a.impact_frame, &settings.ejecta, a.m_per_px());
     Ok(a)
 }
+
+/// A fall's own acceleration differs from g by more than this many standard errors, and by
+/// more than [`G_CHECK_FRACTION`] of g, before the scale or rate is called wrong.
+const G_CHECK_SIGMAS: f64 = 4.0;
+/// Real drops before contact fall slower than g by air drag, and their centroid wobbles as they
+/// oscillate: a 0.4 mm drop at 0.5 m/s falls at 0.7 g (`fixtures/real/low-weber-rebound`). A
+/// wrong unit or frame rate is off by a factor of 2 or more in the acceleration.
+const G_CHECK_FRACTION: f64 = 0.5;
+/// A free-fall fit residual above this (px RMS) is no free fall of a tracked drop.
+const MAX_FIT_RMS_PX: f64 = 3.0;
 
 /// One frame's components, with each large one's weighted centre and footprint when asked for.
 type FrameObjects = (Vec<Component>, Vec<Option<(f64, f64)>>, Vec<Option<u64>>);
@@ -869,6 +889,37 @@ fn side_impact(a: &mut Analysis) -> Result<()> {
     let (t, y): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
     let fit =
         impact::fit_free_fall(&t, &y, g_px).ok_or_else(|| Error::Failed("free-fall fit failed".into()))?;
+    // The user's scale and frame rate against gravity: a fall whose own acceleration is far
+    // from g says one of them is wrong, and which value would fit.
+    a.fall_acceleration_m_s2 = impact::fitted_acceleration(&t, &y).map(|(acc, err)| (acc * s, err * s));
+    if let Some((acc, err)) = a.fall_acceleration_m_s2 {
+        let g = a.settings.gravity_m_s2;
+        if (acc - g).abs() > (G_CHECK_SIGMAS * err).max(G_CHECK_FRACTION * g) {
+            let scale_hint = if acc > 0.0 {
+                format!(
+                    "a scale of {:.3} µm/px (given {}) or a rate of {:.0} frames/s (used {:.0}) would fit",
+                    a.settings.um_per_px * g / acc,
+                    a.settings.um_per_px,
+                    a.fps * (g / acc).sqrt(),
+                    a.fps
+                )
+            } else {
+                "the drop is not accelerating downward: is the film upside down or played backwards?"
+                    .to_string()
+            };
+            a.warnings.push(format!(
+                "the fall before contact accelerates at {acc:.3} ± {err:.3} m/s², not g = {g:.2} m/s²: the scale \
+                 (--scale-um-per-px) or the frame rate (--fps) is likely wrong; {scale_hint}"
+            ));
+        }
+    }
+    if fit.rms_px > MAX_FIT_RMS_PX {
+        a.warnings.push(format!(
+            "the free-fall fit leaves {:.1} px RMS: the drop does not fall freely over the fitted frames, or the scale \
+             or frame rate is wrong",
+            fit.rms_px
+        ));
+    }
     // The drop's centre of mass above its lowest point: from the frames showing it whole, else
     // half its width (a falling drop is round).
     let offset = if !whole.is_empty() {

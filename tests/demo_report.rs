@@ -6,8 +6,9 @@
 use assert_cmd::Command;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Stdio;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+mod browser;
 
 /// The films and their truth tables: megabytes each, written by the demo but not committed.
 fn is_film(rel: &str) -> bool {
@@ -108,45 +109,19 @@ fn committed_demo_report_is_what_the_demo_writes() {
     assert!(!html.contains(tmp.path().to_str().unwrap()), "an absolute path on the page");
 }
 
-fn chromium() -> Option<PathBuf> {
-    ["/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome"]
-        .iter()
-        .map(PathBuf::from)
-        .find(|p| p.is_file())
-}
-
 #[test]
 fn committed_demo_report_passes_the_browser_selfcheck() {
     let index = committed().join("index.html");
-    let Some(bin) = chromium() else {
+    let Some(bin) = browser::chromium() else {
         eprintln!("SKIPPED: no chromium at /usr/bin/chromium (apt-get install chromium)");
         return;
     };
-    let profile = tempfile::tempdir().unwrap();
-    let mut child = std::process::Command::new(bin)
-        .args(["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-dev-shm-usage"])
-        .args(["--disable-background-networking", "--disable-component-update", "--virtual-time-budget=5000"])
-        .arg(format!("--user-data-dir={}", profile.path().display()))
-        .arg("--dump-dom")
-        .arg(format!("file://{}", index.display()))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("start chromium");
-    let mut stdout = child.stdout.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        std::io::Read::read_to_string(&mut stdout, &mut s).map(|_| s).unwrap_or_default()
-    });
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
-            panic!("chromium did not finish within 60 s");
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    let dom = reader.join().unwrap();
+    let dom = browser::run(
+        &bin,
+        &["--dump-dom".into()],
+        &format!("file://{}", index.display()),
+        Duration::from_secs(60),
+    );
     let tag = "<pre id=\"selfcheck\">";
     let start = dom.find(tag).expect("selfcheck element") + tag.len();
     let text = dom[start..start + dom[start..].find("</pre>").unwrap()]

@@ -2,62 +2,13 @@
 //! and checked for every plot, series and point drawn, no broken image and no script error.
 //! Skips (printing why) when Chromium is absent.
 
+mod browser;
 mod common;
 
 use assert_cmd::Command;
 use common::*;
-use std::path::{Path, PathBuf};
-use std::process::Stdio;
-use std::time::{Duration, Instant};
-
-fn chromium() -> Option<PathBuf> {
-    ["/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome"]
-        .iter()
-        .map(PathBuf::from)
-        .find(|p| p.is_file())
-}
-
-/// Run Chromium headless with a time limit; returns stdout.
-fn run_chromium(bin: &Path, profile: &Path, extra: &[String], url: &str) -> String {
-    let mut child = std::process::Command::new(bin)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--disable-dev-shm-usage",
-            "--virtual-time-budget=5000",
-        ])
-        .arg(format!("--user-data-dir={}", profile.display()))
-        .args(extra)
-        .arg(url)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("start chromium");
-    // Read stdout while waiting: a dumped DOM is larger than the pipe's buffer.
-    let mut stdout = child.stdout.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        let mut buf = String::new();
-        std::io::Read::read_to_string(&mut stdout, &mut buf).map(|_| buf).unwrap_or_default()
-    });
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            break;
-        }
-        if start.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
-            panic!("chromium did not finish within 60 s");
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    reader.join().unwrap()
-}
+use std::path::PathBuf;
+use std::time::Duration;
 
 fn unescape(s: &str) -> String {
     s.replace("&quot;", "\"").replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&")
@@ -110,13 +61,12 @@ fn report_opens_in_chromium_with_every_plot_series_and_point() {
     );
     assert!(!html.contains("https://"));
 
-    let Some(bin) = chromium() else {
+    let Some(bin) = browser::chromium() else {
         eprintln!("SKIPPED the browser part: no chromium at /usr/bin/chromium (apt-get install chromium)");
         return;
     };
     let url = format!("file://{}", out.join("index.html").display());
-    let profile = tempfile::tempdir().unwrap();
-    let dom = run_chromium(&bin, profile.path(), &["--dump-dom".into()], &url);
+    let dom = browser::run(&bin, &["--dump-dom".into()], &url, Duration::from_secs(60));
     let start = dom.find("<pre id=\"selfcheck\">").expect("selfcheck element in the DOM")
         + "<pre id=\"selfcheck\">".len();
     let end = start + dom[start..].find("</pre>").unwrap();
@@ -171,12 +121,11 @@ fn report_opens_in_chromium_with_every_plot_series_and_point() {
     std::fs::create_dir_all(&shot_dir).unwrap();
     let shot = shot_dir.join("report.png");
     let _ = std::fs::remove_file(&shot);
-    let profile = tempfile::tempdir().unwrap();
-    run_chromium(
+    browser::run(
         &bin,
-        profile.path(),
         &[format!("--screenshot={}", shot.display()), "--window-size=1400,2000".into()],
         &url,
+        Duration::from_secs(60),
     );
     let png = image::open(&shot).expect("a PNG screenshot");
     assert_eq!((png.width(), png.height()), (1400, 2000));

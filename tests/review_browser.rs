@@ -8,59 +8,17 @@ use assert_cmd::Command;
 use splashlab::video::synth::{BallisticDrop, Ejection, ImpactOutcome, SynthCamera, View};
 use splashlab::video::{write_video, FrameSource, VideoFormat};
 use std::path::{Path, PathBuf};
-use std::process::Stdio;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+mod browser;
+
+/// Chromium's time for one page: the review page embeds every picture.
+const CHROMIUM_LIMIT: Duration = Duration::from_secs(90);
 
 const WIDTH: u32 = 560;
 const HEIGHT: u32 = 300;
 /// The frame after which the film repeats a frame (a held still), so there is a warning to show.
 const HELD: usize = 36;
-
-fn chromium() -> Option<PathBuf> {
-    ["/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome"]
-        .iter()
-        .map(PathBuf::from)
-        .find(|p| p.is_file())
-}
-
-/// Chromium headless with a time limit, `extra` flags and the page at `url`: its stdout.
-fn run_chromium(bin: &Path, extra: &[String], url: &str) -> String {
-    let profile = tempfile::tempdir().unwrap();
-    let mut child = std::process::Command::new(bin)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--disable-dev-shm-usage",
-            "--virtual-time-budget=5000",
-        ])
-        .arg(format!("--user-data-dir={}", profile.path().display()))
-        .args(extra)
-        .arg(url)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("start chromium");
-    // Read while waiting: the DOM, pictures included, is larger than the pipe's buffer.
-    let mut stdout = child.stdout.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        let mut buf = String::new();
-        std::io::Read::read_to_string(&mut stdout, &mut buf).map(|_| buf).unwrap_or_default()
-    });
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > Duration::from_secs(90) {
-            let _ = child.kill();
-            panic!("chromium did not finish within 90 s");
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    reader.join().unwrap()
-}
 
 /// A side-view splash, 560 × 300 px, two particles ejected, one frame held twice.
 fn write_film(path: &Path) -> usize {
@@ -219,7 +177,7 @@ fn review_page_scrubs_to_the_impact_frame_with_the_overlay_where_frames_csv_says
     assert!(html.contains("id=\"roi\""));
     assert!(html.contains("id=\"plate\""));
 
-    let Some(bin) = chromium() else {
+    let Some(bin) = browser::chromium() else {
         eprintln!("SKIPPED the browser part: no chromium at /usr/bin/chromium (apt-get install chromium)");
         return;
     };
@@ -234,7 +192,12 @@ fn review_page_scrubs_to_the_impact_frame_with_the_overlay_where_frames_csv_says
         .replacen("</body>", &format!("{}</body>", walker(impact, embedded.len() - 1)), 1);
     let test_page = out.join("review-walk.html");
     std::fs::write(&test_page, page).unwrap();
-    let dom = run_chromium(&bin, &["--dump-dom".into()], &format!("file://{}", test_page.display()));
+    let dom = browser::run(
+        &bin,
+        &["--dump-dom".into()],
+        &format!("file://{}", test_page.display()),
+        CHROMIUM_LIMIT,
+    );
     let start = dom.find("<pre id=\"test-result\">").expect("the walking script wrote its result")
         + "<pre id=\"test-result\">".len();
     let text = dom[start..start + dom[start..].find("</pre>").unwrap()]
@@ -281,10 +244,11 @@ fn review_page_scrubs_to_the_impact_frame_with_the_overlay_where_frames_csv_says
     std::fs::copy(out.join("review.html"), keep.join("review.html")).unwrap();
     let shot = keep.join("review.png");
     let _ = std::fs::remove_file(&shot);
-    run_chromium(
+    browser::run(
         &bin,
         &[format!("--screenshot={}", shot.display()), "--window-size=1400,1000".into()],
         &format!("file://{}", keep.join("review.html").display()),
+        CHROMIUM_LIMIT,
     );
     let png = image::open(&shot).expect("a PNG screenshot");
     assert_eq!((png.width(), png.height()), (1400, 1000));

@@ -478,9 +478,11 @@ pub fn analyze_with_progress(
         let i1 = (i0 + chunk).min(n);
         let frames: Vec<Frame> = (i0..i1).map(|i| source.read_frame(i)).collect::<Result<_>>()?;
         for (k, f) in frames.iter().enumerate() {
-            repeated[i0 + k] = previous.as_ref().is_some_and(|p| p.as_raw() == f.as_raw());
-            previous = Some(f.clone());
+            let before = if k == 0 { previous.as_ref() } else { Some(&frames[k - 1]) };
+            repeated[i0 + k] = before.is_some_and(|p| p.as_raw() == f.as_raw());
         }
+        // Only the chunk's last frame is kept for the next chunk's first.
+        previous = frames.last().cloned();
         for (k, f) in frames.iter().enumerate() {
             if (f.width(), f.height()) != (w, h) {
                 return Err(Error::input(
@@ -830,14 +832,14 @@ fn side_impact(a: &mut Analysis) -> Result<()> {
     // Compared with the nearest frame before or after it that shows the drop (held copies
     // themselves show nothing).
     let seen: Vec<usize> = (0..=k).filter(|&i| a.frames[i].drop.is_some()).collect();
-    let held: Vec<usize> = seen
-        .windows(2)
-        .filter(|p| a.frames[p[0]].drop == a.frames[p[1]].drop)
-        .flat_map(|p| [p[0], p[1]])
-        .collect();
+    let mut held = vec![false; k + 1];
+    for p in seen.windows(2).filter(|p| a.frames[p[0]].drop == a.frames[p[1]].drop) {
+        held[p[0]] = true;
+        held[p[1]] = true;
+    }
     let falling: Vec<&FrameRecord> = a.frames[..k]
         .iter()
-        .filter(|r| r.drop.as_ref().is_some_and(|d| !d.touches_plate) && !held.contains(&r.frame))
+        .filter(|r| r.drop.as_ref().is_some_and(|d| !d.touches_plate) && !held[r.frame])
         .collect();
     if falling.is_empty() {
         return Err(Error::input(

@@ -165,6 +165,27 @@ fn bad_flags_and_missing_files_are_bad_input() {
         .assert()
         .code(2)
         .stderr(contains("--threshold"));
+    // The region and the background: each bad value named, exit 2, no output folder.
+    let small = dir.path().join("small.png");
+    image::GrayImage::from_pixel(8, 8, image::Luma([200])).save(&small).unwrap();
+    let size_of_frame = format!("{}", camera(View::Side, 5).width);
+    for (flag, value, says) in [
+        ("--roi", "1,2,3".to_string(), "X0,Y0,X1,Y1"),
+        ("--roi", format!("0,0,{}0,10", size_of_frame), "within the"),
+        ("--background", dir.path().join("none.png").display().to_string(), "no such file"),
+        ("--background", small.display().to_string(), "same scene and size"),
+        ("--background-frames", "5..5000".to_string(), "--background-frames"),
+    ] {
+        bin()
+            .arg("analyze")
+            .arg(dir.path().join("v.tif"))
+            .args(["--view", "side", "--scale-um-per-px", "20", flag, &value, "--out"])
+            .arg(dir.path().join("o"))
+            .assert()
+            .code(2)
+            .stderr(contains(says));
+        assert!(!dir.path().join("o").exists(), "{flag} {value}: an output was left");
+    }
 }
 
 #[test]

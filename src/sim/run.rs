@@ -417,7 +417,7 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
     let snapshot = |sim: &Simulation, snaps: &mut Vec<(f64, String)>| -> Result<()> {
         if let Some(dir) = &options.snapshot_dir {
             let name = format!("step_{:08}.vtp", sim.steps);
-            vtp::write_snapshot(&dir.join(&name), &sim.particles)?;
+            vtp::write_snapshot(&dir.join(&name), &sim.particles, sim.time_s)?;
             snaps.push((sim.time_s, name));
         }
         Ok(())

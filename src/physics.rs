@@ -1,8 +1,8 @@
 //! The paper's quantities, as plain functions with their units in their names.
 //!
 //! This is the ground floor: every stage may use it, it uses nothing of theirs. The forms are the
-//! ones in Klein Schaarsberg et al., "From splashing to bouncing" (see `MODEL.md` in the shared
-//! folder); where the paper leaves a choice open, the doc comment says which one is taken.
+//! ones in Klein Schaarsberg et al., "From splashing to bouncing" (restated, with every choice, in
+//! `docs/model.md`); where the paper leaves a choice open, the doc comment says which one is taken.
 
 use std::f64::consts::PI;
 
@@ -272,7 +272,7 @@ mod tests {
 
     #[test]
     fn stokes_of_p1_in_glycerol_99_at_0_44_m_s() {
-        // (2/9) · 2520 · 76e-6 · 0.44 / 1.09 = 0.01718 (MODEL.md: ≈ 0.017).
+        // (2/9) · 2520 · 76e-6 · 0.44 / 1.09 = 0.01718 (docs/model.md: ≈ 0.017).
         assert_relative_eq!(stokes(2520.0, 76e-6, 0.44, 1.09), 0.017_18, max_relative = 1e-3);
     }
 
@@ -321,7 +321,7 @@ mod tests {
 
     #[test]
     fn hertz_contact_times_match_model_md() {
-        // MODEL.md: at E = 50 MPa and v = 1 m/s, t_c ≈ 6.4 µs (P1), 14 µs (P2), 37 µs (P3).
+        // docs/model.md: at E = 50 MPa and v = 1 m/s, t_c ≈ 6.4 µs (P1), 14 µs (P2), 37 µs (P3).
         for (r, rho, expected_us) in [(76e-6, 2520.0, 6.4), (138e-6, 3840.0, 14.0), (362e-6, 3930.0, 37.0)] {
             let m_star = 0.5 * sphere_mass_kg(r, rho);
             let k = hertz_stiffness_equal_spheres(50e6, r);
@@ -342,7 +342,7 @@ mod tests {
 
     #[test]
     fn lubrication_time_constant_of_p1_at_1_pa_s() {
-        // MODEL.md: m*/c = 0.065 µs for P1 at μ = 1 Pa·s, R_l = 0.01 r_p.
+        // docs/model.md: m*/c = 0.065 µs for P1 at μ = 1 Pa·s, R_l = 0.01 r_p.
         let tau = lubrication_time_constant_s(2520.0, 76e-6, 1.0, 0.76e-6);
         assert_relative_eq!(tau * 1e6, 0.0647, max_relative = 1e-2);
     }

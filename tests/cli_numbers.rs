@@ -32,7 +32,7 @@ fn numbers_json_gives_the_papers_p2_in_water_values() {
     let we = v["particle_weber"].as_f64().unwrap();
     let st = v["stokes"].as_f64().unwrap();
     let stw = v["wall_stokes"].as_f64().unwrap();
-    // MODEL.md: We_p ≈ 7.4, St ≈ 118 for P2 in water at 1 m/s; β = 0.5 doubles St_w.
+    // docs/model.md: We_p ≈ 7.4, St ≈ 118 for P2 in water at 1 m/s; β = 0.5 doubles St_w.
     assert!((we - 7.36).abs() < 0.01, "We_p = {we}");
     assert!((st - 117.76).abs() < 0.1, "St = {st}");
     assert!((stw - 2.0 * st).abs() < 1e-9);

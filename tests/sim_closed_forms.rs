@@ -1,4 +1,4 @@
-//! The simulator against MODEL.md's closed forms: Hertz peak overlap and contact time, elastic and
+//! The simulator against the closed forms of docs/model.md: Hertz peak overlap and contact time, elastic and
 //! dry-limit restitution, the lubrication approach law, and a sphere's restitution through liquid.
 
 use nalgebra::Vector3;

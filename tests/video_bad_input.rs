@@ -237,3 +237,52 @@ fn bad_convert_options_are_usage_errors() {
     expect_bad(&["convert".as_ref(), p.as_os_str(), p.as_os_str()], &["OUT"]);
     assert!(!out.exists());
 }
+
+#[test]
+fn an_output_name_of_a_format_not_written_is_refused_not_guessed() {
+    let dir = tempfile::tempdir().unwrap();
+    good_cine(dir.path());
+    let p = dir.path().join("good.cine");
+    for name in ["x.avi", "x.mp4", "x.png"] {
+        let out = dir.path().join(name);
+        let ext = name.rsplit('.').next().unwrap();
+        let err = expect_bad(
+            &["convert".as_ref(), p.as_os_str(), out.as_os_str()],
+            &[name, &format!("not .{ext}"), ".cine"],
+        );
+        assert!(!out.exists(), "{name} written: {err}");
+    }
+    // With --format saying what to write, the name is the user's choice.
+    let out = dir.path().join("frames.d");
+    let st = Command::cargo_bin("splashlab")
+        .unwrap()
+        .args([
+            "convert".as_ref(),
+            p.as_os_str(),
+            out.as_os_str(),
+            "--format".as_ref(),
+            "png".as_ref(),
+            "-q".as_ref(),
+        ])
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(out.join("frame_000000.png").exists());
+    // A film name simulate could not write is refused before the run.
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/bounce-2d.toml");
+    let run = dir.path().join("run");
+    expect_bad(
+        &[
+            "simulate".as_ref(),
+            scene.as_os_str(),
+            "--out".as_ref(),
+            run.as_os_str(),
+            "--render".as_ref(),
+            "side".as_ref(),
+            "--render-file".as_ref(),
+            "film.avi".as_ref(),
+        ],
+        &["--render-file", "not .avi"],
+    );
+    assert!(!run.exists());
+}

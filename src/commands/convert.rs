@@ -29,7 +29,7 @@ pub fn run(a: ConvertArgs, quiet: bool) -> anyhow::Result<()> {
         Some(ConvertFormat::Png) => VideoFormat::PngFolder,
         Some(ConvertFormat::Cine) => VideoFormat::Cine16,
         Some(ConvertFormat::CinePacked10) => VideoFormat::CinePacked10,
-        None => VideoFormat::from_path(&a.out),
+        None => VideoFormat::from_path(&a.out)?,
     };
     let mut info = src.info().clone();
     info.path = a.out.clone();
@@ -45,7 +45,8 @@ pub fn run(a: ConvertArgs, quiet: bool) -> anyhow::Result<()> {
         return Err(Error::usage(
             "--format",
             format!(
-                "{format:?} holds at most {} bits; these frames have {}",
+                "{} holds at most {} bits; these frames have {}",
+                format.describe(),
                 format.max_bit_depth(),
                 info.bit_depth
             ),

@@ -21,6 +21,9 @@ pub fn run(a: SimulateArgs, quiet: bool) -> anyhow::Result<()> {
     if name.file_name().map(|f| f != name.as_os_str()).unwrap_or(true) {
         return Err(Error::usage("--render-file", "expected a plain file name inside --out").into());
     }
+    // The film's format comes from its name: refuse one it cannot be before the run, not after.
+    splashlab::video::VideoFormat::from_path(name)
+        .map_err(|e| Error::usage("--render-file", e.to_string()))?;
     let render = a.render.map(|view| RenderOptions {
         view,
         fps: a.render_fps,

@@ -800,7 +800,7 @@ pub fn write_film(film: &FilmRecord, dimensions: usize, path: &Path) -> Result<(
     let video = film.video(dimensions)?;
     let info = video.info().clone();
     let frames = (0..info.frame_count).map(|i| video.render(i));
-    crate::video::write_video(path, crate::video::VideoFormat::from_path(path), &info, frames)?;
+    crate::video::write_video(path, crate::video::VideoFormat::from_path(path)?, &info, frames)?;
     let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "render".into());
     video.write_truth_csv(&path.with_file_name(format!("{stem}_truth.csv")))
 }

@@ -29,12 +29,34 @@ pub enum VideoFormat {
 
 impl VideoFormat {
     /// The format a path's extension asks for: `.cine` → 16-bit .cine, `.tif`/`.tiff` → TIFF
-    /// stack, anything else → a folder of PNGs.
-    pub fn from_path(path: &Path) -> Self {
-        match path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).as_deref() {
-            Some("cine") => VideoFormat::Cine16,
-            Some("tif" | "tiff") => VideoFormat::Tiff,
-            _ => VideoFormat::PngFolder,
+    /// stack, no extension → a folder of PNGs. Any other extension (`.avi`, `.mp4`, `.png`) is
+    /// refused rather than guessed: a folder named `x.avi` full of PNGs is not what was asked for.
+    pub fn from_path(path: &Path) -> Result<Self> {
+        let ext = path.extension().map(|e| e.to_string_lossy().into_owned());
+        match ext.as_deref().map(str::to_ascii_lowercase).as_deref() {
+            Some("cine") => Ok(VideoFormat::Cine16),
+            Some("tif" | "tiff") => Ok(VideoFormat::Tiff),
+            None => Ok(VideoFormat::PngFolder),
+            Some(other) => Err(Error::input(
+                path,
+                "file name",
+                format!(
+                    "splashlab writes a Phantom .cine, a .tif/.tiff stack or a folder of PNGs (a name without \
+                     an extension), not .{other}; give one of those names or say which with --format"
+                ),
+            )),
+        }
+    }
+
+    /// What a person calls the format.
+    pub fn describe(self) -> &'static str {
+        match self {
+            VideoFormat::Cine8 => "an 8-bit .cine",
+            VideoFormat::Cine16 => "a 16-bit .cine",
+            VideoFormat::CinePacked10 => "a packed 10-bit .cine",
+            VideoFormat::CinePacked12 => "a packed 12-bit .cine",
+            VideoFormat::Tiff => "a TIFF stack",
+            VideoFormat::PngFolder => "a folder of PNGs",
         }
     }
 

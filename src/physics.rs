@@ -110,6 +110,12 @@ pub fn hertz_peak_overlap_m(reduced_mass_kg: f64, speed_m_s: f64, stiffness: f64
     (5.0 * reduced_mass_kg * speed_m_s * speed_m_s / (4.0 * stiffness)).powf(0.4)
 }
 
+/// The overlap, in radii, up to which the Hertz law describes a contact. Hertz theory assumes a
+/// contact radius a = √(R_eff δ) small against the radius; at δ = 0.1 r (a ≈ 0.22 r between equal
+/// spheres) it is already stretched, and beyond it the predicted force and contact time are the
+/// law's extrapolation, not the material's.
+pub const HERTZ_RANGE_OVERLAP_OVER_RADIUS: f64 = 0.1;
+
 /// Duration of a Hertz collision, t_c = 2.9432 δ_max / v.
 pub fn hertz_contact_time_s(reduced_mass_kg: f64, speed_m_s: f64, stiffness: f64) -> f64 {
     HERTZ_CONTACT_TIME_OVER_DMAX_V * hertz_peak_overlap_m(reduced_mass_kg, speed_m_s, stiffness) / speed_m_s

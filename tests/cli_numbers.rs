@@ -158,3 +158,50 @@ fn a_flag_clap_does_not_know_exits_2() {
     let tmp = tempfile::tempdir().unwrap();
     splashlab(tmp.path()).args(["numbers", "--speed", "1"]).assert().code(2);
 }
+
+#[test]
+fn an_overlap_beyond_the_hertz_range_is_warned_of_in_numbers_and_check() {
+    let dir = tempfile::tempdir().unwrap();
+    // 1 m/s: 3.4 % of r_p, no warning; 10 m/s: 21 %, beyond the law's 10 %.
+    let quiet = splashlab(dir.path())
+        .args(["numbers", "--particle", "P2", "--liquid", "water", "--speed-m-s", "1"])
+        .output()
+        .unwrap();
+    assert!(quiet.status.success());
+    assert!(!String::from_utf8_lossy(&quiet.stderr).contains("warning"));
+    let fast = splashlab(dir.path())
+        .args(["numbers", "--particle", "P2", "--liquid", "water", "--speed-m-s", "10"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&fast.stderr);
+    assert!(fast.status.success());
+    assert!(err.contains("warning: the peak overlap is 21 % of r_p") && err.contains("Hertz law"), "{err}");
+    let json = splashlab(dir.path())
+        .args(["numbers", "--particle", "P2", "--liquid", "water", "--speed-m-s", "10", "--json"])
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 1, "{v}");
+    let slow: serde_json::Value = serde_json::from_slice(
+        &splashlab(dir.path())
+            .args(["numbers", "--particle", "P2", "--liquid", "water", "--speed-m-s", "1", "--json"])
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap();
+    assert_eq!(slow["warnings"], serde_json::json!([]));
+
+    let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/dry-3d.toml");
+    let check = |speed: &str| {
+        let o = splashlab(dir.path())
+            .args(["check", scene.to_str().unwrap(), "--set", &format!("drop.speed_m_s={speed}")])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    assert!(!check("1").contains("warning"));
+    let err = check("10");
+    assert!(err.contains("warning: contacts will overlap up to 43 % of a radius"), "{err}");
+}

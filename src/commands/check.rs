@@ -3,6 +3,8 @@
 use crate::cli::CheckArgs;
 use splashlab::config::Override;
 use splashlab::materials::Materials;
+use splashlab::physics::HERTZ_RANGE_OVERLAP_OVER_RADIUS;
+use splashlab::sim::feasibility::Estimate;
 use splashlab::sim::scene::load_scene;
 
 pub fn run(a: CheckArgs) -> anyhow::Result<()> {
@@ -16,6 +18,16 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&scene)?);
     } else {
         print!("{}", scene.describe());
+    }
+    let overlap = Estimate::of(&scene).peak_overlap_over_radius;
+    if overlap > HERTZ_RANGE_OVERLAP_OVER_RADIUS {
+        eprintln!(
+            "warning: contacts will overlap up to {:.0} % of a radius at the closing speed, beyond the {:.0} % up \
+             to which the Hertz law holds: the run extrapolates the contact law (a lower speed or a stiffer \
+             particle.youngs_modulus_pa keeps it in range)",
+            100.0 * overlap,
+            100.0 * HERTZ_RANGE_OVERLAP_OVER_RADIUS
+        );
     }
     Ok(())
 }

@@ -3,7 +3,9 @@
 use crate::cli::NumbersArgs;
 use splashlab::config::Checker;
 use splashlab::materials::{Materials, Origin};
-use splashlab::physics::{ImpactNumbers, CLOSE_PACKING_3D, DEFAULT_STEPS_PER_CONTACT};
+use splashlab::physics::{
+    ImpactNumbers, CLOSE_PACKING_3D, DEFAULT_STEPS_PER_CONTACT, HERTZ_RANGE_OVERLAP_OVER_RADIUS,
+};
 use splashlab::Error;
 use std::path::Path;
 
@@ -49,11 +51,22 @@ pub fn run(a: NumbersArgs) -> anyhow::Result<()> {
     c.positive("--youngs-pa", youngs)?;
 
     let n = ImpactNumbers::compute(radius_m, density, viscosity, sigma, a.speed_m_s, a.beta, a.phi, youngs);
+    let mut warnings = Vec::new();
+    let overlap_over_radius = n.hertz_peak_overlap_m / radius_m;
+    if overlap_over_radius > HERTZ_RANGE_OVERLAP_OVER_RADIUS {
+        warnings.push(format!(
+            "the peak overlap is {:.0} % of r_p, beyond the {:.0} % up to which the Hertz law holds: the contact \
+             time and the time step extrapolate the law (a lower speed or a stiffer E keeps it in range)",
+            100.0 * overlap_over_radius,
+            100.0 * HERTZ_RANGE_OVERLAP_OVER_RADIUS
+        ));
+    }
     if a.json {
         let mut v = serde_json::to_value(&n)?;
         if let Some(o) = v.as_object_mut() {
             o.insert("particle".into(), a.particle.clone().into());
             o.insert("liquid".into(), a.liquid.clone().into());
+            o.insert("warnings".into(), warnings.clone().into());
         }
         println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
@@ -136,6 +149,9 @@ pub fn run(a: NumbersArgs) -> anyhow::Result<()> {
                 fmt(real.hertz_contact_time_s * 1e6)
             );
         }
+    }
+    for w in &warnings {
+        eprintln!("warning: {w}");
     }
     Ok(())
 }

@@ -199,10 +199,11 @@ pub struct AnalyzeArgs {
     /// Write an overlay PNG every N frames (0: only at the events).
     #[arg(long, default_value_t = 10)]
     pub overlay_every: usize,
-    /// Particle type from the materials, for the droplet's potential energy.
+    /// Particle type from the materials, for the droplet's potential energy (alone: a dry drop,
+    /// air between the grains).
     #[arg(long)]
     pub particle: Option<String>,
-    /// Liquid from the materials, for the droplet's potential energy.
+    /// Liquid from the materials, for the droplet's potential energy (alone: a drop of liquid).
     #[arg(long)]
     pub liquid: Option<String>,
     /// Packing fraction φ of the suspension, for the droplet's potential energy.

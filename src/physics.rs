@@ -110,6 +110,9 @@ pub fn hertz_peak_overlap_m(reduced_mass_kg: f64, speed_m_s: f64, stiffness: f64
     (5.0 * reduced_mass_kg * speed_m_s * speed_m_s / (4.0 * stiffness)).powf(0.4)
 }
 
+/// Density of air at 20 °C and 1 atm (kg/m³): what fills a dry granular drop's pores.
+pub const AIR_DENSITY_KG_M3: f64 = 1.204;
+
 /// The overlap, in radii, up to which the Hertz law describes a contact. Hertz theory assumes a
 /// contact radius a = √(R_eff δ) small against the radius; at δ = 0.1 r (a ≈ 0.22 r between equal
 /// spheres) it is already stretched, and beyond it the predicted force and contact time are the

@@ -275,3 +275,37 @@ fn batch_keeps_the_good_runs_reports_the_bad_and_skips_unchanged_runs_on_rerun()
         .code(2)
         .stdout(contains("1 unchanged"));
 }
+
+#[test]
+fn a_dry_drop_needs_no_liquid_and_a_liquid_drop_no_particle() {
+    let dir = tempfile::tempdir().unwrap();
+    let video = dir.path().join("v.tif");
+    write(&bounce().video(&camera(View::Side, 3)), &video);
+    let ep = |materials: &[&str], name: &str| -> f64 {
+        let out = dir.path().join(name);
+        bin()
+            .arg("analyze")
+            .arg(&video)
+            .args(["--view", "side", "--scale-um-per-px", "20", "--quiet", "--out"])
+            .arg(&out)
+            .args(materials)
+            .assert()
+            .success();
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        s["droplet_ep_max_j"].as_f64().unwrap_or_else(|| panic!("{name}: no droplet_ep_max_j in {s}"))
+    };
+    let wet = ep(&["--particle", "P3", "--liquid", "silicone-oil-1055"], "wet");
+    let dry = ep(&["--particle", "P3"], "dry");
+    let oil = ep(&["--liquid", "silicone-oil-1055"], "oil");
+    // The same drop and rise: E_p scales with the drop's mean density, air filling a dry drop's pores.
+    let m = splashlab::materials::Materials::builtin();
+    let origin = splashlab::materials::Origin::Option("test".into());
+    let rho_p = m.particle("P3", &origin).unwrap().density_kg_m3;
+    let rho_l = m.liquid("silicone-oil-1055", &origin).unwrap().density_kg_m3;
+    let phi = 0.59;
+    let mix = phi * rho_p + (1.0 - phi) * rho_l;
+    let air = splashlab::physics::AIR_DENSITY_KG_M3;
+    assert!((dry / wet - (phi * rho_p + (1.0 - phi) * air) / mix).abs() < 1e-9, "{dry} {wet}");
+    assert!((oil / wet - rho_l / mix).abs() < 1e-9, "{oil} {wet}");
+}

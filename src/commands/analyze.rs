@@ -7,6 +7,7 @@ use splashlab::analysis::background::BackgroundSource;
 use splashlab::analysis::{analyze_with_progress, output, AnalysisSettings, DropletMaterial};
 use splashlab::fsutil::StagedDir;
 use splashlab::materials::{Materials, Origin};
+use splashlab::physics::AIR_DENSITY_KG_M3;
 use splashlab::Error;
 
 /// A progress bar on stderr, hidden with `--quiet`.
@@ -42,21 +43,15 @@ pub fn run(a: AnalyzeArgs, quiet: bool) -> anyhow::Result<()> {
         )
         .into());
     }
+    // A drop of grains alone has air between them; a drop of liquid alone has no grains.
     let droplet = match (&particle, &liquid) {
-        (Some(p), Some(l)) => Some(DropletMaterial {
-            packing_fraction: a.phi,
-            particle_density_kg_m3: p.density_kg_m3,
-            liquid_density_kg_m3: l.density_kg_m3,
+        (None, None) => None,
+        (p, l) => Some(DropletMaterial {
+            packing_fraction: if p.is_some() { a.phi } else { 0.0 },
+            particle_density_kg_m3: p.as_ref().map_or(0.0, |p| p.density_kg_m3),
+            liquid_density_kg_m3: l.as_ref().map_or(AIR_DENSITY_KG_M3, |l| l.density_kg_m3),
             radius_m: a.drop_radius_m,
         }),
-        (None, None) => None,
-        _ => {
-            return Err(Error::usage(
-                "--particle",
-                "give both --particle and --liquid for the droplet's energy",
-            )
-            .into())
-        }
     };
     let mut source = splashlab::video::open(&a.video)?;
     let background = match (&a.background, &a.background_frames) {

@@ -298,3 +298,40 @@ fn simulate_refuses_what_check_refuses_and_writes_nothing() {
     assert!(!out.exists());
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "only the scene");
 }
+
+#[test]
+fn a_scene_given_to_the_wrong_command_says_which_command_takes_it() {
+    let scenes = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes");
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[&std::ffi::OsStr]| {
+        let o = assert_cmd::Command::cargo_bin("splashlab").unwrap().args(args).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let camera = scenes.join("synth-bounce-side.toml");
+    for cmd in ["check", "simulate"] {
+        let out = dir.path().join(cmd);
+        let mut args = vec![cmd.as_ref(), camera.as_os_str()];
+        if cmd == "simulate" {
+            args.extend(["--out".as_ref(), out.as_os_str()]);
+        }
+        let err = run(&args);
+        assert!(err.contains("synthetic-camera scene") && err.contains("splashlab synth"), "{cmd}: {err}");
+        assert!(!err.contains("unknown field"), "{err}");
+        assert!(!out.exists());
+    }
+    let particles = scenes.join("dry-3d.toml");
+    let out = dir.path().join("synth");
+    let err = run(&["synth".as_ref(), particles.as_os_str(), "--out".as_ref(), out.as_os_str()]);
+    assert!(err.contains("particle-simulation scene") && err.contains("splashlab simulate"), "{err}");
+    assert!(!out.exists());
+    // A real mistake in a scene of the right kind keeps its own message.
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        std::fs::read_to_string(&particles).unwrap().replace("[drop]", "[drop]\nspeeed_m_s = 1"),
+    )
+    .unwrap();
+    let err = run(&["check".as_ref(), bad.as_os_str()]);
+    assert!(err.contains("speeed_m_s"), "{err}");
+}

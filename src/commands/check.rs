@@ -1,5 +1,6 @@
 //! `splashlab check`: validate a scene and print it resolved.
 
+use super::scene_kind::{self, SceneKind};
 use crate::cli::CheckArgs;
 use splashlab::config::Override;
 use splashlab::materials::Materials;
@@ -13,7 +14,8 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
         overrides.push(Override::parse("run.allow_huge=true")?);
     }
     let materials = Materials::with_user_file(a.materials.as_deref())?;
-    let scene = load_scene(&a.scene, &overrides, &materials)?;
+    let scene = load_scene(&a.scene, &overrides, &materials)
+        .map_err(|e| scene_kind::explain(e.into(), &a.scene, SceneKind::Simulation))?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&scene)?);
     } else {

@@ -23,6 +23,7 @@ mod sweep;
 mod compare;
 // ---- studies and demo
 mod demo;
+mod scene_kind;
 mod tradeoff;
 
 /// Run the parsed command.

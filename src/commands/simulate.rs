@@ -1,5 +1,6 @@
 //! `splashlab simulate`: run a scene into an output folder.
 
+use super::scene_kind::{self, SceneKind};
 use crate::cli::SimulateArgs;
 use splashlab::config::Override;
 use splashlab::sim::{end_of_run_block, run_scene_file, RenderOptions, RunOptions};
@@ -39,7 +40,8 @@ pub fn run(a: SimulateArgs, quiet: bool) -> anyhow::Result<()> {
         snapshot_times: a.snapshot_times.clone(),
         render,
     };
-    let summary = run_scene_file(&a.scene, &overrides, &a.out, &options)?;
+    let summary = run_scene_file(&a.scene, &overrides, &a.out, &options)
+        .map_err(|e| scene_kind::explain(e.into(), &a.scene, SceneKind::Simulation))?;
     if !quiet {
         eprint!("{}", end_of_run_block(&summary));
     }

@@ -1,5 +1,6 @@
 //! `splashlab synth`: a synthetic impact video with known truth.
 
+use super::scene_kind::{self, SceneKind};
 use crate::cli::SynthArgs;
 use serde::{Deserialize, Serialize};
 use splashlab::config::{self, Override};
@@ -20,7 +21,8 @@ struct Scene {
 
 pub fn run(a: SynthArgs, quiet: bool) -> anyhow::Result<()> {
     let overrides: Vec<Override> = a.set.iter().map(|s| Override::parse(s)).collect::<Result<_, _>>()?;
-    let scene: Scene = config::load(&a.scene, &overrides)?;
+    let scene: Scene = config::load(&a.scene, &overrides)
+        .map_err(|e| scene_kind::explain(e.into(), &a.scene, SceneKind::Camera))?;
     scene.camera.check(&a.scene)?;
     let (format, name) = match a.format.as_str() {
         "cine" => (VideoFormat::Cine16, "video.cine"),

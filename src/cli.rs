@@ -220,10 +220,33 @@ pub struct AnalyzeArgs {
     pub out: PathBuf,
 }
 
+/// The manifest's columns, for `batch --help` (the full table: docs/tables.md).
+const BATCH_MANIFEST_HELP: &str = "\
+Manifest columns (a header row, any order; empty cells mean not given):
+  video             required: the recording, relative to the manifest's folder or absolute
+  view              required: side or bottom
+  scale_um_per_px   required: object-space scale (µm/px)
+  run_id            a unique name for the run (default: the video's file stem; two rows with the
+                    same stem need run_id, and are refused before any run without it)
+  fps               frame rate (frames/s), when the file has none or it is wrong
+  particle, liquid  names from the materials (P1, P2, P3, water, silicone-oil-1055, ...); onset
+                    groups runs by them, so give them (or the numbers below) for every row
+  radius_m, particle_density_kg_m3, viscosity_pa_s, surface_tension_n_m, liquid_density_kg_m3
+                    numbers over the named particle's and liquid's
+  packing_fraction  φ for the droplet's E_p (default 0.59)
+  impact_speed_m_s  U where the view cannot measure it (bottom views), e.g. from the release height
+  plate_row, threshold, roi, background, background_frames
+                    as analyze's --plate-row, --threshold, --roi, --background, --background-frames
+
+Example:
+  run_id,video,view,scale_um_per_px,particle,liquid
+  p2-w-1,films/p2_water_1.cine,side,20,P2,water";
+
 /// `splashlab batch`.
 #[derive(Debug, Args)]
+#[command(after_long_help = BATCH_MANIFEST_HELP)]
 pub struct BatchArgs {
-    /// Manifest CSV: one row per recording (columns: see `splashlab::analysis::batch`).
+    /// Manifest CSV: one row per recording (its columns: `splashlab batch --help`).
     pub manifest: PathBuf,
     /// Output folder: outcomes.csv, index.html, runs/RUN_ID/, and the cache that lets a rerun
     /// skip unchanged runs.

@@ -19,6 +19,7 @@ pub mod error;
 pub mod fsutil;
 pub mod materials;
 pub mod physics;
+pub mod readable;
 pub mod union_find;
 
 pub mod analysis;

@@ -1,6 +1,7 @@
 //! `splashlab info VIDEO [--json]`: what a recording says about itself, like ffprobe.
 
 use crate::cli::InfoArgs;
+use splashlab::readable::to_step;
 use splashlab::video;
 
 pub fn run(a: InfoArgs) -> anyhow::Result<()> {
@@ -55,12 +56,19 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
     }
     match (t_first, t_last) {
         (Some(a), Some(b)) => {
-            row("time span", format!("{a:.9} to {b:.9} s after the trigger {}", from("frame_times")))
+            // To a tenth of a frame: the times' own precision is finer than anyone reads them.
+            let step = i.fps.map_or((b - a) / n.max(2) as f64, |f| 1.0 / f);
+            let (a, b) = (to_step(a, step), to_step(b, step));
+            row("time span", format!("{a} to {b} s after the trigger {}", from("frame_times")))
         }
         _ => row("time span", "unknown: the file records neither a frame rate nor frame times".into()),
     }
     if let Some(d) = duration_s {
-        row("duration", format!("{d:.6} s ({n} frames at {} frames/s)", i.fps.unwrap_or_default()));
+        let step = i.fps.map_or(d / n.max(1) as f64, |f| 1.0 / f);
+        row(
+            "duration",
+            format!("{} s ({n} frames at {} frames/s)", to_step(d, step), i.fps.unwrap_or_default()),
+        );
     }
     if let Some(d) = i.playback_delay_s {
         row(

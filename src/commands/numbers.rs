@@ -158,17 +158,5 @@ pub fn run(a: NumbersArgs) -> anyhow::Result<()> {
 
 /// Four significant figures, without exponent where a person would not use one.
 fn fmt(x: f64) -> String {
-    if !x.is_finite() {
-        return "∞".to_string();
-    }
-    if x == 0.0 {
-        return "0".to_string();
-    }
-    let mag = x.abs().log10().floor() as i32;
-    if (-3..6).contains(&mag) {
-        let decimals = (3 - mag).max(0) as usize;
-        format!("{x:.decimals$}")
-    } else {
-        format!("{x:.3e}")
-    }
+    splashlab::readable::sig(x, 4)
 }

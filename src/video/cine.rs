@@ -205,7 +205,13 @@ impl CineReader {
         read_at(&mut file, path, 0, &mut head)?;
         let h = Fields { path, bytes: &head, base: 0 };
         if &head[..2] != b"CI" {
-            return Err(bad(0, format!("found {:02x?}; expected the .cine mark \"CI\"", &head[..2])));
+            return Err(bad(
+                0,
+                format!(
+                    "found {}; expected the .cine mark \"CI\"",
+                    crate::readable::bytes_as_text(&head[..2])
+                ),
+            ));
         }
         let compression = h.u16(4)?;
         match compression {

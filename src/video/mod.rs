@@ -290,7 +290,11 @@ pub fn open(path: &Path) -> Result<Box<dyn FrameSource>> {
         "gif" => "a GIF file starting with \"GIF87a\" or \"GIF89a\"",
         _ => "a .cine file, a TIFF stack, a GIF animation or a folder of numbered images",
     };
-    Err(Error::input(path, "byte 0", format!("found {:02x?}; expected {expected}", &magic)))
+    Err(Error::input(
+        path,
+        "byte 0",
+        format!("found {}; expected {expected}", crate::readable::bytes_as_text(&magic)),
+    ))
 }
 
 // ---- the synthetic camera (analysis helper)

@@ -35,6 +35,7 @@ pub fn run(a: SimulateArgs, quiet: bool) -> anyhow::Result<()> {
         materials: a.materials.clone(),
         snapshot_times: a.snapshot_times.clone(),
         render,
+        stop: None,
     };
     let summary = run_scene_file(&a.scene, &overrides, &a.out, &options)?;
     if !quiet {

@@ -40,6 +40,10 @@ pub struct RunOptions {
     /// Film the run through the synthetic camera (`--render`): [`run_scene_file`] writes the
     /// video and its truth table; [`simulate`] keeps the frames' states in [`Outcome::film`].
     pub render: Option<RenderOptions>,
+    /// Stop the run once this is set (checked every 256 steps): [`simulate`] then returns an
+    /// error and writes nothing. For callers that run in the background (the Python module's
+    /// Ctrl-C).
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// How to film a run (`splashlab simulate --render side|bottom`). The run is recorded at the
@@ -517,6 +521,9 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
             }
             if sim.steps % 256 == 0 {
                 progress.set_position(sim.steps);
+                if options.stop.as_ref().is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed)) {
+                    return Err(Error::Failed(format!("stopped at step {} of {steps}", sim.steps)));
+                }
             }
         }
         Ok(())

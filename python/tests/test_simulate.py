@@ -78,6 +78,8 @@ def test_ctrl_c_stops_a_run_and_leaves_no_output(tmp_path):
     long = {"run.duration_t0": 5000, "run.snapshot_interval_t0": 1000}
     sent = []
 
+    # This thread runs Python code while the run goes on, so it also shows the run released the
+    # GIL: held, the signal would only be sent once the run had ended.
     def interrupt():
         time.sleep(0.8)
         sent.append(time.monotonic())

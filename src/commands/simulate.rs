@@ -39,6 +39,7 @@ pub fn run(a: SimulateArgs, quiet: bool) -> anyhow::Result<()> {
         materials: a.materials.clone(),
         snapshot_times: a.snapshot_times.clone(),
         render,
+        stop: None,
     };
     let summary = run_scene_file(&a.scene, &overrides, &a.out, &options)
         .map_err(|e| scene_kind::explain(e.into(), &a.scene, SceneKind::Simulation))?;

@@ -30,7 +30,7 @@ pub fn sig(x: f64, digits: usize) -> String {
 /// `x` with the decimals that resolve `step` (a frame interval, a pixel, a grid spacing): the
 /// first decimal at or below a tenth of it. `to_step(0.0209999, 1e-3)` is `0.0210`.
 pub fn to_step(x: f64, step: f64) -> String {
-    if !x.is_finite() || !(step.is_finite() && step > 0.0) {
+    if !(x.is_finite() && step.is_finite() && step > 0.0) {
         return sig(x, 6);
     }
     let decimals = (-(step / 10.0).log10()).ceil().clamp(0.0, 15.0) as usize;

@@ -121,7 +121,7 @@ fn analyze(
         settings.background = match (&background, &background_frames) {
             (Some(file), _) => BackgroundSource::File(file.clone()),
             (None, Some(text)) => {
-                let r = video::parse_frame_range(text, source.len(), "background_frames")?;
+                let r = splashlab::video::parse_frame_range(text, source.len(), "background_frames")?;
                 BackgroundSource::Frames { start: r.start, end: r.end }
             }
             (None, None) => BackgroundSource::Auto,

@@ -97,65 +97,7 @@ impl Video {
     }
 }
 
-/// `splashlab info --json`: the reader's metadata, the first and last frame times where the file
-/// knows them, the duration, where each value came from, and the format's raw header.
+/// `splashlab info --json` as text (the library's [`video::info_json`]).
 pub fn info_json(src: &mut dyn FrameSource) -> splashlab::Result<String> {
-    let i = src.info().clone();
-    let n = src.len();
-    let times_known = src.has_frame_times() || i.fps.is_some();
-    let (t_first, t_last) = if n > 0 && times_known {
-        (Some(src.frame_time_s(0)), Some(src.frame_time_s(n - 1)))
-    } else {
-        (None, None)
-    };
-    let duration_s = i.fps.filter(|f| *f > 0.0).map(|f| n as f64 / f);
-    let source = |field: &str| -> String {
-        if field == "frame_times" && src.has_frame_times() {
-            i.sources.get(field).cloned().unwrap_or_else(|| "the file's own frame times".into())
-        } else {
-            i.source_of(field)
-        }
-    };
-    let failed = |e: serde_json::Error| Error::Failed(e.to_string());
-    let mut v = serde_json::to_value(&i).map_err(failed)?;
-    let o = v.as_object_mut().ok_or_else(|| Error::Failed("VideoInfo is not an object".into()))?;
-    o.insert("first_frame_time_s".into(), t_first.into());
-    o.insert("last_frame_time_s".into(), t_last.into());
-    o.insert("duration_s".into(), duration_s.into());
-    o.insert("last_frame_number".into(), (i.first_frame_number + n as i64 - 1).into());
-    let sources: serde_json::Map<String, serde_json::Value> =
-        video::SOURCED_FIELDS.iter().map(|f| (f.to_string(), source(f).into())).collect();
-    o.insert("sources".into(), sources.into());
-    if let Some(d) = src.details() {
-        o.insert("header".into(), d);
-    }
-    serde_json::to_string(&v).map_err(failed)
-}
-
-/// `A..B` (B excluded), `A..=B`, `A..`, `..B` over 0-based frame indices, checked against `n`
-/// (the command line's `--frames` and `--background-frames` syntax).
-pub fn parse_frame_range(text: &str, n: usize, option: &str) -> splashlab::Result<std::ops::Range<usize>> {
-    let bad = |m: String| Error::usage(option, m);
-    let (a, b, inclusive) = if let Some((a, b)) = text.split_once("..=") {
-        (a, b, true)
-    } else if let Some((a, b)) = text.split_once("..") {
-        (a, b, false)
-    } else {
-        return Err(bad(format!("{text:?}: expected A..B, A..=B, A.. or ..B (0-based frame indices)")));
-    };
-    let num = |s: &str, default: usize| -> splashlab::Result<usize> {
-        if s.trim().is_empty() {
-            Ok(default)
-        } else {
-            s.trim().parse().map_err(|_| bad(format!("{s:?} is not a frame index (0, 1, 2, …)")))
-        }
-    };
-    let start = num(a, 0)?;
-    let end = if inclusive { num(b, usize::MAX)?.saturating_add(1) } else { num(b, n)? };
-    if start >= end || end > n {
-        return Err(bad(format!(
-            "{text}: the video has frames 0..{n}; expected a non-empty range inside it"
-        )));
-    }
-    Ok(start..end)
+    serde_json::to_string(&video::info_json(src)).map_err(|e| Error::Failed(e.to_string()))
 }

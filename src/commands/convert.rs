@@ -81,19 +81,3 @@ pub fn run(a: ConvertArgs, quiet: bool) -> anyhow::Result<()> {
     }
     Ok(())
 }
-
-#[cfg(test)]
-mod tests {
-
-    #[test]
-    fn ranges() {
-        assert_eq!(crate::commands::parse_frame_range("2..5", 10, "--frames").unwrap(), 2..5);
-        assert_eq!(crate::commands::parse_frame_range("2..=5", 10, "--frames").unwrap(), 2..6);
-        assert_eq!(crate::commands::parse_frame_range("..3", 10, "--frames").unwrap(), 0..3);
-        assert_eq!(crate::commands::parse_frame_range("7..", 10, "--frames").unwrap(), 7..10);
-        assert!(crate::commands::parse_frame_range("5..2", 10, "--frames").is_err());
-        assert!(crate::commands::parse_frame_range("0..11", 10, "--frames").is_err());
-        assert!(crate::commands::parse_frame_range("x..2", 10, "--frames").is_err());
-        assert!(crate::commands::parse_frame_range("3", 10, "--frames").is_err());
-    }
-}

@@ -8,38 +8,13 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
     let src = video::open(&a.video)?;
     let i = src.info().clone();
     let n = src.len();
-    // Times only where the file knows them: from its own frame times or its rate. Without
-    // either, frame_time_s gives frame numbers, which are no seconds.
-    let times_known = src.has_frame_times() || i.fps.is_some();
-    let (t_first, t_last) = if n > 0 && times_known {
-        (Some(src.frame_time_s(0)), Some(src.frame_time_s(n - 1)))
-    } else {
-        (None, None)
-    };
-    let duration_s = i.fps.filter(|f| *f > 0.0).map(|f| n as f64 / f);
-    let source = |field: &str| -> String {
-        if field == "frame_times" && src.has_frame_times() {
-            i.sources.get(field).cloned().unwrap_or_else(|| "the file's own frame times".into())
-        } else {
-            i.source_of(field)
-        }
-    };
     if a.json {
-        let mut v = serde_json::to_value(&i)?;
-        let o = v.as_object_mut().expect("VideoInfo is an object");
-        o.insert("first_frame_time_s".into(), t_first.into());
-        o.insert("last_frame_time_s".into(), t_last.into());
-        o.insert("duration_s".into(), duration_s.into());
-        o.insert("last_frame_number".into(), (i.first_frame_number + n as i64 - 1).into());
-        let sources: serde_json::Map<String, serde_json::Value> =
-            video::SOURCED_FIELDS.iter().map(|f| (f.to_string(), source(f).into())).collect();
-        o.insert("sources".into(), sources.into());
-        if let Some(d) = src.details() {
-            o.insert("header".into(), d);
-        }
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        println!("{}", serde_json::to_string_pretty(&video::info_json(src.as_ref()))?);
         return Ok(());
     }
+    let (t_first, t_last) = video::describe::time_span_s(src.as_ref()).unzip();
+    let duration_s = i.fps.filter(|f| *f > 0.0).map(|f| n as f64 / f);
+    let source = |field: &str| video::describe::source_of(src.as_ref(), field);
     let row = |k: &str, v: String| println!("  {k:<14} {v}");
     let from = |field: &str| format!("(from {})", source(field));
     println!("{}", i.path.display());

@@ -55,34 +55,4 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-/// `A..B` (B excluded), `A..=B`, `A..`, `..B` over 0-based frame indices, checked against `n`.
-pub fn parse_frame_range(
-    text: &str,
-    n: usize,
-    option: &str,
-) -> Result<std::ops::Range<usize>, splashlab::Error> {
-    use splashlab::Error;
-    let bad = |m: String| Error::usage(option, m);
-    let (a, b, inclusive) = if let Some((a, b)) = text.split_once("..=") {
-        (a, b, true)
-    } else if let Some((a, b)) = text.split_once("..") {
-        (a, b, false)
-    } else {
-        return Err(bad(format!("{text:?}: expected A..B, A..=B, A.. or ..B (0-based frame indices)")));
-    };
-    let num = |s: &str, default: usize| -> Result<usize, Error> {
-        if s.trim().is_empty() {
-            Ok(default)
-        } else {
-            s.trim().parse().map_err(|_| bad(format!("{s:?} is not a frame index (0, 1, 2, …)")))
-        }
-    };
-    let start = num(a, 0)?;
-    let end = if inclusive { num(b, usize::MAX)?.saturating_add(1) } else { num(b, n)? };
-    if start >= end || end > n {
-        return Err(bad(format!(
-            "{text}: the video has frames 0..{n}; expected a non-empty range inside it"
-        )));
-    }
-    Ok(start..end)
-}
+pub use splashlab::video::parse_frame_range;

@@ -18,6 +18,7 @@
 pub mod camera_files;
 pub mod cine;
 mod cine_write;
+pub mod describe;
 pub mod gif;
 mod lut;
 mod memory;
@@ -27,6 +28,7 @@ pub mod tiff;
 mod tiff_write;
 mod write;
 
+pub use describe::{info_json, parse_frame_range};
 pub use lut::{lut_10bit_to_12bit, Packed10Encoder};
 pub use memory::MemorySource;
 pub use normalize::normalize_frame;

@@ -30,6 +30,10 @@ pub enum Error {
     /// A computation failed for a reason that is not the input's fault.
     #[error("{0}")]
     Failed(String),
+    /// The caller stopped a run through its progress callback (`sim::run::ProgressFn`); the run
+    /// wrote nothing.
+    #[error("interrupted at step {step} of {steps}; nothing written")]
+    Interrupted { step: u64, steps: u64 },
 }
 
 impl Error {

@@ -41,7 +41,7 @@ fn film_and_analyse(
     let out = dir.path().join("run");
     let overrides: Vec<Override> = overrides.iter().map(|o| Override::parse(o).unwrap()).collect();
     let options =
-        RunOptions { quiet: true, threads: Some(1), render: Some(render.clone()), ..Default::default() };
+        RunOptions { threads: Some(1), render: Some(render.clone()), ..Default::default() };
     let summary = run_scene_file(&path, &overrides, &out, &options).unwrap();
     assert!(out.join("render_truth.csv").exists());
     let mut video = splashlab::video::open(&out.join(&render.file_name)).unwrap();
@@ -214,7 +214,7 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
         ..RenderOptions::default()
     };
     let options =
-        RunOptions { quiet: true, threads: Some(1), render: Some(render.clone()), ..Default::default() };
+        RunOptions { threads: Some(1), render: Some(render.clone()), ..Default::default() };
     let sim = run_scene_file(&path, &[], &out, &options).unwrap();
     // The simulation's own rise of the centre of mass above its lowest point after impact.
     let mut rows = csv::Reader::from_path(out.join("timeseries.csv")).unwrap();

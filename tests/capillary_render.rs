@@ -87,6 +87,6 @@ fn snapshot_times_parse_in_t0_or_seconds_and_reject_nonsense() {
     assert_eq!(t, vec![1e-5, 0.5 * t0, 2.5 * t0]);
     for bad in ["", "abc", "1,-2", "2.5ms", "nan"] {
         let e = parse_snapshot_times(bad, t0).unwrap_err();
-        assert!(e.to_string().contains("--snapshot-times"), "{bad}: {e}");
+        assert!(e.to_string().contains("snapshot_times"), "{bad}: {e}");
     }
 }

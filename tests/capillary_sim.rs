@@ -26,7 +26,7 @@ seed = 3
 "#;
 
 fn quiet() -> RunOptions {
-    RunOptions { quiet: true, threads: Some(1), ..Default::default() }
+    RunOptions { threads: Some(1), ..Default::default() }
 }
 
 #[test]

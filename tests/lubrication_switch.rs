@@ -45,7 +45,7 @@ fn run_at(
         Override::parse(&format!("numerics.steps_per_contact={steps_per_contact}")).unwrap(),
     ];
     let scene = scene_from_toml(SCENE, &sets).unwrap();
-    simulate(&scene, &RunOptions { quiet: true, threads: Some(1), ..Default::default() }).unwrap()
+    simulate(&scene, &RunOptions { threads: Some(1), ..Default::default() }).unwrap()
 }
 
 #[test]

@@ -31,5 +31,8 @@ pub mod surface;
 pub mod team;
 pub mod vtp;
 
-pub use run::{end_of_run_block, run_scene_file, simulate, Outcome, RenderOptions, RunOptions, Summary};
+pub use run::{
+    end_of_run_block, no_progress, run_scene_file, run_scene_file_with_progress, simulate, simulate_with_progress,
+    Outcome, Progress, ProgressFn, RenderOptions, RunOptions, Summary,
+};
 pub use scene::{load_scene, ResolvedScene};

@@ -250,7 +250,8 @@ pub fn write_png(path: &Path, img: &RgbImage) -> Result<()> {
     crate::fsutil::write_atomic(path, &bytes)
 }
 
-/// Parse `--snapshot-times`: a comma-separated list of times, each either a number in units of
+/// Parse a list of picture times (`RunOptions::snapshot_times`, named `snapshot_times` in
+/// errors): a comma-separated list of times, each either a number in units of
 /// t₀ = r_p / U₀ (`0.5,1,2.5`) or a number with an `s` suffix in seconds (`2e-5s`). Returns
 /// seconds, sorted, given t₀ in seconds.
 pub fn parse_snapshot_times(text: &str, t0_s: f64) -> Result<Vec<f64>> {
@@ -262,27 +263,27 @@ pub fn parse_snapshot_times(text: &str, t0_s: f64) -> Result<Vec<f64>> {
         };
         let v: f64 = number.parse().map_err(|_| {
             Error::usage(
-                "--snapshot-times",
+                "snapshot_times",
                 format!("`{item}`: expected a time in t/t0 (e.g. 2.5) or in seconds with an s suffix (e.g. 2e-5s)"),
             )
         })?;
         if !v.is_finite() || v < 0.0 {
             return Err(Error::usage(
-                "--snapshot-times",
+                "snapshot_times",
                 format!("`{item}`: times must be finite and not negative"),
             ));
         }
         times.push(if in_seconds { v } else { v * t0_s });
     }
     if times.is_empty() {
-        return Err(Error::usage("--snapshot-times", "no times given"));
+        return Err(Error::usage("snapshot_times", "no times given"));
     }
     times.sort_by(f64::total_cmp);
     times.dedup();
     Ok(times)
 }
 
-/// How a run is filmed by the synthetic camera (`--render side|bottom`).
+/// How a run is filmed by the synthetic camera.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FilmSettings {
     /// The camera: view, frame size, fps, µm per pixel, noise. Side view: the wall is the plate
@@ -319,7 +320,7 @@ pub fn film(
     use crate::video::synth::{SynthFrame, SynthParticle, SynthVideo, View};
     let cam = &settings.camera;
     if dimensions == 2 && cam.view == View::Bottom {
-        return Err(Error::usage("--render", "a 2D run has no bottom view: use --render side"));
+        return Err(Error::usage("render.view", "a 2D run has no bottom view: film it from the side"));
     }
     let first = states.first().ok_or_else(|| Error::Failed("no recorded states to film".into()))?;
     let last = states.last().map(|s| s.time_s).unwrap_or(first.time_s);

@@ -18,14 +18,45 @@ use crate::sim::vtp;
 use crate::video::synth::{SynthCamera, View};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// Where a run is, as reported to the caller's progress callback ([`ProgressFn`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Progress {
+    /// Packing the drop, about `expected_particles` of them: reported once, before the set-up
+    /// (which takes minutes for a large drop).
+    Packing {
+        /// The particle count the packing aims at.
+        expected_particles: usize,
+    },
+    /// `step` of `steps` taken: reported once the set-up is done (step 0), every
+    /// [`PROGRESS_INTERVAL_STEPS`] steps and after the last.
+    Stepping {
+        /// Steps taken.
+        step: u64,
+        /// Steps of the whole run.
+        steps: u64,
+    },
+}
+
+/// Steps between two [`Progress::Stepping`] reports.
+pub const PROGRESS_INTERVAL_STEPS: u64 = 256;
+
+/// A run's progress callback. `ControlFlow::Break` stops the run at that report: the run then
+/// returns [`Error::Interrupted`] and writes nothing (the VTP snapshots it wrote so far are
+/// removed, a scene file's output folder is left as it was).
+pub type ProgressFn<'a> = dyn FnMut(&Progress) -> ControlFlow<()> + Send + 'a;
+
+/// A progress callback that shows nothing and never stops the run.
+pub fn no_progress(_: &Progress) -> ControlFlow<()> {
+    ControlFlow::Continue(())
+}
 
 /// How to run (not what: that is the scene).
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
-    /// No progress bar.
-    pub quiet: bool,
     /// Worker threads (None: rayon's default, one per core). Results are the same bits for any
     /// thread count.
     pub threads: Option<usize>,
@@ -37,12 +68,12 @@ pub struct RunOptions {
     /// values, or seconds with an `s` suffix, comma-separated). [`run_scene_file`] writes them as
     /// `pictures/t_<t/t0>.png`; [`simulate`] keeps the states in [`Outcome::pictures`].
     pub snapshot_times: Option<String>,
-    /// Film the run through the synthetic camera (`--render`): [`run_scene_file`] writes the
+    /// Film the run through the synthetic camera: [`run_scene_file`] writes the
     /// video and its truth table; [`simulate`] keeps the frames' states in [`Outcome::film`].
     pub render: Option<RenderOptions>,
 }
 
-/// How to film a run (`splashlab simulate --render side|bottom`). The run is recorded at the
+/// How to film a run (the `render.*` parameters named in errors; `splashlab simulate --render`). The run is recorded at the
 /// video's frame times (positions only); before t = 0 the drop's free fall is continued
 /// backwards (every particle moves at −U₀ then, under gravity if it is on), so the video opens
 /// with background frames, the drop arriving (side view: falling in from above the frame;
@@ -147,9 +178,13 @@ pub struct Summary {
     /// where its results may not be what the scene asked (a drag solve stopped unconverged).
     #[serde(default = "ok_status")]
     pub status: String,
-    /// What the run could not do as asked, one sentence each (also printed on stderr).
+    /// What the run could not do as asked, one sentence each (the command prints them).
     #[serde(default)]
     pub warnings: Vec<String>,
+    /// How the run differed from what was asked without changing its results, one sentence
+    /// each (fewer threads than asked for: the results are the same bits on any count).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
     /// Number of particles.
     pub particles: usize,
     /// 2 or 3.
@@ -293,8 +328,18 @@ pub fn model_for(scene: &ResolvedScene, particles: &Particles) -> Model {
     }
 }
 
-/// Run a resolved scene in memory (snapshots go to `options.snapshot_dir` if given).
+/// Run a resolved scene in memory (snapshots go to `options.snapshot_dir` if given), reporting
+/// nothing.
 pub fn simulate(scene: &ResolvedScene, options: &RunOptions) -> Result<Outcome> {
+    simulate_with_progress(scene, options, &mut no_progress)
+}
+
+/// [`simulate`], reporting its progress to `progress`, which may stop it ([`ProgressFn`]).
+pub fn simulate_with_progress(
+    scene: &ResolvedScene,
+    options: &RunOptions,
+    progress: &mut ProgressFn,
+) -> Result<Outcome> {
     // The whole loop runs inside the pool: parallel loops called from a pool thread split work
     // directly instead of sending each one across threads, which dominated small drops.
     //
@@ -309,7 +354,7 @@ pub fn simulate(scene: &ResolvedScene, options: &RunOptions) -> Result<Outcome> 
         .num_threads(threads)
         .build()
         .map_err(|e| Error::Failed(format!("cannot start {threads} threads: {e}")))?;
-    let run = || pool.install(|| simulate_here(scene, options, threads));
+    let mut run = || pool.install(|| simulate_here(scene, options, threads, progress));
     if nested {
         std::thread::scope(|s| s.spawn(run).join()).unwrap_or_else(|panic| std::panic::resume_unwind(panic))
     } else {
@@ -338,49 +383,34 @@ fn vertical_momentum_and_finite(velocity_m_s: &[Vector3<f64>], mass_kg: &[f64]) 
     (momentum_z, zero == 0.0)
 }
 
-fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) -> Result<Outcome> {
-    let setup_started = Instant::now();
-    // Packing a large drop takes minutes before the first step: say so meanwhile.
-    let packing_spinner = if options.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        let spinner = indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::stderr());
-        spinner.set_message(format!("packing about {} particles", packing::expected_count(scene)));
-        spinner.enable_steady_tick(std::time::Duration::from_millis(200));
-        spinner
-    };
-    let started = start(scene);
-    packing_spinner.finish_and_clear();
-    let (mut sim, packing) = started?;
-    let setup_wall_time_s = setup_started.elapsed().as_secs_f64();
+fn simulate_here(
+    scene: &ResolvedScene,
+    options: &RunOptions,
+    threads: usize,
+    progress: &mut ProgressFn,
+) -> Result<Outcome> {
     let steps = scene.steps();
+    let interrupted = |step| Error::Interrupted { step, steps };
+    let setup_started = Instant::now();
+    if progress(&Progress::Packing { expected_particles: packing::expected_count(scene) }).is_break() {
+        return Err(interrupted(0));
+    }
+    let (mut sim, packing) = start(scene)?;
+    let setup_wall_time_s = setup_started.elapsed().as_secs_f64();
     let n = sim.particles.len();
     let u0 = scene.drop.speed_m_s;
     let g = if scene.has(Effect::Gravity) { scene.gravity_m_s2 } else { 0.0 };
     let total_mass = sim.particles.total_mass_kg();
     let com_z0 = sim.particles.centre_of_mass_m().z;
-
-    let progress = if options.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        let bar =
-            indicatif::ProgressBar::with_draw_target(Some(steps), indicatif::ProgressDrawTarget::stderr());
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} simulate [{bar:40}] {pos}/{len} steps {per_sec} eta {eta}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-            .progress_chars("=> "),
-        );
-        bar
-    };
+    if progress(&Progress::Stepping { step: 0, steps }).is_break() {
+        return Err(interrupted(0));
+    }
 
     let mut rows = Vec::new();
     let mut snaps: Vec<(f64, String)> = Vec::new();
     if let Some(dir) = &options.snapshot_dir {
         std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))?;
     }
-    let mut initial_energy = None;
     let mut max_err = 0.0_f64;
     let record = |sim: &Simulation, rows: &mut Vec<Row>| -> (f64, f64) {
         let o = sim.observe();
@@ -424,9 +454,7 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
     };
 
     let started = Instant::now();
-    let (b0, _) = record(&sim, &mut rows);
-    initial_energy.get_or_insert(b0);
-    let e0 = b0;
+    let (e0, _) = record(&sim, &mut rows);
     let snap_every = if scene.snapshot_interval_s > 0.0 && options.snapshot_dir.is_some() {
         Some(((scene.snapshot_interval_s / scene.dt_s).round() as u64).max(1))
     } else {
@@ -515,17 +543,23 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
                 }
                 sim.timing.output_s += t.elapsed().as_secs_f64();
             }
-            if sim.steps % 256 == 0 {
-                progress.set_position(sim.steps);
+            if (sim.steps % PROGRESS_INTERVAL_STEPS == 0 || sim.steps == steps)
+                && progress(&Progress::Stepping { step: sim.steps, steps }).is_break()
+            {
+                return Err(interrupted(sim.steps));
             }
         }
         Ok(())
     });
-    if let (Some(note), false) = (&team_note, options.quiet) {
-        eprintln!("warning: {note}");
+    if let Err(e) = looped {
+        // Nothing half-written: the snapshots of a run that did not finish go.
+        if let Some(dir) = &options.snapshot_dir {
+            for (_, name) in &snaps {
+                let _ = std::fs::remove_file(dir.join(name));
+            }
+        }
+        return Err(e);
     }
-    looped?;
-    progress.finish_and_clear();
     if let Some(dir) = &options.snapshot_dir {
         if !snaps.is_empty() {
             vtp::write_collection(&dir.join("snapshots.pvd"), &snaps)?;
@@ -556,6 +590,7 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
     let summary = Summary {
         status: if warnings.is_empty() { ok_status() } else { "warnings".into() },
         warnings,
+        notes: team_note.into_iter().collect(),
         particles: n,
         dimensions: scene.dimensions,
         effects: scene.effects_on(),
@@ -617,13 +652,13 @@ fn simulate_here(scene: &ResolvedScene, options: &RunOptions, threads: usize) ->
 /// Size and place the camera for a run and record the free-fall lead-in before t = 0.
 fn start_film(scene: &ResolvedScene, particles: &Particles, r: &RenderOptions) -> Result<FilmRecord> {
     if scene.dimensions == 2 && r.view == View::Bottom {
-        return Err(Error::usage("--render", "a 2D run has no bottom view: use --render side"));
+        return Err(Error::usage("render.view", "a 2D run has no bottom view: film it from the side"));
     }
     if !(r.fps.is_finite() && r.fps > 0.0) {
-        return Err(Error::usage("--render-fps", "expected a positive frame rate"));
+        return Err(Error::usage("render.fps", "expected a positive frame rate"));
     }
     if !(r.um_per_px.is_finite() && r.um_per_px > 0.0) {
-        return Err(Error::usage("--render-um-per-px", "expected a positive scale"));
+        return Err(Error::usage("render.um_per_px", "expected a positive scale"));
     }
     let vertical = render::VERTICAL_AXIS;
     let m_per_px = r.um_per_px * 1e-6;
@@ -644,7 +679,7 @@ fn start_film(scene: &ResolvedScene, particles: &Particles, r: &RenderOptions) -
     let mut camera = SynthCamera::new(r.view, w, h);
     camera.fps = r.fps;
     camera.um_per_px = r.um_per_px;
-    camera.check(Path::new("--render"))?;
+    camera.check(Path::new("render"))?;
     let settings = render::FilmSettings { camera: camera.clone(), centre_x_px: None, centre_y_px: None };
     // Lead-in: how long before t = 0 the drop enters the view, plus the background frames.
     let u0 = scene.drop.speed_m_s;
@@ -660,10 +695,10 @@ fn start_film(scene: &ResolvedScene, particles: &Particles, r: &RenderOptions) -
     let disc = u0 * u0 - 2.0 * g * enter_gap_m;
     if disc < 0.0 {
         return Err(Error::usage(
-            "--render",
+            "render",
             format!(
                 "the drop fell from only U₀²/2g = {:.3e} m above the plate, less than the {:.3e} m the \
-                 camera needs to show it arriving: use a smaller frame, a coarser --render-um-per-px \
+                 camera needs to show it arriving: use a smaller frame, a coarser render.um_per_px \
                  or a faster drop",
                 u0 * u0 / (2.0 * g),
                 enter_gap_m
@@ -721,12 +756,24 @@ pub fn run_scene_file(
     out_dir: &Path,
     options: &RunOptions,
 ) -> Result<Summary> {
+    run_scene_file_with_progress(scene_path, overrides, out_dir, options, &mut no_progress)
+}
+
+/// [`run_scene_file`], reporting the run's progress to `progress`, which may stop it: then the
+/// staged folder is removed and `out_dir` left as it was ([`ProgressFn`]).
+pub fn run_scene_file_with_progress(
+    scene_path: &Path,
+    overrides: &[Override],
+    out_dir: &Path,
+    options: &RunOptions,
+    progress: &mut ProgressFn,
+) -> Result<Summary> {
     let materials = Materials::with_user_file(options.materials.as_deref())?;
     let scene = scene::load_scene(scene_path, overrides, &materials)?;
     let mut inputs = vec![scene_path];
     inputs.extend(options.materials.as_deref());
     let staged = StagedDir::replacing(out_dir, "summary.json", &inputs)?;
-    let summary = run_scene_into(&scene, staged.path(), options)?;
+    let summary = run_scene_into_with_progress(&scene, staged.path(), options, progress)?;
     staged.commit()?;
     Ok(summary)
 }
@@ -734,9 +781,19 @@ pub fn run_scene_file(
 /// Run a resolved scene and write its outputs straight into the existing folder `dir`, for a
 /// caller that stages the folder itself (a sweep's case).
 pub fn run_scene_into(scene: &ResolvedScene, dir: &Path, options: &RunOptions) -> Result<Summary> {
+    run_scene_into_with_progress(scene, dir, options, &mut no_progress)
+}
+
+/// [`run_scene_into`], reporting the run's progress to `progress` ([`ProgressFn`]).
+pub fn run_scene_into_with_progress(
+    scene: &ResolvedScene,
+    dir: &Path,
+    options: &RunOptions,
+    progress: &mut ProgressFn,
+) -> Result<Summary> {
     let mut opts = options.clone();
     opts.snapshot_dir = Some(dir.join("snapshots"));
-    let outcome = simulate(scene, &opts)?;
+    let outcome = simulate_with_progress(scene, &opts, progress)?;
     let t = Instant::now();
     write_pictures(scene, &outcome, &dir.join("pictures"))?;
     if let (Some(f), Some(r)) = (&outcome.film, &options.render) {

@@ -129,7 +129,7 @@ fn run_into(
     threads: Option<usize>,
     render: Option<RenderOptions>,
 ) -> Result<Outcome> {
-    let options = RunOptions { quiet: true, threads, render, ..Default::default() };
+    let options = RunOptions { threads, render, ..Default::default() };
     let outcome = simulate(scene, &options)?;
     write_timeseries(&out_dir.join("timeseries.csv"), &outcome.timeseries)?;
     write_json_atomic(&out_dir.join("summary.json"), &report_summary(&outcome.summary, scene)?)?;

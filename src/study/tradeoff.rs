@@ -469,7 +469,7 @@ pub fn sim_ladder(
     };
     let run = |extra: &[String]| -> Result<crate::sim::Outcome> {
         let scene = load_scene(scene_path, &parse(extra)?, &materials)?;
-        simulate(&scene, &RunOptions { quiet: true, ..RunOptions::default() })
+        simulate(&scene, &RunOptions::default())
     };
     let base = load_scene(scene_path, &parse(&[])?, &materials)?;
     let file: SceneFile = crate::config::load(scene_path, &parse(&[])?)?;

@@ -21,7 +21,7 @@ impl CaseRunner for SimRunner {
     }
 
     fn run(&self, scene_path: &Path, overrides: &[Override], out_dir: &Path) -> Result<()> {
-        let options = RunOptions { quiet: true, threads: Some(1), ..Default::default() };
+        let options = RunOptions { threads: Some(1), ..Default::default() };
         // The sweep stages the case folder itself: write into it directly.
         let scene = scene::load_scene(scene_path, overrides, &Materials::builtin())?;
         run_scene_into(&scene, out_dir, &options).map(|_| ())

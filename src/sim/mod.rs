@@ -3,7 +3,8 @@
 //! - [`scene`]: scene files, their checks, and the resolved scene (effects, time step);
 //! - [`packing`]: the initial random packing in the drop's shape;
 //! - [`particles`]: structure-of-arrays particle data;
-//! - [`preset`]: the named accuracy presets (`numerics.preset`);
+//! - [`numerics`]: the numerical settings (`[numerics]`), each field's default and range;
+//! - [`preset`]: the named accuracy presets (`numerics.preset`), overlays on the numerics;
 //! - [`neighbours`]: cell list and Verlet list;
 //! - [`effects`]: one file per force law, and the time-step rule;
 //! - [`integrate`]: velocity Verlet with implicit lubrication;
@@ -20,6 +21,7 @@ pub mod ejection;
 pub mod feasibility;
 pub mod integrate;
 pub mod neighbours;
+pub mod numerics;
 pub mod observe;
 pub mod packing;
 pub mod particles;
@@ -32,7 +34,7 @@ pub mod team;
 pub mod vtp;
 
 pub use run::{
-    end_of_run_block, no_progress, run_scene_file, run_scene_file_with_progress, simulate, simulate_with_progress,
-    Outcome, Progress, ProgressFn, RenderOptions, RunOptions, Summary,
+    end_of_run_block, no_progress, run_scene_file, run_scene_file_with_progress, simulate,
+    simulate_with_progress, Outcome, Progress, ProgressFn, RenderOptions, RunOptions, Summary,
 };
 pub use scene::{load_scene, ResolvedScene};

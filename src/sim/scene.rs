@@ -17,7 +17,7 @@
 //! [run]
 //! duration_t0 = 60               # in t0 = r_p / U0, or duration_s
 //! [numerics]                     # optional: every field has a default
-//! preset = "default"             # fast | default | precise (measured error and cost: sim::preset)
+//! preset = "default"             # fast | default | precise (measured error and cost: docs/numerics.md)
 //! ```
 //! Every table and field is listed in the structs below with its meaning, unit and default.
 
@@ -28,7 +28,7 @@ use crate::physics::{self, ImpactNumbers};
 use crate::sim::effects::capillary::BridgeReform;
 use crate::sim::effects::lubrication::Geometry;
 use crate::sim::effects::{self, Effect};
-use crate::sim::preset::Preset;
+use crate::sim::numerics::{Numerics, NumericsFile};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -63,7 +63,7 @@ pub struct SceneFile {
     /// The dry limit's collisions.
     #[serde(default)]
     pub dry_limit: DryLimitSpec,
-    /// Capillary bridges and surface detection (used by the capillary effect, issue 6).
+    /// Capillary bridges and surface detection (used by the capillary effect).
     #[serde(default)]
     pub capillary: CapillarySpec,
     /// Numerical settings: a preset and/or fields (see [`NumericsFile`]).
@@ -312,188 +312,6 @@ impl Default for CapillarySpec {
     }
 }
 
-/// The `[numerics]` table as written: an optional accuracy preset (`sim::preset`, whose docs give
-/// each preset's measured error and cost) and any field of [`NumericsSpec`]. The preset's values
-/// are laid over the defaults, and fields given here (or with `--set`) over the preset.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NumericsFile {
-    /// `"fast"`, `"default"` (when absent) or `"precise"`. Measured on `wet-3d` (437 particles)
-    /// against a fine reference (session 11): `fast` (20 steps per contact) costs about 0.5× the
-    /// default for 1.3× its centre-of-mass error (3.5e-7 m) and 4× its energy balance error
-    /// (5.2e-5); `precise` (80 steps per contact) about 1.9× for 0.59× (1.6e-7 m, 3.2e-6). Table
-    /// and command: `sim::preset`, `reports/tradeoff/README.md`.
-    pub preset: Option<Preset>,
-    /// See [`NumericsSpec::steps_per_contact`].
-    pub steps_per_contact: Option<f64>,
-    /// See [`NumericsSpec::closing_speed_over_impact_speed`].
-    pub closing_speed_over_impact_speed: Option<f64>,
-    /// See [`NumericsSpec::neighbour_skin_over_radius`].
-    pub neighbour_skin_over_radius: Option<f64>,
-    /// See [`NumericsSpec::lubrication_cutoff_over_radius`].
-    pub lubrication_cutoff_over_radius: Option<f64>,
-    /// See [`NumericsSpec::solver_tolerance`].
-    pub solver_tolerance: Option<f64>,
-    /// See [`NumericsSpec::solver_max_iterations`].
-    pub solver_max_iterations: Option<usize>,
-    /// See [`NumericsSpec::explicit_drag_limit`].
-    pub explicit_drag_limit: Option<f64>,
-    /// See [`NumericsSpec::corrected_drag_limit`].
-    pub corrected_drag_limit: Option<f64>,
-    /// See [`NumericsSpec::drag_after_kick`].
-    pub drag_after_kick: Option<bool>,
-    /// See [`NumericsSpec::packing_overlap_tolerance_over_radius`].
-    pub packing_overlap_tolerance_over_radius: Option<f64>,
-}
-
-impl NumericsFile {
-    /// The settings: defaults, then the preset's values, then the fields given.
-    pub fn resolve(&self) -> NumericsSpec {
-        let preset = self.preset.unwrap_or_default();
-        let p = preset.values();
-        let d = NumericsSpec::default();
-        NumericsSpec {
-            preset,
-            steps_per_contact: self.steps_per_contact.or(p.steps_per_contact).unwrap_or(d.steps_per_contact),
-            closing_speed_over_impact_speed: self
-                .closing_speed_over_impact_speed
-                .unwrap_or(d.closing_speed_over_impact_speed),
-            neighbour_skin_over_radius: self
-                .neighbour_skin_over_radius
-                .unwrap_or(d.neighbour_skin_over_radius),
-            lubrication_cutoff_over_radius: self
-                .lubrication_cutoff_over_radius
-                .unwrap_or(d.lubrication_cutoff_over_radius),
-            solver_tolerance: self.solver_tolerance.or(p.solver_tolerance).unwrap_or(d.solver_tolerance),
-            solver_max_iterations: self.solver_max_iterations.unwrap_or(d.solver_max_iterations),
-            explicit_drag_limit: self.explicit_drag_limit.unwrap_or(d.explicit_drag_limit),
-            corrected_drag_limit: self.corrected_drag_limit.unwrap_or(d.corrected_drag_limit),
-            drag_after_kick: self.drag_after_kick.unwrap_or(d.drag_after_kick),
-            packing_overlap_tolerance_over_radius: self
-                .packing_overlap_tolerance_over_radius
-                .unwrap_or(d.packing_overlap_tolerance_over_radius),
-        }
-    }
-}
-
-/// Numerical settings as resolved, with the reasons for their defaults.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NumericsSpec {
-    /// The accuracy preset these settings started from (`default` when none was named).
-    #[serde(default)]
-    pub preset: Preset,
-    /// Time steps per Hertz contact (physics::DEFAULT_STEPS_PER_CONTACT = 40 keeps a collision's
-    /// energy to about 1e-4 with velocity Verlet).
-    #[serde(default = "default_steps_per_contact")]
-    pub steps_per_contact: f64,
-    /// The highest closing speed the time step must resolve, in units of U₀: 2 because a particle
-    /// rebounding from the wall meets one still coming down.
-    #[serde(default = "default_closing")]
-    pub closing_speed_over_impact_speed: f64,
-    /// Verlet-list skin, in r_p: the list holds pairs within range + skin and is rebuilt when a
-    /// particle has moved more than skin/2 since the last build.
-    #[serde(default = "default_skin")]
-    pub neighbour_skin_over_radius: f64,
-    /// Lubrication acts while the surface gap s is below this, in r_p. The paper gives no outer
-    /// cut-off; 0.5 r_p keeps the log-law's reach (ln((h₀+R_l)/R_l) ≈ 3.9 at R_l = 0.01 r_p).
-    #[serde(default = "default_lub_cutoff")]
-    pub lubrication_cutoff_over_radius: f64,
-    /// Implicit lubrication solve: relative residual ‖r‖/‖M v*‖ to reach (1e-6: velocity errors
-    /// of about 1e-6 U₀, far below the drag's own effect; tests of the closed forms use 1e-12).
-    #[serde(default = "default_tolerance")]
-    pub solver_tolerance: f64,
-    /// Implicit lubrication solve: the most conjugate-gradient iterations per step.
-    #[serde(default = "default_iterations")]
-    pub solver_max_iterations: usize,
-    /// Lubrication is integrated explicitly by each pair's own backward Euler (no solve, no
-    /// correction) while its load, the bound dt·λ_max of the drag's rate, stays at or below
-    /// this; above it the corrected scheme takes over up to `corrected_drag_limit`, then the
-    /// solve; 0 with `corrected_drag_limit` 0 always solves. At most 1 (1: the drag may stop a
-    /// relative velocity within a step, never reverse it). Default 0.25: below it each pair's
-    /// drag alone is as accurate as the solve, the contacts' step error dominating (the 437-bead
-    /// `wet-3d` of `reports/tradeoff` at μ = 0.02 Pa·s, centre-of-mass RMS against a 160-step
-    /// solved run: per pair 1.2e-6 m, corrected 7.4e-7, solved 7.9e-7); at the ladder's
-    /// μ = 0.109 (load ≤ 0.96) it is 5.6e-6, against the corrected scheme's 8.6e-9.
-    #[serde(default = "default_explicit_drag_limit")]
-    pub explicit_drag_limit: f64,
-    /// Above `explicit_drag_limit` and up to this load the drag stays explicit, corrected for the
-    /// coupling of the pairs (two more passes over the lubricated pairs a step after the kick:
-    /// each pair's drag as a predictor, then two fixed-point steps of the coupled backward Euler;
-    /// one before it), and is solved
-    /// only above it; at or below `explicit_drag_limit` it is off. At most 2 (the load, of the
-    /// plain coefficients, bounds the spectral radius of dt M⁻¹C: the fixed-point steps contract
-    /// the predictor's error below 1, and their explicit part alone is stable to 2; see
-    /// `explicit_drag.rs`). Default 2: closer than the solve at the default step and cheaper
-    /// (centre-of-mass RMS against a 160-step solved reference, the ladder's drop: 8.6e-9 m at
-    /// 40 steps per contact, the solve 1.7e-8; 8.8e-8 at 20, loads to 1.9; 3.7e-9 at 80).
-    #[serde(default = "default_corrected_drag_limit")]
-    pub corrected_drag_limit: f64,
-    /// Every step takes the drag after the first half kick, just before the drift (kick, drag,
-    /// drift, kick), instead of before the kick.
-    /// Default true: with the drag before the kick, the drift moved with a velocity the drag had
-    /// not seen, and under a stiff drag (load ≫ 1) that error dominated. The 2D bounce
-    /// (`bounce-2d`, load 34 at 40 steps per contact, solved) restores, seed 1 / seed 4, at 40,
-    /// 80, 160, 320 steps per contact: after the kick 0.2064 / 0.1149, 0.2065 / 0.1148, 0.2066
-    /// / 0.1148, 0.2066 / 0.1147; before it 0.129 / 0.086, 0.155 / 0.098, 0.176 / 0.105, 0.190
-    /// / 0.110, first order toward the same values. On the ladder's `wet-3d` drop the corrected
-    /// scheme before the kick is at 2.7e-7 m, after it at 8.6e-9. `false` gives the old order.
-    #[serde(default = "default_drag_after_kick")]
-    pub drag_after_kick: bool,
-    /// Packing: the largest overlap left after relaxation, in r_p.
-    #[serde(default = "default_pack_tolerance")]
-    pub packing_overlap_tolerance_over_radius: f64,
-}
-
-fn default_steps_per_contact() -> f64 {
-    physics::DEFAULT_STEPS_PER_CONTACT
-}
-fn default_closing() -> f64 {
-    2.0
-}
-fn default_skin() -> f64 {
-    0.2
-}
-fn default_lub_cutoff() -> f64 {
-    0.5
-}
-fn default_tolerance() -> f64 {
-    1e-6
-}
-fn default_iterations() -> usize {
-    200
-}
-fn default_explicit_drag_limit() -> f64 {
-    0.25
-}
-fn default_corrected_drag_limit() -> f64 {
-    2.0
-}
-fn default_drag_after_kick() -> bool {
-    true
-}
-fn default_pack_tolerance() -> f64 {
-    1e-3
-}
-
-impl Default for NumericsSpec {
-    fn default() -> Self {
-        NumericsSpec {
-            preset: Preset::Default,
-            steps_per_contact: default_steps_per_contact(),
-            closing_speed_over_impact_speed: default_closing(),
-            neighbour_skin_over_radius: default_skin(),
-            lubrication_cutoff_over_radius: default_lub_cutoff(),
-            solver_tolerance: default_tolerance(),
-            solver_max_iterations: default_iterations(),
-            explicit_drag_limit: default_explicit_drag_limit(),
-            corrected_drag_limit: default_corrected_drag_limit(),
-            drag_after_kick: default_drag_after_kick(),
-            packing_overlap_tolerance_over_radius: default_pack_tolerance(),
-        }
-    }
-}
-
 /// Duration, output intervals and seed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -633,7 +451,7 @@ pub struct ResolvedScene {
     /// Capillary settings, passed through.
     pub capillary: CapillarySpec,
     /// Numerics.
-    pub numerics: NumericsSpec,
+    pub numerics: Numerics,
     /// Every effect with its decision.
     pub effects: Vec<EffectDecision>,
     /// The dimensionless numbers at the drop's speed.
@@ -890,28 +708,7 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
     }
 
     let numerics = s.numerics.resolve();
-    let n = &numerics;
-    c.within("numerics.steps_per_contact", n.steps_per_contact, 5.0, 1e6)?;
-    c.within("numerics.closing_speed_over_impact_speed", n.closing_speed_over_impact_speed, 1.0, 100.0)?;
-    c.strictly_within("numerics.neighbour_skin_over_radius", n.neighbour_skin_over_radius, 0.0, 10.0)?;
-    c.strictly_within(
-        "numerics.lubrication_cutoff_over_radius",
-        n.lubrication_cutoff_over_radius,
-        0.0,
-        10.0,
-    )?;
-    c.strictly_within("numerics.solver_tolerance", n.solver_tolerance, 0.0, 1.0)?;
-    if n.solver_max_iterations == 0 {
-        return Err(c.fail("numerics.solver_max_iterations", "expected at least 1"));
-    }
-    c.within("numerics.explicit_drag_limit", n.explicit_drag_limit, 0.0, 1.0)?;
-    c.within("numerics.corrected_drag_limit", n.corrected_drag_limit, 0.0, 2.0)?;
-    c.strictly_within(
-        "numerics.packing_overlap_tolerance_over_radius",
-        n.packing_overlap_tolerance_over_radius,
-        0.0,
-        0.5,
-    )?;
+    numerics.check(&c)?;
 
     let t0_s = radius_m / d.speed_m_s;
     let duration_s = match (s.run.duration_t0, s.run.duration_s) {
@@ -925,7 +722,7 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
     let output_interval_s = c.positive("run.output_interval_t0", s.run.output_interval_t0)? * t0_s;
     let snapshot_interval_s = c.non_negative("run.snapshot_interval_t0", s.run.snapshot_interval_t0)? * t0_s;
 
-    let effects = decide_effects(&c, &s.effects, &liquid, s.gravity_m_s2, s.wall.beta)?;
+    let effects = decide_effects(&c, &s.effects, &liquid, s.gravity_m_s2)?;
 
     let numbers = ImpactNumbers::compute(
         radius_m,
@@ -984,7 +781,6 @@ fn decide_effects(
     choice: &EffectsChoice,
     liquid: &ResolvedLiquid,
     gravity: f64,
-    beta: f64,
 ) -> Result<Vec<EffectDecision>> {
     let mu = liquid.viscosity_pa_s;
     let sigma = liquid.surface_tension_n_m;
@@ -998,12 +794,7 @@ fn decide_effects(
             Effect::Lubrication => (false, "no liquid".into()),
             Effect::Gravity if gravity > 0.0 => (true, format!("g = {gravity} m/s²")),
             Effect::Gravity => (false, "gravity_m_s2 = 0".into()),
-            Effect::Capillary if sigma > 0.0 && effects::CAPILLARY_AVAILABLE => {
-                (true, format!("σ = {sigma:.4e} N/m > 0"))
-            }
-            Effect::Capillary if sigma > 0.0 => {
-                (false, format!("σ = {sigma} N/m, but capillary bridges are not in this build yet (issue 6)"))
-            }
+            Effect::Capillary if sigma > 0.0 => (true, format!("σ = {sigma:.4e} N/m > 0")),
             Effect::Capillary if liquid.present => (false, "σ = 0: We_p = ∞".into()),
             Effect::Capillary => (false, "no liquid".into()),
         }
@@ -1037,9 +828,6 @@ fn decide_effects(
                     Effect::Capillary if sigma <= 0.0 => {
                         Some("capillary needs liquid.surface_tension_n_m > 0")
                     }
-                    Effect::Capillary if !effects::CAPILLARY_AVAILABLE => {
-                        Some("capillary bridges are not in this build yet (issue 6)")
-                    }
                     Effect::Gravity if gravity <= 0.0 => Some("gravity needs gravity_m_s2 > 0"),
                     _ => None,
                 };
@@ -1054,7 +842,6 @@ fn decide_effects(
                     "the list must contain \"hertz\": particles and the wall need a contact law",
                 ));
             }
-            let _ = beta;
             Ok(Effect::ALL
                 .iter()
                 .map(|&e| EffectDecision {

@@ -37,8 +37,7 @@
 //! s_c = 0.3 r_p, 25 t₀, jammed packing, release build, one thread, seeds 1 and 2; ejected of
 //! 400; `simulate data/scenes/onset-p2-water.toml --set drop.speed_m_s=U --set run.seed=S --set
 //! capillary.alpha=A [--set capillary.bridge_reform=on_contact]` with U = √(We_p/7.36) m/s;
-//! re-measured in session 16, 46 runs in 70 s; session 2's table, on the simulator of then, put
-//! α = 16's onset at We_p 10–14 and `on_contact`'s floor at 10–19):
+//! 46 runs in 70 s):
 //!
 //! | We_p | 0.5 | 2 | 5 | 10 | 14 | 20 | 40 |
 //! |---|---|---|---|---|---|---|---|
@@ -53,9 +52,8 @@
 //! α: We_p 2–5 at α = 2.9, 5–10 at α = 10 and at α = 16, which this grid and two seeds cannot
 //! tell apart (α = 16 ejects fewer: 65 and 111 against 281 and 138 at We_p 14), so slower than
 //! the We_p* ∝ α of a force balance; a few strays (1–4) leave below the onset.
-//! `splashlab calibrate` fits α on more seeds (`reports/calibration`). Cost (`cargo bench --bench
-//! sim -- --quick capillary`, 1,000 particles of P2 in water, one thread, session 16): 1.11e7
-//! particle-steps/s without bridges, 6.94e6 with them (1.6× the step).
+//! `splashlab calibrate` fits α on more seeds (`reports/calibration`). What the bridges cost per
+//! step: `docs/performance.md` (`cargo bench --bench sim -- --quick capillary`).
 
 use crate::sim::effects::ForceHook;
 use crate::sim::neighbours::NeighbourList;

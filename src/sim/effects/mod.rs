@@ -2,8 +2,10 @@
 //! that are on.
 //!
 //! Built-in effects run inside the simulator's own loops (so an effect that is off costs no pass
-//! and no memory). Effects that live in their own module with their own state, such as the
-//! capillary bridges of issue 6, plug in through [`ForceHook`].
+//! and no memory): their per-pair and per-particle kernels are here beside their laws
+//! ([`hertz::touching_force`], [`hertz::wall_contact`], [`gravity::wall_and_weight`]), the passes
+//! that apply them in `sim::integrate` (`contacts.rs`, `explicit_drag.rs`). Effects that live in their own module with their own state, such as the
+//! capillary bridges, plug in through [`ForceHook`].
 //!
 //! **2D.** A 2D scene is a monolayer: spheres whose centres move in the x–z plane. Every force
 //! law, mass and time scale is the 3D one (so St, We_p and the contact time mean the same in both),
@@ -22,9 +24,6 @@ use crate::sim::scene::{ResolvedScene, TimeStepLimit};
 use nalgebra::Vector3;
 use serde::Serialize;
 
-/// Whether this build has the capillary bridge effect (it has: [`capillary::CapillaryHook`]).
-pub const CAPILLARY_AVAILABLE: bool = true;
-
 /// The effects a scene may switch on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -37,7 +36,7 @@ pub enum Effect {
     Gravity,
     /// The dry limit: a Hertzian dashpot giving a constant restitution.
     DryRestitution,
-    /// Capillary bridges between surface particles (issue 6).
+    /// Capillary bridges between surface particles.
     Capillary,
 }
 
@@ -69,7 +68,7 @@ impl Effect {
 }
 
 /// A force law with its own state, added to the simulator's force loop (the capillary bridges
-/// of issue 6 come in this way). Forces must be gathered per particle (each particle sums over
+/// come in this way). Forces must be gathered per particle (each particle sums over
 /// its own neighbours) so that results do not depend on the thread count.
 pub trait ForceHook: Send + Sync {
     /// The effect's name in outputs.

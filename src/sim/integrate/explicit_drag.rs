@@ -8,10 +8,8 @@
 //! L = max_i dt (2 Σ_j c_ij + c_wall,i) / m_i: an explicit update damps every relative mode by
 //! (1 − dt λ) per step, which is stable below 2 and never reverses a velocity below 1. The
 //! step uses each pair's own backward Euler while L stays within
-//! `LubricationModel::explicit_limit` (at most 1; the scenes' default
-//! `numerics.explicit_drag_limit` is 0.25), the corrected scheme below up to `corrected_limit`
-//! (default 2), and is implicit otherwise. P2 beads in water at the contact step run at
-//! L ≈ 0.007, in 85 % glycerol (μ = 0.109 Pa·s) at 0.9–1.
+//! `LubricationModel::explicit_limit` (`numerics.explicit_drag_limit`), the corrected scheme
+//! (`corrected_drag.rs`) up to `corrected_limit`, and is implicit otherwise (`solve.rs`).
 //!
 //! **After the kick** (`LubricationModel::drag_after_kick`, the default). The pass computes each
 //! lubricated pair's drag D for the next step (`drag`): what backward Euler would give the pair
@@ -28,31 +26,23 @@
 //! fixed-point step multiplies the predictor's error by −dt M⁻¹C, whose spectral radius the load
 //! (of the plain coefficients, for this scheme) bounds: below 1 it contracts; up to 2 the steps'
 //! explicit part alone would still be stable (|1 − dt λ| ≤ 1). Beyond 1 this is measured, not
-//! proven (the property tests draw loads to 2). On `reports/tradeoff`'s drop (2.5 mm `wet-3d`,
-//! load ≤ 0.96) the centre-of-mass RMS against a 160-step solved reference is, at 40 steps per
-//! contact: corrected 8.6e-9 m (one fixed-point step: 1.4e-7), the solve 1.7e-8, each pair's
-//! drag alone (`explicit_drag_limit=1`) 5.6e-6, the coupling it misses; at 20 steps (loads to
-//! 1.9) corrected 8.8e-8 (one step: 5.9e-7); at 80, 3.7e-9. At loads below the default 0.25 the
-//! three schemes are alike: at μ = 0.02 Pa·s per pair 1.2e-6, corrected 7.4e-7, solved 7.9e-7
-//! (the contacts' step error). The second fixed-point step is one more pass over the kept pairs
-//! (on the 2,873-bead `wet-3d`, 3 t₀, one thread, six alternations: the loop 1.11–1.19× the
-//! drag before the kick with one step; water's per-pair drag costs the same either side of the
-//! kick). Taking D afresh after the kick from kept weights instead cost a third pass over the
-//! pairs and was no closer (8.4e-9 m, 1.20×).
+//! proven (the property tests draw loads to 2). The schemes' accuracy and cost against a solved
+//! reference are in `docs/numerics.md`.
 //!
-//! **Before the kick** (`drag_after_kick = false`, the order until session 11): the pass
-//! computes each pair's drag D for the next step (`drag`), the step applies it as a velocity
-//! change before the kick, its dissipation booked exactly, and the corrected scheme takes
-//! v + dt D/m as the predictor and one fixed-point step from it. The drift then moves with a
-//! velocity the drag has not seen: a pressed pair creeps (1 + L) times too fast under each
-//! pair's drag, which saw neither half kick (`tests/sim_closed_forms.rs`); on the ladder's drop
-//! the corrected scheme is at 2.7e-7 m.
+//! **Before the kick** (`drag_after_kick = false`): the pass computes each pair's drag D for the
+//! next step (`drag`), the step applies it as a velocity change before the kick, its dissipation
+//! booked exactly, and the corrected scheme takes v + dt D/m as the predictor and one fixed-point
+//! step from it. The drift then moves with a velocity the drag has not seen: a pressed pair
+//! creeps (1 + L) times too fast under each pair's drag, which saw neither half kick
+//! (`tests/sim_closed_forms.rs`).
 
+use super::corrected_drag::corrected_drag;
+use super::pair_cache::{ExplicitConst, LubConst, LubPair, WallConst};
 use super::row_blocks::blocks_of;
-use super::{
-    drag_term, each, each2, sum2_each, team, touching_force, wall_and_weight, ExplicitConst, LubConst,
-    LubPair, Simulation, WallConst, V3,
-};
+use super::sums::each;
+use super::{team, Simulation, V3};
+use crate::sim::effects::gravity::wall_and_weight;
+use crate::sim::effects::hertz::touching_force;
 use crate::sim::effects::lubrication::Law;
 use crate::sim::neighbours::NeighbourList;
 use std::ops::Range;
@@ -77,27 +67,6 @@ fn drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> (V3, f6
         // Coincident centres have no line of centres: no drag, and an infinite load sends the
         // step to the solve, which handles them.
         (V3::zeros(), f64::INFINITY)
-    }
-}
-
-/// One pair's drag for the corrected scheme: [`drag`]'s D (each pair's backward Euler, the
-/// predictor), with the plain coefficient c in place of c/(1 + dt c/m*) (the load of the
-/// correction, whose contraction it bounds), and the pair's weight w = c/|d|² (0 beyond the
-/// cut-off) and line of centres at mid-step `dm`, kept for the correction.
-#[inline(always)]
-fn corrected_drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> ((V3, f64), f64, V3) {
-    let dm = d + dv * half_dt;
-    let dist2m = dm.norm_squared();
-    if dist2m > 0.0 {
-        let gap = dist2m.sqrt() - l.sum_radius_m;
-        if gap >= l.law.cutoff_gap_m() {
-            return ((V3::zeros(), 0.0), 0.0, dm);
-        }
-        let w = l.law.weight_over_distance2(gap, dist2m);
-        let w_step = l.law.weight_over_step(gap, dist2m, e.step_over_reduced_mass);
-        ((dm * (-w_step * dm.dot(&dv)), w * dist2m), w, dm)
-    } else {
-        ((V3::zeros(), f64::INFINITY), 0.0, dm)
     }
 }
 
@@ -340,63 +309,6 @@ fn rows<const DAMPED: bool, const CORRECTED: bool, const BLOCKED: bool>(
     }
 }
 
-/// Block b's part `out` (indexed from its first row) of a fixed-point step from `p`: the kept
-/// pairs that cross into it from earlier blocks, then its rows, each pair's term added to i and
-/// subtracted from j as it goes, each row finished by `finish(i, p_i, its pair sum)`: the serial
-/// product's order (`pair_product`, `row_blocks.rs`).
-fn fixed_point_block<const BLOCKED: bool>(
-    blocks: &[ExplicitBlock],
-    b: usize,
-    p: &[V3],
-    out: &mut [V3],
-    finish: &(impl Fn(usize, &V3, V3) -> V3 + Sync),
-) {
-    let ExplicitBlock { rows, active, active_start, .. } = &blocks[b];
-    // Serially (one block from row 0) the offsets vanish at compile time.
-    let lo = if BLOCKED { rows.start } else { 0 };
-    out.iter_mut().for_each(|o| *o = V3::zeros());
-    for earlier in &blocks[..b] {
-        for &(i, a) in &earlier.crossing {
-            let pair = &earlier.active[a as usize];
-            let j = pair.j as usize;
-            if rows.contains(&j) {
-                out[j - lo] -= drag_term(pair.w, &pair.d, p[i as usize] - p[j]);
-            }
-        }
-    }
-    for i in rows.clone() {
-        let pi = p[i];
-        let mut acc = out[i - lo];
-        for a in &active[active_start[i - lo] as usize..active_start[i - lo + 1] as usize] {
-            let j = a.j as usize;
-            let t = drag_term(a.w, &a.d, pi - p[j]);
-            acc += t;
-            if let Some(o) = out.get_mut(j - lo) {
-                *o -= t;
-            }
-        }
-        out[i - lo] = finish(i, &pi, acc);
-    }
-}
-
-/// `out` = [`fixed_point_block`] of every block, by thread when there are several: the kept
-/// pairs' product with `p`, each row finished by `finish` (the fixed-point steps', and the
-/// threaded solve's A p).
-pub(super) fn blocks_product(
-    blocks: &[ExplicitBlock],
-    p: &[V3],
-    out: &mut [V3],
-    finish: &(impl Fn(usize, &V3, V3) -> V3 + Sync),
-) {
-    let ranges: Vec<Range<usize>> = blocks.iter().map(|b| b.rows.clone()).collect();
-    let parts: Vec<_> = blocks_of(&ranges, out).into_iter().enumerate().collect();
-    if parts.len() == 1 {
-        parts.into_iter().for_each(|(b, out)| fixed_point_block::<false>(blocks, b, p, out, finish));
-    } else {
-        team::for_each_part(parts, |(b, out)| fixed_point_block::<true>(blocks, b, p, out, finish));
-    }
-}
-
 /// What the explicit pass adds per particle after the pairs: the wall's contact and drag, and
 /// gravity (the `Simulation`'s fields it reads).
 struct WallPass<'a> {
@@ -544,85 +456,5 @@ impl Simulation {
             parts.into_iter().map(|(b, (scratch, out))| block(&input, &crossing[b], scratch, out)).collect()
         };
         largest.into_iter().fold(0.0, f64::max)
-    }
-
-    /// The corrected scheme's drag over the step, before the kick: the predictor
-    /// v₁ = v + dt D₁/m with D₁ the last force pass's per-pair drag (`explicit_pass` with
-    /// `corrected`), then one fixed-point step of the coupled backward Euler v′ = v − dt M⁻¹C v′
-    /// from it, v′ = v − dt M⁻¹C v₁, the drag of the same pairs and wall at v₁; the kinetic
-    /// energy this removes is booked as dissipated (as the solve's).
-    pub(super) fn apply_corrected_drag(&mut self, par: bool) {
-        self.predict_drag(par);
-        self.fixed_point_step(true);
-        self.commit_drag(par);
-    }
-
-    /// The predictor v₁ = v + dt D/m into `st.p`, D the last force pass's per-pair drag.
-    pub(super) fn predict_drag(&mut self, par: bool) {
-        let dt = self.model.dt_s;
-        let st = self.lub.as_mut().expect("lubrication state");
-        let (d1, inv_m, v) = (&self.drag_force, &self.inverse_mass, &self.particles.velocity_m_s);
-        each(par, &mut st.p, |i, v1| *v1 = v[i] + d1[i] * (dt * inv_m[i]));
-    }
-
-    /// The half kick v ← v + h F/m and the predictor v₁ = v + dt D/m into `st.p` in one pass
-    /// over the particles (the same bits as [`Simulation::kick`] then [`Self::predict_drag`]: the
-    /// predictor reads each kicked velocity as it is written). Only without the dry limit's
-    /// dashpot, whose kick also books its work (`kick_work`).
-    pub(super) fn kick_and_predict_drag(&mut self, h: f64, par: bool) {
-        debug_assert!(self.damping_force.is_empty());
-        let dt = self.model.dt_s;
-        let st = self.lub.as_mut().expect("lubrication state");
-        let (f, d1, inv_m) = (&self.force, &self.drag_force, &self.inverse_mass);
-        each2(par, &mut self.particles.velocity_m_s, &mut st.p, |i, v, v1| {
-            *v += f[i] * (h * inv_m[i]);
-            *v1 = *v + d1[i] * (dt * inv_m[i]);
-        });
-    }
-
-    /// The explicit schemes after the half kick (`LubricationModel::drag_after_kick`), from the
-    /// predictor v₁ = v + dt D/m in `st.p` ([`Self::kick_and_predict_drag`] or
-    /// [`Self::predict_drag`]), D the last force pass's per-pair drag, taken at the velocities
-    /// that pass predicted for after this kick (`explicit_pass`): the per-pair scheme takes v₁,
-    /// the corrected scheme two fixed-point steps of the coupled backward Euler from it, each
-    /// multiplying the predictor's error by −dt M⁻¹C (module doc). The result is left in `st.p`,
-    /// for `kick_drag_drift` to take and book.
-    pub(super) fn apply_explicit_drag_after_kick(&mut self, corrected: bool) {
-        if corrected {
-            self.fixed_point_step(true);
-            self.fixed_point_step(false);
-        }
-    }
-
-    /// One fixed-point step of the coupled backward Euler, v″ = v − dt M⁻¹C v′ with the drag of
-    /// the kept pairs and the wall at v′: from `st.p` into `st.q` (`from_p`), or back; by the
-    /// explicit pass's blocks (threaded when it was), the same bits.
-    fn fixed_point_step(&mut self, from_p: bool) {
-        let dt = self.model.dt_s;
-        let Simulation { particles, lub, inverse_mass, .. } = self;
-        let st = lub.as_mut().expect("lubrication state");
-        let (inv_m, wall_c, v) = (&*inverse_mass, &st.wall_c, &particles.velocity_m_s);
-        let (from, to) = if from_p { (&st.p, &mut st.q) } else { (&st.q, &mut st.p) };
-        // D = −C v′, the wall's −c_w v′_z included.
-        let finish = |i: usize, v1: &V3, pair_part: V3| {
-            let mut d = -pair_part;
-            d.z -= wall_c[i] * v1.z;
-            v[i] + d * (dt * inv_m[i])
-        };
-        blocks_product(&st.blocks, from, to, &finish);
-    }
-
-    /// The velocities ← the corrected scheme's result before the kick (in `st.q`), the kinetic
-    /// energy it removes booked as dissipated.
-    fn commit_drag(&mut self, par: bool) {
-        let Simulation { particles, lub, dissipated_lubrication_j, .. } = self;
-        let st = lub.as_mut().expect("lubrication state");
-        let (mass, q) = (&particles.mass_kg, &st.q);
-        let (ke_change, _) = sum2_each(par, &mut particles.velocity_m_s, |i, vi| {
-            let before = vi.norm_squared();
-            *vi = q[i];
-            (0.5 * mass[i] * (before - vi.norm_squared()), 0.0)
-        });
-        *dissipated_lubrication_j += ke_change;
     }
 }

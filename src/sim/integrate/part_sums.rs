@@ -12,7 +12,7 @@
 //! (The kicks' dashpot work keeps whole chunks: cut like this, a dry drop's kicks lost more to
 //! reading forces the other core had written than the balance gained; see `kick_work`.)
 
-use super::SUM_CHUNK;
+use super::sums::SUM_CHUNK;
 
 /// One part's share of a chunked sum of K columns.
 pub(super) struct PartSums<const K: usize> {

@@ -13,11 +13,11 @@
 //! sum is then the serial fold: the same bits as one thread, for any number of blocks, and the
 //! threads never wait on each other (a crossing pair's value is computed by both blocks).
 //!
-//! The passes this replaced wrote every pair's value to a buffer and gathered each particle's
-//! sum over its full row in the serial order: twice the memory traffic, which on two cores cost
-//! about what the second core saved (`docs/performance-log.md`, session 13).
+//! Writing every pair's value to a buffer and gathering each particle's sum over its full row in
+//! the serial order would give the same bits at twice the memory traffic, which on two cores
+//! costs about what the second core saves (`docs/performance.md`).
 
-use super::PairCache;
+use super::pair_cache::PairCache;
 use crate::sim::neighbours::NeighbourList;
 use crate::sim::team;
 use std::ops::Range;

@@ -7,12 +7,14 @@
 //! serial order: the same bits on any thread count. The set-up keeps each block's lubricated
 //! pairs (`ExplicitBlock::active`, rows at `active_start`, those whose partner lies beyond the
 //! block in `crossing`), which the product then walks as the corrected scheme's fixed-point
-//! steps do (`explicit_drag::fixed_point_block`). Until session 15 the threaded passes wrote
-//! every pair's value to a buffer and gathered each particle's row from it, and lost to one
-//! thread below 32,768 particles; now solved steps thread from `PARALLEL_MIN_PAIRS_SOLVED`.
+//! steps do (`corrected_drag::fixed_point_block`). Solved steps thread from
+//! `PARALLEL_MIN_PAIRS_SOLVED` pairs.
 
 use super::explicit_drag::ExplicitBlock;
-use super::{drag_term, sym_add, sym_outer, LubConst, LubPair, Sym, V3};
+use super::pair_cache::{LubConst, LubPair};
+use super::solve::drag_term;
+use super::sym3::{sym_add, sym_outer, Sym};
+use super::V3;
 use crate::sim::neighbours::NeighbourList;
 
 /// What the solve's set-up pass reads.

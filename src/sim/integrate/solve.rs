@@ -1,0 +1,225 @@
+//! The solved drag: backward Euler over all lubricated pairs and the wall, (M + dt C) v′ = M v,
+//! by preconditioned conjugate gradients.
+
+use super::corrected_drag::blocks_product;
+use super::drag_scheme::LubState;
+use super::solve_blocks;
+use super::sums::{dot, each, sum2_each, sum2_each2, sum2_each3, SUM_CHUNK};
+use super::sym3::{sym_inverse, sym_mul};
+use super::{explicit_drag, row_blocks, Simulation, V3};
+use crate::sim::team;
+
+/// The lubrication solve rebuilds its block-Jacobi preconditioner every this many solves and
+/// reuses it between: any symmetric positive definite preconditioner leaves the solution as it
+/// is (only the iteration count can change), and its set-up was a third of the solve's pair
+/// work. The drag of a pair changes by at most ~20 % a step (its gap against R_l at 1 m/s).
+pub(super) const PRECONDITIONER_REFRESH_SOLVES: u64 = 8;
+
+/// A particle's vectors of the conjugate-gradient solve, side by side (each pass over particles
+/// reads and writes several of them).
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct CgRow {
+    /// The right-hand side M v.
+    pub(super) b: V3,
+    /// The iterate.
+    pub(super) x: V3,
+    /// The residual b − A x.
+    pub(super) r: V3,
+    /// The preconditioned residual.
+    pub(super) z: V3,
+    /// The solve's correction v′ − v, kept as the next step's starting guess.
+    pub(super) correction: V3,
+}
+
+/// The lubrication term of one pair in A p: c n (n · (p_i − p_j)).
+#[inline(always)]
+pub(super) fn drag_term(c: f64, n: &V3, dp: V3) -> V3 {
+    n * (c * n.dot(&dp))
+}
+
+/// out_i = finish(i, p_i, Σ_j c_ij n nᵀ (p_i − p_j)) over particle i's lubricated pairs (the
+/// pair part of C p), and Σ p·out chunked as [`sum`]. Over the pairs the solve's set-up kept in
+/// `blocks` (`solve_blocks.rs`): serially one block, its p·out summed as it goes; threaded, a
+/// block per thread as the fixed-point steps (`explicit_drag::blocks_product`). The same bits.
+#[inline]
+pub(super) fn pair_product(
+    par: bool,
+    blocks: &[explicit_drag::ExplicitBlock],
+    p: &[V3],
+    out: &mut [V3],
+    finish: impl Fn(usize, &V3, V3) -> V3 + Sync + Send,
+) -> f64 {
+    let n = p.len();
+    if !par {
+        let (act, active_start) = (&blocks[0].active, &blocks[0].active_start);
+        out.iter_mut().for_each(|o| *o = V3::zeros());
+        // Row i's value is final once its row is done (later rows touch only j > i), so p·out
+        // is summed as it goes, in `sum`'s chunks.
+        let (mut total, mut chunk) = (0.0, 0.0);
+        for i in 0..n {
+            let pi = p[i];
+            let mut acc = out[i];
+            for a in &act[active_start[i] as usize..active_start[i + 1] as usize] {
+                let j = a.j as usize;
+                let t = drag_term(a.w, &a.d, pi - p[j]);
+                acc += t;
+                out[j] -= t;
+            }
+            let qi = finish(i, &pi, acc);
+            out[i] = qi;
+            chunk += pi.dot(&qi);
+            if (i + 1) % SUM_CHUNK == 0 || i + 1 == n {
+                total += chunk;
+                chunk = 0.0;
+            }
+        }
+        total
+    } else {
+        blocks_product(blocks, p, out, &finish);
+        dot(par, p, out)
+    }
+}
+
+impl Simulation {
+    /// Backward-Euler lubrication: solve (M + dt C) v′ = M v by preconditioned conjugate gradients.
+    ///
+    /// The pair pass that finds the lubricated pairs also accumulates the preconditioner and the
+    /// first product A x₀ (it reads every pair once instead of twice), and the passes over
+    /// particles are fused (each computes every per-particle value it can from what it reads).
+    pub(super) fn solve_lubrication(&mut self, par: bool) {
+        // After explicit steps the preconditioner belongs to positions long gone.
+        let stale = self.last_solve_step.is_none_or(|s| s + 1 != self.steps);
+        let Simulation {
+            model,
+            particles,
+            neighbours,
+            lub,
+            solver,
+            dissipated_lubrication_j,
+            pairs,
+            blocks,
+            ..
+        } = self;
+        let lm = model.lubrication.as_ref().expect("lubrication on");
+        let st = lub.as_mut().expect("lubrication state");
+        let dt = model.dt_s;
+        let nl = &*neighbours;
+        let n = particles.len();
+        let (x, rad, mass) = (&particles.position_m, &particles.radius_m, &particles.mass_kg);
+        let LubState { blocks: kept, wall_law, wall_c, midpoint: xm, precond, rows, p, q, .. } = st;
+        // b = M v; start from x₀ = v + the last correction (p = x₀, the vector A is first
+        // applied to); the kinetic energy and ‖b‖ on the way.
+        let (ke_before, b_norm2) = {
+            let v = &particles.velocity_m_s;
+            sum2_each2(par, rows, p, |i, row, pi| {
+                let vi = v[i];
+                row.b = vi * mass[i];
+                row.x = vi + row.correction;
+                *pi = row.x;
+                (0.5 * mass[i] * vi.norm_squared(), mass[i] * mass[i] * vi.norm_squared())
+            })
+        };
+        // Pair weights and separations at the positions predicted for mid-step, x + (dt/2) v:
+        // the drag then follows the gap by the midpoint rule, which keeps the approach law
+        // second-order in the step.
+        let h = 0.5 * dt;
+        {
+            let v = &particles.velocity_m_s;
+            each(par, xm, |i, m| *m = x[i] + v[i] * h);
+        }
+        let xm = &*xm;
+        each(par, wall_c, |i, wc| *wc = wall_law[i].coefficient(xm[i].z - rad[i]));
+        let refresh = stale || solver.solves % PRECONDITIONER_REFRESH_SOLVES == 0;
+        // The lubricated pairs kept by blocks of rows (one serially, `solve_blocks.rs`), each
+        // pair's preconditioner block and drag on x₀ added to i and subtracted from j: the
+        // later passes read only them.
+        let (ranges, crossing) = blocks.for_pass(par, nl, pairs, n);
+        explicit_drag::ExplicitBlock::set_rows(kept, &ranges);
+        let setup =
+            solve_blocks::Setup { nl, laws: &pairs.lubrication, midpoint: xm, start: &*p, mass, dt, refresh };
+        let parts: Vec<_> = kept
+            .iter_mut()
+            .zip(row_blocks::blocks_of(&ranges, precond))
+            .zip(row_blocks::blocks_of(&ranges, q))
+            .enumerate()
+            .collect();
+        let lubricated: Vec<bool> = if par {
+            team::for_each_part(parts, |(b, ((s, pc), q))| setup.block::<true>(&crossing[b], s, pc, q))
+        } else {
+            parts.into_iter().map(|(b, ((s, pc), q))| setup.block::<false>(&crossing[b], s, pc, q)).collect()
+        };
+        if !lubricated.contains(&true) && !wall_c.iter().any(|&c| c > 0.0) {
+            rows.iter_mut().for_each(|r| r.correction = V3::zeros());
+            return;
+        }
+        let (wc, kept, q_pairs) = (&*wall_c, &*kept, &*q);
+        // A p = M p + dt (C p + the wall's β μ term), from the pair part of C p.
+        let finish = |i: usize, pi: &V3, pair_part: V3| -> V3 {
+            let mut acc = pair_part;
+            acc.z += wc[i] * pi.z;
+            pi * mass[i] + acc * dt
+        };
+        // The preconditioner (M + dt Σ w d dᵀ + the wall, inverted), r = b − A x₀, z = P r,
+        // p = z.
+        let (rr, mut rz) = sum2_each3(par, rows, p, precond, |i, row, pi, pc| {
+            let (mut bi, pair_part) = (*pc, q_pairs[i]);
+            if refresh {
+                bi[2] += dt * wc[i];
+                let m = mass[i];
+                *pc = sym_inverse(&bi, || [1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]);
+            }
+            row.r = row.b - finish(i, &row.x, pair_part);
+            row.z = sym_mul(pc, &row.r);
+            *pi = row.z;
+            (row.r.norm_squared(), row.r.dot(&row.z))
+        });
+        let pc = &*precond;
+        // q = A p with Σ p·q (chunked as `sum`).
+        let apply = |p: &[V3], out: &mut [V3]| -> f64 { pair_product(par, kept, p, out, finish) };
+        let b_norm = b_norm2.sqrt();
+        let tol = lm.tolerance * b_norm;
+        let mut iterations = 0u64;
+        let mut converged = rr.sqrt() <= tol;
+        if !converged {
+            while iterations < lm.max_iterations as u64 {
+                let pq = apply(p, q);
+                if pq <= 0.0 {
+                    break;
+                }
+                let alpha = rz / pq;
+                // x += α p, r −= α q, z = P r (used only if not converged).
+                let (rr, rz_new) = {
+                    let (p, q) = (&*p, &*q);
+                    sum2_each(par, rows, |i, row| {
+                        row.x += p[i] * alpha;
+                        row.r -= q[i] * alpha;
+                        row.z = sym_mul(&pc[i], &row.r);
+                        (row.r.norm_squared(), row.r.dot(&row.z))
+                    })
+                };
+                iterations += 1;
+                if rr.sqrt() <= tol {
+                    converged = true;
+                    break;
+                }
+                let beta = rz_new / rz;
+                rz = rz_new;
+                let rows = &*rows;
+                each(par, p, |i, pi| *pi = rows[i].z + *pi * beta);
+            }
+        }
+        let v = &mut particles.velocity_m_s;
+        let (ke_after, _) = sum2_each2(par, rows, v, |i, row, vi| {
+            row.correction = row.x - *vi;
+            *vi = row.x;
+            (0.5 * mass[i] * vi.norm_squared(), 0.0)
+        });
+        *dissipated_lubrication_j += ke_before - ke_after;
+        solver.solves += 1;
+        solver.iterations += iterations;
+        solver.max_iterations = solver.max_iterations.max(iterations);
+        if !converged {
+            solver.unconverged += 1;
+        }
+    }
+}

@@ -19,7 +19,7 @@
 //!   at this α, seed 6 two particles hidden behind the drop from the side: the onset scatters
 //!   widely between packings).
 //!   A fragmenting drop (the bottom-view splash above, α = 2.9, 2 m/s) agrees less: 137
-//!   particles, the camera 23 (session 3 counted its blobs: bottom 30 against 23, side 7 against 4).
+//!   particles, the camera 23.
 //! * a real bounce (the paper's 2D drop at St = 0.25, as data/scenes/bounce-2d.toml): both call
 //!   it a bounce; the camera's rise of the centre of mass above its lowest point is 0.641 mm
 //!   against the simulation's 0.643 mm, and its E_p/E_k 0.1282 against the simulation's
@@ -40,8 +40,7 @@ fn film_and_analyse(
     std::fs::write(&path, scene).unwrap();
     let out = dir.path().join("run");
     let overrides: Vec<Override> = overrides.iter().map(|o| Override::parse(o).unwrap()).collect();
-    let options =
-        RunOptions { threads: Some(1), render: Some(render.clone()), ..Default::default() };
+    let options = RunOptions { threads: Some(1), render: Some(render.clone()), ..Default::default() };
     let summary = run_scene_file(&path, &overrides, &out, &options).unwrap();
     assert!(out.join("render_truth.csv").exists());
     let mut video = splashlab::video::open(&out.join(&render.file_name)).unwrap();
@@ -213,8 +212,7 @@ fn a_simulated_2d_bounce_filmed_from_the_side_rises_as_simulated() {
         size_px: Some((640, 448)),
         ..RenderOptions::default()
     };
-    let options =
-        RunOptions { threads: Some(1), render: Some(render.clone()), ..Default::default() };
+    let options = RunOptions { threads: Some(1), render: Some(render.clone()), ..Default::default() };
     let sim = run_scene_file(&path, &[], &out, &options).unwrap();
     // The simulation's own rise of the centre of mass above its lowest point after impact.
     let mut rows = csv::Reader::from_path(out.join("timeseries.csv")).unwrap();

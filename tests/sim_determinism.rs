@@ -48,8 +48,7 @@ fn bits(threads: usize) -> (Vec<u64>, splashlab::sim::Summary) {
 
 fn bits_of(text: &str, threads: usize) -> (Vec<u64>, splashlab::sim::Summary) {
     let scene = scene_from_toml(text, &[]).unwrap();
-    let out =
-        simulate(&scene, &RunOptions { threads: Some(threads), ..Default::default() }).unwrap();
+    let out = simulate(&scene, &RunOptions { threads: Some(threads), ..Default::default() }).unwrap();
     let p = &out.particles;
     let mut b = Vec::new();
     for (x, v) in p.position_m.iter().zip(&p.velocity_m_s) {

@@ -37,7 +37,10 @@ fn every_report_in_order_and_the_last_at_the_end() {
     .unwrap();
     let steps = out.summary.steps;
     assert!(steps > 256, "the scene should take a few progress intervals: {steps} steps");
-    assert!(matches!(seen[0], Progress::Packing { expected_particles } if expected_particles > 0), "{seen:?}");
+    assert!(
+        matches!(seen[0], Progress::Packing { expected_particles } if expected_particles > 0),
+        "{seen:?}"
+    );
     assert_eq!(seen[1], Progress::Stepping { step: 0, steps });
     assert_eq!(*seen.last().unwrap(), Progress::Stepping { step: steps, steps });
     let stepped: Vec<u64> = seen[1..]
@@ -80,6 +83,7 @@ fn a_break_stops_the_run_with_interrupted_and_leaves_no_output() {
         assert_eq!(left, ["scene.toml"], "stopping at {stop_at:?}");
     }
     // Not stopped, the same call writes the run.
-    run_scene_file_with_progress(&scene_path, &[], &out, &options(), &mut |_| ControlFlow::Continue(())).unwrap();
+    run_scene_file_with_progress(&scene_path, &[], &out, &options(), &mut |_| ControlFlow::Continue(()))
+        .unwrap();
     assert!(out.join("summary.json").exists() && out.join("snapshots").exists());
 }

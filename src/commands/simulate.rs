@@ -1,8 +1,8 @@
 //! `splashlab simulate`: run a scene into an output folder.
 
 use crate::cli::SimulateArgs;
-use splashlab::config::Override;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use splashlab::config::Override;
 use splashlab::sim::{end_of_run_block, run_scene_file_with_progress, Progress, RenderOptions, RunOptions};
 use splashlab::Error;
 use std::ops::ControlFlow;

@@ -27,6 +27,7 @@ pub(super) enum DragScheme {
     Corrected,
 }
 
+/// The lubrication drag's buffers, kept between steps (none when lubrication is off).
 pub(super) struct LubState {
     /// The velocities the explicit pass takes the drag at (after the kick: v + dt F/m).
     pub(super) drag_velocity: Vec<V3>,
@@ -68,7 +69,7 @@ impl Simulation {
         let corrected_on = corrected > single;
         let from_solve = self.drag_step == DragScheme::Solved;
         let probe = !from_solve || self.probe_next || (self.steps + 1) % PROBE_INTERVAL_STEPS == 0;
-        let next = if (single > 0.0 || corrected_on) && probe {
+        if (single > 0.0 || corrected_on) && probe {
             // Handed over from the per-pair scheme, not returning from a stiff stretch.
             let handoff = std::mem::take(&mut self.probe_next);
             let corrected_pass = self.corrected_pass;
@@ -102,8 +103,7 @@ impl Simulation {
         } else {
             self.contact_pass();
             DragScheme::Solved
-        };
-        next
+        }
     }
 
     /// The step just taken by `scheme`, counted in the solver's statistics.

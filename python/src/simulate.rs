@@ -6,16 +6,17 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use splashlab::config::{self, Override};
-use splashlab::fsutil::{write_json_atomic, StagedDir};
+use splashlab::fsutil::StagedDir;
 use splashlab::materials::Materials;
-use splashlab::sim::run::{write_film, write_pictures, write_timeseries};
+use splashlab::sim::run::write_outputs;
 use splashlab::sim::scene::{self, SceneFile};
 use splashlab::sim::{RenderOptions, ResolvedScene, RunOptions};
 use splashlab::Error;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// The name errors give a scene passed as text.
 const SCENE_TEXT: &str = "(scene text)";
@@ -160,34 +161,31 @@ pub fn simulate<'py>(
             None => None,
         };
         let options = RunOptions {
-            quiet: true,
             threads,
             snapshot_dir: staged.as_ref().map(|s| s.path().join("snapshots")),
             materials: materials.clone(),
             snapshot_times: snapshot_times.clone(),
             render,
-            stop: Some(stop.clone()),
         };
         Ok((scene, staged, options))
     })()
     .map_err(|e| to_py(py, e))?;
     let (scene, staged, options) = prepared;
     // Dropped unfinished (an error, Ctrl-C), the staged folder is removed: `out` stays as it was.
-    let outcome = run_stoppable(py, &stop, || splashlab::sim::simulate(&scene, &options))?;
+    let outcome = run_stoppable(py, &stop, || {
+        splashlab::sim::simulate_with_progress(&scene, &options, &mut |_| {
+            if stop.load(Ordering::Relaxed) {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        })
+    })?;
     let finished = (|| -> splashlab::Result<_> {
         let mut outcome = outcome?;
         let written = match staged {
             Some(staged) => {
-                let dir = staged.path();
-                let t = Instant::now();
-                write_pictures(&scene, &outcome, &dir.join("pictures"))?;
-                if let (Some(f), Some(r)) = (&outcome.film, &options.render) {
-                    write_film(f, scene.dimensions as usize, &dir.join(&r.file_name))?;
-                }
-                write_timeseries(&dir.join("timeseries.csv"), &outcome.timeseries)?;
-                write_json_atomic(&dir.join("scene.json"), &scene)?;
-                outcome.summary.timing.output_s += t.elapsed().as_secs_f64();
-                write_json_atomic(&dir.join("summary.json"), &outcome.summary)?;
+                write_outputs(&scene, &mut outcome, staged.path(), &options)?;
                 Some(staged.commit()?)
             }
             None => None,

@@ -152,6 +152,18 @@ pub enum Shape {
     Single,
 }
 
+impl Shape {
+    /// The shape in words, as `check` prints it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Shape::Sphere => "a sphere",
+            Shape::Syringe => "a syringe drop (round bottom, cylinder, pinch-off tip)",
+            Shape::Disc => "a disc",
+            Shape::Single => "one particle",
+        }
+    }
+}
+
 /// The drop.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -904,8 +916,8 @@ impl ResolvedScene {
         };
         let _ = writeln!(
             o,
-            "  drop       {:?}, {size}, φ = {}, U₀ = {} m/s, about {} particles",
-            d.shape,
+            "  drop       {}, {size}, φ = {}, U₀ = {} m/s, about {} particles",
+            d.shape.describe(),
             d.packing_fraction,
             d.speed_m_s,
             crate::sim::packing::expected_count(self)

@@ -11,7 +11,7 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use splashlab::sim::effects::capillary::{CapillaryEffect, CapillaryLaw, CapillarySettings};
 use splashlab::sim::ejection::{EjectionRule, EjectionTracker};
 use splashlab::sim::surface::{detect_surface, SurfaceDetection};
-use splashlab::video::synth::View;
+use splashlab::view::View;
 
 const R: f64 = 138e-6;
 

@@ -306,7 +306,7 @@ pub struct SimulateArgs {
     /// OUT/render_truth.csv, with free-fall frames before the impact so `splashlab analyze` can
     /// read it.
     #[arg(long, value_enum)]
-    pub render: Option<splashlab::video::synth::View>,
+    pub render: Option<splashlab::view::View>,
     /// Frame rate of the film (frames/s).
     #[arg(long, default_value_t = 6200.0)]
     pub render_fps: f64,

@@ -12,21 +12,32 @@
 //!                      └────────── calibrate (α, s_c) ◀──────────────────┘
 //! ```
 //!
-//! A stage never imports a later one. [`physics`] and [`materials`] are the ground floor.
+//! A stage never imports a later one. The modules below are declared floor by floor, each using
+//! only the floors above it in this list: the ground floor ([`physics`], [`materials`], the
+//! [`svg`] plot writer, the camera [`view`], ...), then [`video`], then [`analysis`] and [`sim`],
+//! then [`fit`] (onsets from outcome tables) and [`sweep`] (which fits its onsets with
+//! [`fit::logistic`]), then [`calibrate`] (which runs sweeps), and last [`report`] and [`study`].
 
 pub mod config;
 pub mod error;
 pub mod fsutil;
 pub mod materials;
 pub mod physics;
+pub mod svg;
 pub mod union_find;
+pub mod view;
+
+pub mod video;
 
 pub mod analysis;
-pub mod fit;
-pub mod report;
 pub mod sim;
-pub mod study;
+
+pub mod fit;
 pub mod sweep;
-pub mod video;
+
+pub mod calibrate;
+
+pub mod report;
+pub mod study;
 
 pub use error::{Error, Result};

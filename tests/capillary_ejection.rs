@@ -109,7 +109,7 @@ fn leaving_particles_count_returning_and_resting_ones_do_not() {
 /// and against a slow reference that projects, flood-fills and judges every blob by hand.
 #[test]
 fn the_projected_rule_counts_the_blobs_a_camera_sees() {
-    use splashlab::video::synth::View;
+    use splashlab::view::View;
     let p = dense_packing(300, 3, Shape::Round { r: 1.0 }, 0.58, 0.1, 4);
     let n = p.positions.len();
     let mut pos = p.positions.clone();

@@ -14,7 +14,8 @@ use capillary_util::{dense_packing, Shape};
 use splashlab::analysis::{analyze, AnalysisSettings};
 use splashlab::sim::ejection::{EjectionRule, EjectionTracker};
 use splashlab::sim::render::{film, FilmSettings, RecordedState};
-use splashlab::video::synth::{SynthCamera, View};
+use splashlab::video::synth::SynthCamera;
+use splashlab::view::View;
 
 const R: f64 = 138e-6;
 const G: f64 = 9.81;

@@ -5,7 +5,8 @@
 //! absent.
 
 use assert_cmd::Command;
-use splashlab::video::synth::{BallisticDrop, Ejection, ImpactOutcome, SynthCamera, View};
+use splashlab::video::synth::{BallisticDrop, Ejection, ImpactOutcome, SynthCamera};
+use splashlab::view::View;
 use splashlab::video::{write_video, FrameSource, VideoFormat};
 use std::path::{Path, PathBuf};
 use std::time::Duration;

@@ -30,7 +30,7 @@ pub mod segment;
 pub mod svg;
 pub mod track;
 
-pub use crate::video::synth::View;
+pub use crate::view::View;
 pub use track::CentroidMode;
 
 use crate::error::{Error, Result};

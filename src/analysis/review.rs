@@ -18,7 +18,7 @@ use super::output::max_rise_frame;
 use super::segment::Component;
 use super::{Analysis, FallFeature, View};
 use crate::error::{Error, Result};
-use crate::report::svg::{esc, Axis, Marker, Plot, Point, Scale, Series};
+use crate::svg::{esc, Axis, Marker, Plot, Point, Scale, Series};
 use crate::video::{Frame, FrameSource};
 use base64::Engine as _;
 use rayon::prelude::*;

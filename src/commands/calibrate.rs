@@ -2,7 +2,7 @@
 
 use crate::cli::CalibrateArgs;
 use indicatif::{ProgressBar, ProgressStyle};
-use splashlab::fit::calibrate::{calibrate, Calibration, CalibrationFile};
+use splashlab::calibrate::{calibrate, Calibration, CalibrationFile};
 use splashlab::fsutil::StagedDir;
 use splashlab::sweep::onset::Executor;
 use splashlab::sweep::runner_for;

@@ -3,7 +3,7 @@
 use crate::cli::{SweepCollectArgs, SweepCommand, SweepOnsetArgs, SweepPlanArgs, SweepRunArgs};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
-use splashlab::fit::calibrate::Calibration;
+use splashlab::calibrate::Calibration;
 use splashlab::fsutil::{self, StagedDir};
 use splashlab::sweep::onset::{self, Executor};
 use splashlab::sweep::run::{is_finished, CaseOutcome};
@@ -127,7 +127,7 @@ fn collect(a: SweepCollectArgs, quiet: bool) -> anyhow::Result<()> {
 fn measure_onset(a: SweepOnsetArgs, quiet: bool) -> anyhow::Result<()> {
     // The model is named in the calibration file; read it once to pick the runner.
     let model =
-        splashlab::config::load::<splashlab::fit::calibrate::CalibrationFile>(&a.calibration, &[])?.model;
+        splashlab::config::load::<splashlab::calibrate::CalibrationFile>(&a.calibration, &[])?.model;
     let runner = runner_for(model);
     let cal = Calibration::load(&a.calibration, &*runner)?;
     if a.target >= cal.spec.target.len() {

@@ -1,6 +1,6 @@
-//! Fitting: splash onsets from outcome tables, and the calibration of the capillary parameters.
+//! Fitting: splash onsets from outcome tables (the logistic fit the sweeps and the calibration
+//! also use).
 
-pub mod calibrate;
 pub mod logistic;
 pub mod onset;
 pub mod outcomes;

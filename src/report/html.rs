@@ -1,7 +1,7 @@
 //! The report page: inline SVG plots, tables, where every number came from, and a self-check.
 
 use super::plots::{Agreement, Figures, OnsetAgreement, SimOnset};
-use super::svg::{esc, num, Plot};
+use crate::svg::{esc, num, Plot};
 use super::Inputs;
 use std::fmt::Write as _;
 

@@ -11,7 +11,6 @@
 pub mod html;
 pub mod plots;
 pub mod runs;
-pub mod svg;
 
 use crate::error::{Error, Result};
 use crate::fit::onset::{compute_onsets, read_onsets, GroupOnset, Onset, OnsetSettings};

@@ -4,7 +4,7 @@
 //! outcomes say), `simulated`, `fit`, `reference`. Synthetic data are never labelled measured.
 
 use super::runs::{AnalysisRun, SimRun};
-use super::svg::{Axis, Marker, Plot, Point, Scale, Series, PALETTE};
+use crate::svg::{Axis, Marker, Plot, Point, Scale, Series, PALETTE};
 use crate::fit::onset::{GroupOnset, Onset};
 use crate::fit::outcomes::Outcome;
 use crate::physics;
@@ -317,7 +317,7 @@ pub fn measured_energy_points(outcomes: &[(&Outcome, String)]) -> Vec<EnergyPoin
         rows.sort_by(|a, b| a.impact_speed_m_s.total_cmp(&b.impact_speed_m_s));
         let st_per_u =
             physics::stokes(rows[0].particle_density_kg_m3, rows[0].radius_m, 1.0, rows[0].viscosity_pa_s);
-        let group = format!("{particle} in {liquid}, St/U = {} s/m", super::svg::num(st_per_u));
+        let group = format!("{particle} in {liquid}, St/U = {} s/m", crate::svg::num(st_per_u));
         let mut level: Vec<&Outcome> = vec![];
         let flush = |level: &mut Vec<&Outcome>, out: &mut Vec<EnergyPoint>| {
             if level.is_empty() {
@@ -447,7 +447,7 @@ pub fn height_plot(f: &Figures, analysis_origins: &[String]) -> Plot {
             .collect();
         p.series.push(
             Series::new(
-                format!("{} (St = {})", r.name, super::svg::num(r.stokes)),
+                format!("{} (St = {})", r.name, crate::svg::num(r.stokes)),
                 "simulated",
                 PALETTE[i % 7],
             )
@@ -497,7 +497,7 @@ pub fn energy_plot(r: &SimRun) -> Option<Plot> {
     let t = ts.get("time_s")?;
     let mut p = Plot::new(
         &format!("energy_{}", slug(&r.name)),
-        &format!("Energy budget of {} (St = {})", r.name, super::svg::num(r.stokes)),
+        &format!("Energy budget of {} (St = {})", r.name, crate::svg::num(r.stokes)),
         Axis::new("time t (s)", "time_s", Scale::Linear),
         Axis::new("energy (J)", "energy_j", Scale::Linear),
     );

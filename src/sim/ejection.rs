@@ -37,7 +37,7 @@
 use crate::sim::neighbours::Grid;
 use crate::sim::render::VERTICAL_AXIS;
 use crate::union_find::UnionFind;
-use crate::video::synth::View;
+use crate::view::View;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;

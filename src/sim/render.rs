@@ -316,7 +316,8 @@ pub fn film(
     dimensions: usize,
     settings: &FilmSettings,
 ) -> Result<crate::video::synth::SynthVideo> {
-    use crate::video::synth::{SynthFrame, SynthParticle, SynthVideo, View};
+    use crate::video::synth::{SynthFrame, SynthParticle, SynthVideo};
+    use crate::view::View;
     let cam = &settings.camera;
     if dimensions == 2 && cam.view == View::Bottom {
         return Err(Error::usage("--render", "a 2D run has no bottom view: use --render side"));

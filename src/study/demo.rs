@@ -28,7 +28,8 @@ use crate::fit::onset::{compute_onsets, onsets_csv, probabilities_csv, OnsetSett
 use crate::fit::outcomes::read_outcomes;
 use crate::fsutil::{write_atomic, write_json_atomic};
 use crate::materials::{Materials, Origin};
-use crate::report::{self, svg::esc, Request};
+use crate::report::{self, Request};
+use crate::svg::esc;
 use crate::study::demo_sim::{self, SimResult, SweepResult};
 use crate::study::{demo_calibration, demo_film};
 use crate::video::synth::{BallisticDrop, Ejection, ImpactOutcome, SynthCamera};

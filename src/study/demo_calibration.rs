@@ -1,6 +1,6 @@
 //! The demo's short calibration: `data/calibration/demo-p2-water-alpha.toml` (α of the capillary
 //! bridges to the We_p* = 14 onset, P2 in water, on the particle simulator) run through
-//! [`crate::fit::calibrate`] as `splashlab calibrate` runs it. When the calibration refuses (its
+//! [`crate::calibrate`] as `splashlab calibrate` runs it. When the calibration refuses (its
 //! α range does not bracket the target), the refusal and its reason are the stage's result.
 //!
 //! The calibration writes its sweeps, `trace.csv` and `calibration.json` into a work folder
@@ -9,9 +9,9 @@
 //! `result.json` (each evaluation's α and onset, and the fitted α or the refusal).
 
 use crate::error::{Error, Result};
-use crate::fit::calibrate::{calibrate, Calibration, TraceRow};
+use crate::calibrate::{calibrate, Calibration, TraceRow};
 use crate::fsutil::{write_atomic, write_json_atomic};
-use crate::report::svg::esc;
+use crate::svg::esc;
 use crate::study::demo_sim::DemoSimRunner;
 use crate::sweep::onset::Executor;
 use serde::Serialize;

@@ -10,7 +10,7 @@
 use crate::analysis::{analyze, Analysis, AnalysisSettings, View};
 use crate::error::{Error, Result};
 use crate::fsutil::write_json_atomic;
-use crate::report::svg::{self, esc, Axis, Marker, Plot, Point, Scale, Series};
+use crate::svg::{self, esc, Axis, Marker, Plot, Point, Scale, Series};
 use crate::sim::effects::Effect;
 use crate::sim::observe::Row;
 use crate::sim::run::{write_film, FilmRecord, RenderOptions, Summary};

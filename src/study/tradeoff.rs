@@ -10,7 +10,7 @@
 
 use crate::analysis::{analyze, Analysis, AnalysisSettings, CentroidMode, View};
 use crate::error::Result;
-use crate::report::svg::{self, Axis, Marker, Plot, Point, Scale, Series};
+use crate::svg::{self, Axis, Marker, Plot, Point, Scale, Series};
 use crate::sim::preset::Preset;
 use crate::sim::scene::{EffectsChoice, ResolvedScene, SceneFile};
 use crate::video::synth::{BallisticDrop, ImpactOutcome, SynthCamera, TruthRow};

@@ -23,31 +23,12 @@
 
 use crate::error::{Error, Result};
 use crate::video::{Frame, FrameSource, VideoInfo};
+use crate::view::View;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-
-/// Which way the camera looks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum View {
-    /// From the side, level with the plate: the plate line crosses the frame, the glass band and
-    /// the drop's reflection lie below it. Gives the bounce.
-    Side,
-    /// From below, through the glass plate. Gives the splash (ejected particles).
-    Bottom,
-}
-
-impl std::fmt::Display for View {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            View::Side => "side",
-            View::Bottom => "bottom",
-        })
-    }
-}
 
 /// A static dust spot on the optics or the sensor: part of every frame, the background included.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

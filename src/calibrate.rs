@@ -327,6 +327,9 @@ pub struct TraceRow {
     pub simulations: usize,
     /// Wall time so far (s).
     pub wall_time_s: f64,
+    /// What the executor reported beside this evaluation's results ([`OnsetResult::notices`]).
+    #[serde(skip)]
+    pub notices: Vec<String>,
 }
 
 /// One target's outcome in `calibration.json`.
@@ -427,6 +430,7 @@ impl Evaluator<'_> {
             onsets,
             simulations: *self.simulations.borrow(),
             wall_time_s: self.start.elapsed().as_secs_f64(),
+            notices: results.iter().flat_map(|r| r.notices.iter().cloned()).collect(),
         };
         (self.progress)(&row);
         self.trace.borrow_mut().push(row);

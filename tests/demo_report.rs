@@ -1,7 +1,7 @@
-//! The committed demo report (`reports/demo/`) is what `splashlab demo` writes, apart from
-//! `timings.json` (the one file with wall times) and the sweep's per-case run records
-//! (`inputs/sweep/cases/ID/case.json`, which hold each case's wall time by design), and it passes the report's browser self-check
-//! in headless Chromium (skipped, printing why, when Chromium is absent).
+//! The committed demo report (`reports/demo/`) is what `splashlab demo` writes, apart from the
+//! files git ignores there (`timings.json`, the one file with wall times, and the films), so that
+//! running the demo again and again leaves `git status` clean; and it passes the report's browser
+//! self-check in headless Chromium (skipped, printing why, when Chromium is absent).
 
 use assert_cmd::Command;
 use std::collections::BTreeMap;
@@ -19,8 +19,7 @@ fn committed() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("reports/demo")
 }
 
-/// Every file under `dir` by relative path, but those with wall times: `timings.json` and the
-/// sweep's case records.
+/// Every file under `dir` by relative path, but those git ignores in `reports/demo/`.
 fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut out = BTreeMap::new();
     let mut stack = vec![dir.to_path_buf()];
@@ -31,8 +30,7 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
                 stack.push(p);
             } else {
                 let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-                let case_record = rel.starts_with("inputs/sweep/cases/") && rel.ends_with("/case.json");
-                if rel != "timings.json" && !case_record && !is_film(&rel) {
+                if rel != "timings.json" && !is_film(&rel) {
                     out.insert(rel, std::fs::read(&p).unwrap());
                 }
             }
@@ -41,23 +39,68 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     out
 }
 
+/// `git` with `args` in `dir`; `None` when git cannot be run there.
+fn git(dir: &Path, args: &[&str]) -> Option<String> {
+    let out = std::process::Command::new("git")
+        .args(["-c", "user.name=splashlab-test", "-c", "user.email=test@splashlab.invalid"])
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .ok()?;
+    out.status.success().then(|| String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+/// A git repository in `root` holding what this checkout tracks under `reports/demo/` and its
+/// `.gitignore`, committed: the state of a fresh clone, for `git status` to compare against.
+/// Why not, when git or the checkout's file list is not at hand.
+fn fresh_clone_of_the_report(root: &Path) -> Result<(), String> {
+    let crate_dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let tracked = git(&crate_dir, &["ls-files", "-z", "reports/demo", ".gitignore"])
+        .ok_or("git ls-files failed: no git, or not a git checkout")?;
+    for rel in tracked.split('\0').filter(|r| !r.is_empty()) {
+        let dest = root.join(rel);
+        std::fs::create_dir_all(dest.parent().unwrap()).unwrap();
+        std::fs::copy(crate_dir.join(rel), &dest).unwrap();
+    }
+    for args in [&["init", "-q"][..], &["add", "-A"], &["commit", "-q", "-m", "report"]] {
+        git(root, args).ok_or_else(|| format!("git {} failed in {}", args.join(" "), root.display()))?;
+    }
+    Ok(())
+}
+
 #[test]
 fn committed_demo_report_is_what_the_demo_writes() {
     let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("demo");
-    let assert =
-        Command::cargo_bin("splashlab").unwrap().args(["demo", "--quiet", "--out"]).arg(&out).assert();
-    let stdout = String::from_utf8(assert.success().get_output().stdout.clone()).unwrap();
-    assert!(stdout.contains("index.html"), "prints where the report is: {stdout}");
-    assert!(out.join("timings.json").is_file());
-    let (got, want) = (files(&out), files(&committed()));
-    let names = |m: &BTreeMap<String, Vec<u8>>| m.keys().cloned().collect::<Vec<_>>();
-    assert_eq!(names(&got), names(&want), "the demo writes other files than reports/demo holds");
-    for (name, bytes) in &got {
-        assert!(
-            bytes == &want[name],
-            "{name} differs from the committed reports/demo/{name}: rerun `cargo run --release -- demo` and commit"
-        );
+    let clone = match fresh_clone_of_the_report(tmp.path()) {
+        Ok(()) => Some(tmp.path()),
+        Err(why) => {
+            eprintln!("SKIPPED the git status check: {why}");
+            None
+        }
+    };
+    let out = tmp.path().join("reports/demo");
+    // Twice into the same folder, as a user reruns it: each run leaves the report as committed.
+    let mut got = BTreeMap::new();
+    for run in 1..=2 {
+        let assert =
+            Command::cargo_bin("splashlab").unwrap().args(["demo", "--quiet", "--out"]).arg(&out).assert();
+        let stdout = String::from_utf8(assert.success().get_output().stdout.clone()).unwrap();
+        assert!(stdout.contains("index.html"), "prints where the report is: {stdout}");
+        assert!(out.join("timings.json").is_file());
+        let want;
+        (got, want) = (files(&out), files(&committed()));
+        let names = |m: &BTreeMap<String, Vec<u8>>| m.keys().cloned().collect::<Vec<_>>();
+        assert_eq!(names(&got), names(&want), "run {run}: the demo writes other files than reports/demo holds");
+        for (name, bytes) in &got {
+            assert!(
+                bytes == &want[name],
+                "run {run}: {name} differs from the committed reports/demo/{name}: rerun `cargo run --release -- demo` and commit"
+            );
+        }
+        if let Some(clone) = clone {
+            let status = git(clone, &["status", "--porcelain", "--", "reports"]).unwrap();
+            assert!(status.is_empty(), "run {run} of the demo leaves git status unclean:\n{status}");
+        }
     }
     // Missing stages are stated, never faked.
     let html = String::from_utf8(got["index.html"].clone()).unwrap();

@@ -35,6 +35,9 @@ pub fn run(a: CalibrateArgs, quiet: bool) -> anyhow::Result<()> {
     bar.set_message(format!("{} simulations each", cal.simulations_per_evaluation()));
     let result = calibrate(&cal, &*runner, &executor, staged.path(), &|row| {
         bar.inc(1);
+        for notice in &row.notices {
+            bar.suspend(|| eprintln!("{notice}"));
+        }
         let onsets: Vec<String> = row.onsets.iter().map(|o| format!("{:.2}", o.we_p)).collect();
         bar.set_message(format!(
             "α = {:.4}, s_c/r = {:.3}: We_p* = {}",

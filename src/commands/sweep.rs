@@ -158,6 +158,9 @@ fn measure_onset(a: SweepOnsetArgs, quiet: bool) -> anyhow::Result<()> {
         &Executor::Local { jobs: a.jobs },
         &a.calibration,
     )?;
+    for notice in &r.notices {
+        eprintln!("{notice}");
+    }
     fsutil::write_json_atomic(
         &staged.path().join("onset.json"),
         &serde_json::json!({ "alpha": a.alpha, "s_c_over_r": s_c, "onset": r.onset, "simulations": r.simulations, "points": r.points }),

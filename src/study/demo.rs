@@ -20,7 +20,7 @@
 //! 5. **compare**: the report ([`crate::report`]).
 //!
 //! Everything is seeded, so the output is the same bits on every run, apart from
-//! `timings.json`, the only file that holds wall times.
+//! `timings.json`, the only file that holds wall times (git ignores it in `reports/demo/`).
 
 use crate::analysis::{analyze, Analysis, AnalysisSettings, View};
 use crate::error::Result;

@@ -4,7 +4,8 @@
 //! Run folders here hold `summary.json` and `timeseries.csv` only (no snapshots, no scene with
 //! absolute paths), and the summary leaves out the wall times (`wall_time_s`, `setup_wall_time_s`,
 //! `particle_steps_per_s`, `timing`, `threads`) so that the demo writes the same bits on every
-//! run; the wall times go to the demo's `timings.json`. The summary gains what the report needs
+//! run; the wall times go to the demo's `timings.json` (not committed). The sweep's case records
+//! (`case.json`) leave out their wall time likewise. The summary gains what the report needs
 //! to label a run and the simulator's summary does not carry: `particle`, `liquid`,
 //! `wall_drag_beta`, and `stokes = "inf"` for a dry run (no liquid: St is infinite).
 
@@ -244,6 +245,17 @@ pub fn run_sweep(dir: &Path, prefix: &Path) -> Result<SweepResult> {
     let report = sweep::run(dir, &manifest, &DemoSimRunner, RunSettings::default(), &|_, _| {})?;
     if let Some((id, msg)) = report.failed.first() {
         return Err(Error::Failed(format!("demo sweep case {id} failed: {msg}")));
+    }
+    // The case records hold each case's wall time; the demo's leave it out (the sweep's whole
+    // time goes to `timings.json`), so that they are the same bits on every run.
+    for case in &manifest.cases {
+        let path = sweep::Manifest::case_dir(dir, &case.id).join(sweep::run::CASE_RECORD);
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::read(&path, e))?;
+        let mut record: Value = serde_json::from_str(&text).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
+        if let Some(obj) = record.as_object_mut() {
+            obj.remove("wall_time_s");
+        }
+        write_json_atomic(&path, &record)?;
     }
     // The plan names the scene by its absolute path; the committed manifest names it relative
     // to the demo's output folder, so it is the same wherever the demo writes.

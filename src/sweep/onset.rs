@@ -114,6 +114,10 @@ pub struct OnsetResult {
     pub onset: Onset,
     /// Simulations run for it (finished earlier ones included).
     pub simulations: usize,
+    /// What the executor reported beside the results, for the caller to show (a SLURM array
+    /// whose tasks did not all complete names their states).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notices: Vec<String>,
 }
 
 /// The case overrides that set `we_p` through `knob` on a scene with `scales`.
@@ -161,8 +165,15 @@ pub fn plan_onset(request: &OnsetRequest, runner: &dyn CaseRunner, origin: &Path
     plan(&plan_request, runner, origin)
 }
 
-/// Run the sweep in `dir` with `executor` (skipping finished cases).
-pub fn execute(dir: &Path, manifest: &Manifest, runner: &dyn CaseRunner, executor: &Executor) -> Result<()> {
+/// Run the sweep in `dir` with `executor` (skipping finished cases). Returns the executor's
+/// notices (see [`OnsetResult::notices`]).
+pub fn execute(
+    dir: &Path,
+    manifest: &Manifest,
+    runner: &dyn CaseRunner,
+    executor: &Executor,
+) -> Result<Vec<String>> {
+    let mut notices = Vec::new();
     match executor {
         Executor::Local { jobs } => {
             run(dir, manifest, runner, RunSettings { shard: Shard::ALL, jobs: *jobs }, &|_, _| {})?;
@@ -173,11 +184,11 @@ pub fn execute(dir: &Path, manifest: &Manifest, runner: &dyn CaseRunner, executo
             let states = crate::sweep::slurm::wait(&job)?;
             if states.iter().any(|s| s != "COMPLETED") {
                 // A failed case fails its task too; the collection that follows names the case.
-                eprintln!("SLURM job {job} for {}: task states {}", dir.display(), states.join(", "));
+                notices.push(format!("SLURM job {job} for {}: task states {}", dir.display(), states.join(", ")));
             }
         }
     }
-    Ok(())
+    Ok(notices)
 }
 
 /// Measure the onset: plan into `dir` (unless a manifest for the same cases is there), run what
@@ -197,7 +208,7 @@ pub fn measure(
             manifest.write(dir)?;
         }
     }
-    execute(dir, &manifest, runner, executor)?;
+    let notices = execute(dir, &manifest, runner, executor)?;
     let collected = collect::collect(dir)?;
     if !collected.is_complete() {
         let failed: Vec<String> = collected.failed.iter().map(|(id, m)| format!("{id}: {m}")).collect();
@@ -239,7 +250,7 @@ pub fn measure(
             probability: splashes as f64 / rows.len().max(1) as f64,
         });
     }
-    Ok(OnsetResult { points, onset: estimate(&x, &splashed), simulations: collected.rows.len() })
+    Ok(OnsetResult { points, onset: estimate(&x, &splashed), simulations: collected.rows.len(), notices })
 }
 
 /// The onset from outcomes: a logistic fit where splashing and non-splashing runs overlap,

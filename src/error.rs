@@ -17,7 +17,9 @@ pub enum Error {
     /// (`byte 44`), a frame (`frame 12`), a line or a column: whatever lets the user find it.
     #[error("{}: {location}: {message}", file.display())]
     Input { file: PathBuf, location: String, message: String },
-    /// A command-line value is wrong (no file involved).
+    /// A setting's value is wrong (no file involved). `option` names the setting as its caller
+    /// knows it: the library names its own settings (`fps`), a command its flags (`--fps`, see
+    /// [`Error::naming_flags`]).
     #[error("{option}: {message}")]
     Usage { option: String, message: String },
     /// An input file could not be opened or read. The reason is in the message and not a
@@ -38,9 +40,21 @@ impl Error {
         Error::Input { file: file.as_ref().to_path_buf(), location: location.into(), message: message.into() }
     }
 
-    /// A bad command-line value.
+    /// A bad setting or command-line value.
     pub fn usage(option: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Usage { option: option.into(), message: message.into() }
+    }
+
+    /// The same error with the library's setting names given as the command's flags:
+    /// `flags` pairs a setting (`fps`) with its flag (`--fps`).
+    pub fn naming_flags(self, flags: &[(&str, &str)]) -> Self {
+        match self {
+            Error::Usage { option, message } => {
+                let option = flags.iter().find(|(s, _)| *s == option).map_or(option, |(_, f)| f.to_string());
+                Error::Usage { option, message }
+            }
+            other => other,
+        }
     }
 
     /// A read failure on an input file.

@@ -375,12 +375,9 @@ pub fn analyze_with_progress(
     check_settings(settings)?;
     let fps = match settings.fps.or(info.fps) {
         Some(f) if f > 0.0 && f.is_finite() => f,
-        Some(f) => return Err(Error::usage("--fps", format!("expected a positive frame rate, got {f}"))),
+        Some(f) => return Err(Error::usage("fps", format!("expected a positive frame rate, got {f}"))),
         None => {
-            return Err(Error::usage(
-                "--fps",
-                format!("{} carries no frame rate: give --fps", path.display()),
-            ))
+            return Err(Error::usage("fps", format!("{} carries no frame rate: give one", path.display())))
         }
     };
     let n = source.len();

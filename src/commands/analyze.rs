@@ -83,7 +83,8 @@ pub fn run(a: AnalyzeArgs, quiet: bool) -> anyhow::Result<()> {
     let staged = StagedDir::replacing(&a.out, "summary.json", &[&a.video])?;
     let pb = progress_bar(source.len(), quiet, "analysing");
     let analysis =
-        analyze_with_progress(source.as_mut(), &settings, &mut |done, _| pb.set_position(done as u64))?;
+        analyze_with_progress(source.as_mut(), &settings, &mut |done, _| pb.set_position(done as u64))
+            .map_err(|e| e.naming_flags(&[("fps", "--fps")]))?;
     pb.finish_and_clear();
     output::write_all(&analysis, source.as_mut(), staged.path(), a.overlay_every)?;
     let dest = staged.commit()?;

@@ -113,7 +113,7 @@ pub fn run(a: AnalyzeArgs, quiet: bool) -> anyhow::Result<()> {
         word(s.bounced),
         word(s.detached)
     );
-    println!("  splashed {} ({} ejected)", word(Some(s.splashed)), s.ejected_count);
+    println!("  splashed {} ({} ejected)", super::yes_no(s.splashed), s.ejected_count);
     println!("  background: {} ({} frames)", s.background_method.replace('_', " "), s.background_frames);
     for w in &s.warnings {
         eprintln!("warning: {w}");

@@ -45,7 +45,8 @@ pub fn run(a: ConvertArgs, quiet: bool) -> anyhow::Result<()> {
         return Err(Error::usage(
             "--format",
             format!(
-                "{format:?} holds at most {} bits; these frames have {}",
+                "{} holds at most {} bits; these frames have {}",
+                format.name(),
                 format.max_bit_depth(),
                 info.bit_depth
             ),

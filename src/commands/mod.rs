@@ -67,13 +67,13 @@ pub fn parse_frame_range(
     } else if let Some((a, b)) = text.split_once("..") {
         (a, b, false)
     } else {
-        return Err(bad(format!("{text:?}: expected A..B, A..=B, A.. or ..B (0-based frame indices)")));
+        return Err(bad(format!("`{text}`: expected A..B, A..=B, A.. or ..B (0-based frame indices)")));
     };
     let num = |s: &str, default: usize| -> Result<usize, Error> {
         if s.trim().is_empty() {
             Ok(default)
         } else {
-            s.trim().parse().map_err(|_| bad(format!("{s:?} is not a frame index (0, 1, 2, …)")))
+            s.trim().parse().map_err(|_| bad(format!("`{s}` is not a frame index (0, 1, 2, …)")))
         }
     };
     let start = num(a, 0)?;
@@ -84,4 +84,13 @@ pub fn parse_frame_range(
         )));
     }
     Ok(start..end)
+}
+
+/// A yes/no answer as a word for people.
+pub fn yes_no(v: bool) -> &'static str {
+    if v {
+        "yes"
+    } else {
+        "no"
+    }
 }

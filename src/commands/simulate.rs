@@ -1,5 +1,6 @@
 //! `splashlab simulate`: run a scene into an output folder.
 
+use super::yes_no;
 use crate::cli::SimulateArgs;
 use splashlab::config::Override;
 use splashlab::sim::{end_of_run_block, run_scene_file, RenderOptions, RunOptions};
@@ -51,8 +52,8 @@ pub fn run(a: SimulateArgs, quiet: bool) -> anyhow::Result<()> {
         summary.steps,
         summary.restored_energy_ratio,
         summary.ejected_count,
-        summary.splashed,
-        summary.bounced
+        yes_no(summary.splashed),
+        yes_no(summary.bounced)
     );
     Ok(())
 }

@@ -28,6 +28,18 @@ pub enum VideoFormat {
 }
 
 impl VideoFormat {
+    /// The format's name for people (`16-bit .cine`, `TIFF stack`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            VideoFormat::Cine8 => "8-bit .cine",
+            VideoFormat::Cine16 => "16-bit .cine",
+            VideoFormat::CinePacked10 => "packed 10-bit .cine",
+            VideoFormat::CinePacked12 => "packed 12-bit .cine",
+            VideoFormat::Tiff => "16-bit TIFF stack",
+            VideoFormat::PngFolder => "folder of 16-bit PNGs",
+        }
+    }
+
     /// The format a path's extension asks for: `.cine` → 16-bit .cine, `.tif`/`.tiff` → TIFF
     /// stack, anything else → a folder of PNGs.
     pub fn from_path(path: &Path) -> Self {

@@ -16,6 +16,7 @@
 use crate::config::{self, Checker, Override};
 use crate::error::{Error, Result};
 use crate::fsutil;
+use crate::svg::{self, Axis, Marker, Plot, Point, Scale, Series, PALETTE};
 use crate::sweep::onset::{self, Executor, Onset, OnsetRequest, OnsetResult, WeberKnob};
 use crate::sweep::plan::{Seeds, Values};
 use crate::sweep::runner::{CaseRunner, Model};
@@ -673,174 +674,59 @@ fn write_trace(path: &Path, cal: &Calibration, trace: &[TraceRow]) -> Result<()>
     fsutil::write_atomic(path, &bytes)
 }
 
-/// `convergence.svg`: the onset reached per evaluation with its interval (targets dashed), and α
-/// and s_c/r_p per evaluation.
-///
-/// Written by hand rather than with plotters: plotters needs a registered font to lay out any
-/// text, and the crate ships none; an SVG with `<text>` elements needs no font until it is shown.
+/// `convergence.svg`: above, the onset reached per evaluation with its interval beside each
+/// target (dashed); below, α and s_c/r_p per evaluation.
 fn plot_convergence(path: &Path, cal: &Calibration, trace: &[TraceRow]) -> Result<()> {
-    let n = trace.len().max(1) as f64;
+    let last = trace.len().max(1) as f64;
+    // Half an evaluation of margin either side, so the first and last points stand clear.
+    let evaluations = (0.5, last + 0.5);
     let we_lo = cal.we_p.iter().copied().fold(f64::INFINITY, f64::min);
     let we_hi = cal.we_p.iter().copied().fold(0.0, f64::max);
-    let [a_lo, a_hi] = cal.spec.alpha_range;
-    let par_hi = a_hi.max(cal.spec.s_c_range[1]);
-    let mut top = Panel::new(60.0, 40.0, 720.0, 220.0, (0.5, n + 0.5), (we_lo, we_hi));
-    top.title("Simulated onset We_p* per evaluation (last: fresh seeds)");
-    top.axes("evaluation", "We_p*");
-    let colors = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e"];
-    for (t, target) in cal.spec.target.iter().enumerate() {
-        let c = colors[t % colors.len()];
-        top.hline(target.we_p, c, true);
-        for r in trace {
-            if let Some(o) = r.onsets.get(t) {
-                let x = r.evaluation as f64;
-                top.vline(x, o.we_p_low.max(we_lo), o.we_p_high.min(we_hi), c);
-                top.point(x, o.we_p.clamp(we_lo, we_hi), c);
-            }
-        }
-        top.legend(t, &target.name.clone().unwrap_or_else(|| format!("target {t}")), c);
-    }
-    let mut bottom = Panel::new(60.0, 340.0, 720.0, 220.0, (0.5, n + 0.5), (0.0_f64.min(a_lo), par_hi));
-    bottom.title("Parameters per evaluation");
-    bottom.axes("evaluation", "α, s_c / r_p");
-    let alpha: Vec<(f64, f64)> = trace.iter().map(|r| (r.evaluation as f64, r.alpha)).collect();
-    let s_c: Vec<(f64, f64)> = trace.iter().map(|r| (r.evaluation as f64, r.s_c_over_r)).collect();
-    bottom.polyline(&alpha, colors[0]);
-    bottom.polyline(&s_c, colors[1]);
-    bottom.legend(0, "α", colors[0]);
-    bottom.legend(1, "s_c / r_p", colors[1]);
-    let svg = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"800\" height=\"600\" viewBox=\"0 0 800 600\" \
-         font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"800\" height=\"600\" fill=\"white\"/>\n{}{}</svg>\n",
-        top.body, bottom.body
+    let we_range = if we_hi > we_lo { (we_lo, we_hi) } else { (we_lo - 1.0, we_lo + 1.0) };
+    let evaluation_axis = || Axis::new("evaluation", "evaluation", Scale::Linear).with_range(evaluations.0, evaluations.1);
+    let mut onsets = Plot::new(
+        "convergence_onset",
+        "Simulated onset We_p* per evaluation (last: fresh seeds)",
+        evaluation_axis(),
+        Axis::new("We_p*", "onset_we_p", Scale::Linear).with_range(we_range.0, we_range.1),
     );
-    fsutil::write_atomic(path, svg.as_bytes())
-}
-
-/// One panel of the convergence plot: a data rectangle with linear axes.
-struct Panel {
-    x0: f64,
-    y0: f64,
-    w: f64,
-    h: f64,
-    xr: (f64, f64),
-    yr: (f64, f64),
-    body: String,
-}
-
-impl Panel {
-    fn new(x0: f64, y0: f64, w: f64, h: f64, xr: (f64, f64), yr: (f64, f64)) -> Self {
-        let yr = if yr.1 > yr.0 { yr } else { (yr.0 - 1.0, yr.0 + 1.0) };
-        Panel { x0, y0, w, h, xr, yr, body: String::new() }
-    }
-    fn px(&self, x: f64) -> f64 {
-        self.x0 + (x - self.xr.0) / (self.xr.1 - self.xr.0) * self.w
-    }
-    fn py(&self, y: f64) -> f64 {
-        self.y0 + self.h - (y - self.yr.0) / (self.yr.1 - self.yr.0) * self.h
-    }
-    fn title(&mut self, text: &str) {
-        self.body += &format!(
-            "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"15\">{}</text>\n",
-            self.x0,
-            self.y0 - 12.0,
-            escape(text)
+    for (t, target) in cal.spec.target.iter().enumerate() {
+        let color = PALETTE[t % PALETTE.len()];
+        let name = target.name.clone().unwrap_or_else(|| format!("target {t}"));
+        onsets.series.push(
+            Series::new(format!("{name}: target"), "target", color)
+                .marker(Marker::None)
+                .line(true)
+                .points(vec![Point::xy(evaluations.0, target.we_p), Point::xy(evaluations.1, target.we_p)]),
+        );
+        let reached = trace.iter().filter_map(|r| r.onsets.get(t).map(|o| (r.evaluation as f64, o)));
+        onsets.series.push(
+            Series::new(format!("{name}: reached"), "simulated", color).points(
+                reached
+                    .map(|(x, o)| Point {
+                        y_err: Some((o.we_p_low.max(we_range.0), o.we_p_high.min(we_range.1))),
+                        ..Point::xy(x, o.we_p.clamp(we_range.0, we_range.1))
+                    })
+                    .collect(),
+            ),
         );
     }
-    fn axes(&mut self, xlabel: &str, ylabel: &str) {
-        let (x0, y0, w, h) = (self.x0, self.y0, self.w, self.h);
-        self.body += &format!(
-            "<rect x=\"{x0}\" y=\"{y0}\" width=\"{w}\" height=\"{h}\" fill=\"none\" stroke=\"black\"/>\n"
-        );
-        for i in 0..=4 {
-            let v = self.yr.0 + (self.yr.1 - self.yr.0) * i as f64 / 4.0;
-            let y = self.py(v);
-            self.body += &format!(
-                "<line x1=\"{:.1}\" y1=\"{y:.1}\" x2=\"{x0}\" y2=\"{y:.1}\" stroke=\"black\"/>\
-                 <text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">{}</text>\n",
-                x0 - 4.0,
-                x0 - 6.0,
-                y + 4.0,
-                format_tick(v)
-            );
-        }
-        let last = self.xr.1.floor() as usize;
-        let every = last.div_ceil(12).max(1);
-        for e in (1..=last).step_by(every) {
-            let x = self.px(e as f64);
-            self.body += &format!(
-                "<line x1=\"{x:.1}\" y1=\"{:.1}\" x2=\"{x:.1}\" y2=\"{:.1}\" stroke=\"black\"/>\
-                 <text x=\"{x:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{e}</text>\n",
-                y0 + h,
-                y0 + h + 4.0,
-                y0 + h + 17.0
-            );
-        }
-        self.body += &format!(
-            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{}</text>\n\
-             <text transform=\"translate({:.1},{:.1}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n",
-            x0 + w / 2.0,
-            y0 + h + 32.0,
-            escape(xlabel),
-            x0 - 42.0,
-            y0 + h / 2.0,
-            escape(ylabel)
-        );
-    }
-    fn hline(&mut self, y: f64, color: &str, dashed: bool) {
-        let py = self.py(y);
-        let dash = if dashed { " stroke-dasharray=\"6 4\"" } else { "" };
-        self.body += &format!(
-            "<line x1=\"{}\" y1=\"{py:.1}\" x2=\"{}\" y2=\"{py:.1}\" stroke=\"{color}\"{dash}/>\n",
-            self.x0,
-            self.x0 + self.w
-        );
-    }
-    fn vline(&mut self, x: f64, lo: f64, hi: f64, color: &str) {
-        let px = self.px(x);
-        self.body += &format!(
-            "<line x1=\"{px:.1}\" y1=\"{:.1}\" x2=\"{px:.1}\" y2=\"{:.1}\" stroke=\"{color}\"/>\n",
-            self.py(lo),
-            self.py(hi)
-        );
-    }
-    fn point(&mut self, x: f64, y: f64, color: &str) {
-        self.body += &format!(
-            "<circle class=\"point\" cx=\"{:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"{color}\"/>\n",
-            self.px(x),
-            self.py(y)
-        );
-    }
-    fn polyline(&mut self, pts: &[(f64, f64)], color: &str) {
-        let d: Vec<String> =
-            pts.iter().map(|&(x, y)| format!("{:.1},{:.1}", self.px(x), self.py(y))).collect();
-        self.body += &format!(
-            "<polyline points=\"{}\" fill=\"none\" stroke=\"{color}\" stroke-width=\"2\"/>\n",
-            d.join(" ")
-        );
-        for &(x, y) in pts {
-            self.point(x, y, color);
-        }
-    }
-    fn legend(&mut self, i: usize, text: &str, color: &str) {
-        let x = self.x0 + self.w - 150.0;
-        let y = self.y0 + 16.0 + 16.0 * i as f64;
-        self.body += &format!(
-            "<circle cx=\"{x:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"{color}\"/><text x=\"{:.1}\" y=\"{y:.1}\">{}</text>\n",
-            y - 4.0,
-            x + 10.0,
-            escape(text)
-        );
-    }
-}
-
-fn format_tick(v: f64) -> String {
-    let s = format!("{v:.2}");
-    s.trim_end_matches('0').trim_end_matches('.').to_string()
-}
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    let [alpha_lo, alpha_hi] = cal.spec.alpha_range;
+    let mut parameters = Plot::new(
+        "convergence_parameters",
+        "Parameters per evaluation",
+        evaluation_axis(),
+        Axis::new("α, s_c / r_p", "parameter", Scale::Linear)
+            .with_range(alpha_lo.min(0.0), alpha_hi.max(cal.spec.s_c_range[1])),
+    );
+    let per_evaluation = |value: fn(&TraceRow) -> f64| -> Vec<Point> {
+        trace.iter().map(|r| Point::xy(r.evaluation as f64, value(r))).collect()
+    };
+    parameters.series.push(Series::new("α", "simulated", PALETTE[0]).line(false).points(per_evaluation(|r| r.alpha)));
+    parameters
+        .series
+        .push(Series::new("s_c / r_p", "simulated", PALETTE[1]).line(false).points(per_evaluation(|r| r.s_c_over_r)));
+    fsutil::write_atomic(path, svg::stacked(&[onsets, parameters]).as_bytes())
 }
 
 /// Overrides for one target's scene at (α, s_c): for callers that want to run it themselves.

@@ -124,6 +124,18 @@ impl Materials {
             origin.error(format!("unknown liquid `{name}`; known: {}", join_keys(&self.liquids)))
         })
     }
+
+    /// The particle a user names beside (or instead of) its numbers: `None` when no name is
+    /// given, and the numbers given are then the user's own. A number given beside a name
+    /// stands before the name's (the caller's `given.or(named.map(...))`).
+    pub fn particle_if_named(&self, name: Option<&str>, origin: &Origin) -> Result<Option<Particle>> {
+        name.map(|n| self.particle(n, origin).cloned()).transpose()
+    }
+
+    /// The liquid a user names, as [`Materials::particle_if_named`] does for particles.
+    pub fn liquid_if_named(&self, name: Option<&str>, origin: &Origin) -> Result<Option<Liquid>> {
+        name.map(|n| self.liquid(n, origin).cloned()).transpose()
+    }
 }
 
 /// Where a material name came from, so that an unknown name is reported at its source.

@@ -497,6 +497,22 @@ impl Plot {
     }
 }
 
+/// Plots one above the other in one SVG (each keeps its own axes, series and legend).
+pub fn stacked(plots: &[Plot]) -> String {
+    let width = plots.iter().map(|p| p.width).fold(0.0, f64::max);
+    let height: f64 = plots.iter().map(|p| p.height).sum();
+    let mut s = format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {width} {height}" width="{width}" height="{height}">"#
+    );
+    let mut top = 0.0;
+    for p in plots {
+        let _ = write!(s, r#"<g transform="translate(0,{top})">{}</g>"#, p.to_svg());
+        top += p.height;
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
 fn ok(scale: Scale, v: f64) -> bool {
     v.is_finite() && (scale == Scale::Linear || v > 0.0)
 }

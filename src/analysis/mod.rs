@@ -27,7 +27,6 @@ pub mod impact;
 pub mod output;
 pub mod review;
 pub mod segment;
-pub mod svg;
 pub mod track;
 
 pub use crate::view::View;

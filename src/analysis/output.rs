@@ -7,6 +7,7 @@
 use super::{Analysis, View};
 use crate::error::{Error, Result};
 use crate::fsutil::{write_atomic, write_json_atomic};
+use crate::svg::{Axis, Marker, Plot, Point, Scale, Series, PALETTE};
 use crate::video::{Frame, FrameSource};
 use image::{Rgb, RgbImage};
 use serde::Serialize;
@@ -247,57 +248,45 @@ pub fn overlay(a: &Analysis, frame: &Frame, index: usize) -> RgbImage {
 /// The h(t) plot (SVG): height of the centre of mass above the plate against time, the impact
 /// marked, the fitted free fall drawn through the frames before it.
 pub fn height_plot_svg(a: &Analysis) -> Result<String> {
-    use plotters::prelude::*;
     let pts: Vec<(f64, f64)> =
         a.frames.iter().filter_map(|r| a.height_m(r).map(|h| (r.time_s * 1e3, h * 1e3))).collect();
-    let mut svg = String::new();
-    {
-        let root = super::svg::FontFreeSvg::with_string(&mut svg, (720, 440)).into_drawing_area();
-        let fail = |e: &dyn std::fmt::Display| Error::Failed(format!("h(t) plot: {e}"));
-        root.fill(&WHITE).map_err(|e| fail(&e))?;
-        let (t0, t1) =
-            pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
-        let (h0, h1) =
-            pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
-        let (t0, t1) = if t0.is_finite() && t1 > t0 { (t0, t1) } else { (0.0, 1.0) };
-        let pad = ((h1 - h0) * 0.05).max(1e-3);
-        let (h0, h1) = if h0.is_finite() && h1 >= h0 { (h0.min(0.0) - pad, h1 + pad) } else { (0.0, 1.0) };
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                "centre-of-mass height above the plate (blue), free-fall fit (red), impact (grey)",
-                ("sans-serif", 16),
-            )
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(t0..t1, h0..h1)
-            .map_err(|e| fail(&e))?;
-        chart.configure_mesh().x_desc("time (ms)").y_desc("h (mm)").draw().map_err(|e| fail(&e))?;
-        chart
-            .draw_series(pts.iter().map(|&(t, h)| Circle::new((t, h), 2, BLUE.filled())))
-            .map_err(|e| fail(&e))?;
-        if let (Some(fit), Some((plate, _)), Some(k)) = (a.fall, a.plate, a.impact_frame) {
-            let tk = a.frames[k].time_s;
-            let s = a.m_per_px();
-            let line: Vec<(f64, f64)> = (0..=50)
-                .map(|i| {
-                    let t = t0 / 1e3 + (a.impact_time_s.unwrap_or(tk) - t0 / 1e3) * i as f64 / 50.0;
-                    (t * 1e3, (plate - fit.y_px(t - tk)) * s * 1e3)
-                })
-                .collect();
-            chart.draw_series(LineSeries::new(line, RED.stroke_width(2))).map_err(|e| fail(&e))?;
-        }
-        if let Some(ti) = a.impact_time_s {
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![(ti * 1e3, h0), (ti * 1e3, h1)],
-                    BLACK.mix(0.5),
-                )))
-                .map_err(|e| fail(&e))?;
-        }
-        root.present().map_err(|e| fail(&e))?;
+    let (t0, t1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (h0, h1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let (t0, t1) = if t0.is_finite() && t1 > t0 { (t0, t1) } else { (0.0, 1.0) };
+    // The plate (h = 0) stays in view, with a margin of 5 % of the heights (at least 1 µm).
+    let pad = ((h1 - h0) * 0.05).max(1e-3);
+    let (h0, h1) = if h0.is_finite() && h1 >= h0 { (h0.min(0.0) - pad, h1 + pad) } else { (0.0, 1.0) };
+    let mut plot = Plot::new(
+        "height",
+        "Centre-of-mass height above the plate",
+        Axis::new("time (ms)", "time_ms", Scale::Linear).with_range(t0, t1),
+        Axis::new("h (mm)", "height_mm", Scale::Linear).with_range(h0, h1),
+    );
+    plot.series.push(
+        Series::new("centre of mass", "analysis", PALETTE[0])
+            .points(pts.iter().map(|&(t, h)| Point::xy(t, h)).collect()),
+    );
+    if let (Some(fit), Some((plate, _)), Some(k)) = (a.fall, a.plate, a.impact_frame) {
+        let tk = a.frames[k].time_s;
+        let s = a.m_per_px();
+        const FIT_SAMPLES: usize = 50;
+        let line = (0..=FIT_SAMPLES)
+            .map(|i| {
+                let t = t0 / 1e3 + (a.impact_time_s.unwrap_or(tk) - t0 / 1e3) * i as f64 / FIT_SAMPLES as f64;
+                Point::xy(t * 1e3, (plate - fit.y_px(t - tk)) * s * 1e3)
+            })
+            .collect();
+        plot.series.push(Series::new("free-fall fit", "fit", PALETTE[1]).marker(Marker::None).line(false).points(line));
     }
-    Ok(svg)
+    if let Some(ti) = a.impact_time_s {
+        plot.series.push(
+            Series::new("impact", "analysis", "#888888")
+                .marker(Marker::None)
+                .line(true)
+                .points(vec![Point::xy(ti * 1e3, h0), Point::xy(ti * 1e3, h1)]),
+        );
+    }
+    Ok(plot.to_svg())
 }
 
 /// Write everything into `dir`: `frames.csv`, `ejecta.csv`, `summary.json`, `review.html`,

@@ -9,14 +9,8 @@ use std::path::Path;
 
 pub fn run(a: NumbersArgs) -> anyhow::Result<()> {
     let materials = Materials::with_user_file(a.materials.as_deref())?;
-    let particle = match &a.particle {
-        Some(name) => Some(materials.particle(name, &Origin::Option("--particle".into()))?.clone()),
-        None => None,
-    };
-    let liquid = match &a.liquid {
-        Some(name) => Some(materials.liquid(name, &Origin::Option("--liquid".into()))?.clone()),
-        None => None,
-    };
+    let particle = materials.particle_if_named(a.particle.as_deref(), &Origin::Option("--particle".into()))?;
+    let liquid = materials.liquid_if_named(a.liquid.as_deref(), &Origin::Option("--liquid".into()))?;
     let need = |opt: &str, what: &str| Error::usage(opt, format!("give --particle or {opt} for the {what}"));
     let radius_m =
         a.radius_m.or(particle.as_ref().map(|p| p.radius_m)).ok_or_else(|| need("--radius-m", "radius"))?;

@@ -695,14 +695,10 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
     c.non_negative("gravity_m_s2", s.gravity_m_s2)?;
 
     // Particle.
-    let base = match &s.particle.name {
-        Some(n) => Some(
-            materials
-                .particle(n, &Origin::Field { file: path.into(), field: "particle.name".into() })?
-                .clone(),
-        ),
-        None => None,
-    };
+    let base = materials.particle_if_named(
+        s.particle.name.as_deref(),
+        &Origin::Field { file: path.into(), field: "particle.name".into() },
+    )?;
     let need = |field: &str| c.fail(field, "missing: give particle.name or this number");
     let radius_m =
         s.particle.radius_m.or(base.as_ref().map(|p| p.radius_m)).ok_or_else(|| need("particle.radius_m"))?;
@@ -821,14 +817,10 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
             density_kg_m3: 0.0,
         },
         Some(l) => {
-            let base = match &l.name {
-                Some(n) => Some(
-                    materials
-                        .liquid(n, &Origin::Field { file: path.into(), field: "liquid.name".into() })?
-                        .clone(),
-                ),
-                None => None,
-            };
+            let base = materials.liquid_if_named(
+                l.name.as_deref(),
+                &Origin::Field { file: path.into(), field: "liquid.name".into() },
+            )?;
             let viscosity = match (l.viscosity_pa_s, l.stokes) {
                 (Some(_), Some(_)) => {
                     return Err(c.fail(

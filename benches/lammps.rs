@@ -1,7 +1,7 @@
-//! The dry drop beside the reference the simulator's issue names, LAMMPS's granular package
+//! The dry drop beside the simulator's reference, LAMMPS's granular package
 //! ("a dry Hertz drop of about 3,000 particles at about 1e7 particle-steps/s on one core of a
 //! machine like this one; aim for twice that"), measured on this machine in one run instead of
-//! taken from the issue: this VM's speed moves by tens of percent from day to day.
+//! taken from elsewhere: a shared machine's speed moves by tens of percent from day to day.
 //!
 //! Both codes step the same packed `dry-3d` drop (splashlab's packing, written as a LAMMPS data
 //! file: the same radii, masses, positions and velocities) for the same steps of the same dt from

@@ -9,11 +9,11 @@
 //!
 //! `cargo bench --bench sim -- --quick` for a short run (`-- --quick capillary` for the last).
 //!
-//! Latest figures (session 16, 2026-12-18, the session's last build; `-- --quick nomatch`, 7
+//! Figures measured on 2026-12-18 (`-- --quick nomatch`, 7
 //! rounds taking turns; rates fastest / median, ratios the median of the rounds' and their range):
 //! - dry-3d (2,873 particles) 1 thread 2.87e7 / 2.17e7 particle-steps/s;
 //! - wet-3d per step against dry's: the default (corrected) drag 3.25× (2.74–4.06), the drag
-//!   solved 3.71× (3.27–4.46), each pair's drag alone 2.10× (1.85–2.71) (the aim: under
+//!   solved 3.71× (3.27–4.46), each pair's drag alone 2.10× (1.85–2.71) (the simulator's aim: under
 //!   2×); by round the default's ratio rose from 2.87× (0.7 t₀) to 4.25× (3.3 t₀) as the dry
 //!   drop splashed (a scratch print of one run, the next after these);
 //! - 2 threads (on the simulator's team, `sim::team`): dry 3.29e7 / 2.42e7, wet 1.18e7 /
@@ -155,12 +155,11 @@ fn print_wet_dt() {
 /// and the cost of its step over dry's on as many threads, round by round (dry's rate over its
 /// own in the same round): the median of those ratios and their range. Taking turns is what
 /// makes the ratio mean something on a shared machine: criterion measures one configuration
-/// after another, and this VM's speed drifts by up to 2× within minutes (the same drift hits
+/// after another, and a shared machine's speed can drift by up to 2× within minutes (the same drift hits
 /// every configuration of a round). Round by round, because each round goes on from the last:
 /// the rounds cover 0.7 to 3.3 t₀, over which the dry drop splashes and loses more than half its
 /// contacts while the wet one keeps them, so dry's fastest round is its last, and dividing the
-/// fastest rounds compared the dry drop at 3.3 t₀ with the wet one at another time (until
-/// session 16 the table did that).
+/// fastest rounds would compare the dry drop at 3.3 t₀ with the wet one at another time.
 fn print_wet_over_dry() {
     const RATIO_ROUNDS: usize = 7;
     const RATIO_STEPS: u64 = 200;

@@ -19,7 +19,7 @@
 //!   at this α, seed 6 two particles hidden behind the drop from the side: the onset scatters
 //!   widely between packings).
 //!   A fragmenting drop (the bottom-view splash above, α = 2.9, 2 m/s) agrees less: 137
-//!   particles, the camera 23 (session 3 counted its blobs: bottom 30 against 23, side 7 against 4).
+//!   particles, the camera 23 (its blobs: bottom 30 against 23, side 7 against 4).
 //! * a real bounce (the paper's 2D drop at St = 0.25, as data/scenes/bounce-2d.toml): both call
 //!   it a bounce; the camera's rise of the centre of mass above its lowest point is 0.641 mm
 //!   against the simulation's 0.643 mm, and its E_p/E_k 0.1282 against the simulation's

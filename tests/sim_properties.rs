@@ -112,8 +112,8 @@ fn energy(sim: &Simulation) -> f64 {
 }
 
 proptest! {
-    // 256 cases each (about 5 s): 12 let through a bug that 400 found (session 7). Both
-    // properties held over 1,000 cases each in session 9 (18 s).
+    // 256 cases each (about 5 s): 12 can let through a bug that 400 find. Both properties
+    // hold over 1,000 cases each (18 s).
     #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
     #[test]

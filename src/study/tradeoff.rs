@@ -320,8 +320,8 @@ pub fn sim_ladder_settings() -> Vec<(String, Vec<String>)> {
             "explicit_drag_limit=1".to_string(),
             vec!["numerics.explicit_drag_limit=1".into(), "numerics.corrected_drag_limit=0".into()],
         ),
-        // The drag solved on every step but before the half kick, as until session 11: what
-        // taking it after the kick (`drag_after_kick`, the default) gains.
+        // The drag solved on every step but before the half kick: what taking it after the kick
+        // (`drag_after_kick`, the default) gains.
         (
             "solved_before_kick".to_string(),
             vec![

@@ -8,8 +8,8 @@
 use criterion::{BatchSize, Criterion, Throughput};
 use splashlab::analysis::{analyze, AnalysisSettings};
 use splashlab::video::synth::{BallisticDrop, Ejection, ImpactOutcome, SynthCamera};
-use splashlab::view::View;
 use splashlab::video::{Frame, FrameSource, MemorySource, VideoInfo};
+use splashlab::view::View;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

@@ -683,7 +683,8 @@ fn plot_convergence(path: &Path, cal: &Calibration, trace: &[TraceRow]) -> Resul
     let we_lo = cal.we_p.iter().copied().fold(f64::INFINITY, f64::min);
     let we_hi = cal.we_p.iter().copied().fold(0.0, f64::max);
     let we_range = if we_hi > we_lo { (we_lo, we_hi) } else { (we_lo - 1.0, we_lo + 1.0) };
-    let evaluation_axis = || Axis::new("evaluation", "evaluation", Scale::Linear).with_range(evaluations.0, evaluations.1);
+    let evaluation_axis =
+        || Axis::new("evaluation", "evaluation", Scale::Linear).with_range(evaluations.0, evaluations.1);
     let mut onsets = Plot::new(
         "convergence_onset",
         "Simulated onset We_p* per evaluation (last: fresh seeds)",
@@ -722,10 +723,14 @@ fn plot_convergence(path: &Path, cal: &Calibration, trace: &[TraceRow]) -> Resul
     let per_evaluation = |value: fn(&TraceRow) -> f64| -> Vec<Point> {
         trace.iter().map(|r| Point::xy(r.evaluation as f64, value(r))).collect()
     };
-    parameters.series.push(Series::new("α", "simulated", PALETTE[0]).line(false).points(per_evaluation(|r| r.alpha)));
     parameters
         .series
-        .push(Series::new("s_c / r_p", "simulated", PALETTE[1]).line(false).points(per_evaluation(|r| r.s_c_over_r)));
+        .push(Series::new("α", "simulated", PALETTE[0]).line(false).points(per_evaluation(|r| r.alpha)));
+    parameters.series.push(
+        Series::new("s_c / r_p", "simulated", PALETTE[1])
+            .line(false)
+            .points(per_evaluation(|r| r.s_c_over_r)),
+    );
     fsutil::write_atomic(path, svg::stacked(&[onsets, parameters]).as_bytes())
 }
 

@@ -4,8 +4,8 @@ use assert_cmd::Command;
 use predicates::prelude::*;
 use predicates::str::contains;
 use splashlab::video::synth::{BallisticDrop, ImpactOutcome, SynthCamera, SynthFrame, SynthVideo};
-use splashlab::view::View;
 use splashlab::video::{write_video, FrameSource, VideoFormat};
+use splashlab::view::View;
 use std::path::Path;
 
 fn bin() -> Command {

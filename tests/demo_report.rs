@@ -90,7 +90,11 @@ fn committed_demo_report_is_what_the_demo_writes() {
         let want;
         (got, want) = (files(&out), files(&committed()));
         let names = |m: &BTreeMap<String, Vec<u8>>| m.keys().cloned().collect::<Vec<_>>();
-        assert_eq!(names(&got), names(&want), "run {run}: the demo writes other files than reports/demo holds");
+        assert_eq!(
+            names(&got),
+            names(&want),
+            "run {run}: the demo writes other files than reports/demo holds"
+        );
         for (name, bytes) in &got {
             assert!(
                 bytes == &want[name],

@@ -6,8 +6,8 @@
 
 use assert_cmd::Command;
 use splashlab::video::synth::{BallisticDrop, Ejection, ImpactOutcome, SynthCamera};
-use splashlab::view::View;
 use splashlab::video::{write_video, FrameSource, VideoFormat};
+use splashlab::view::View;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 

@@ -439,7 +439,8 @@ fn resolve<'a>(
         .ok_or_else(|| at("scale_um_per_px", "empty: expected µm per pixel".into()))?;
     let origin =
         |col: &str| Origin::Field { file: path.to_path_buf(), field: format!("line {line}, column {col}") };
-    let particle = materials.particle_if_named(get("particle"), &origin("particle")).map_err(|e| e.to_string())?;
+    let particle =
+        materials.particle_if_named(get("particle"), &origin("particle")).map_err(|e| e.to_string())?;
     let liquid = materials.liquid_if_named(get("liquid"), &origin("liquid")).map_err(|e| e.to_string())?;
     let radius_m = num("radius_m")?.or(particle.as_ref().map(|p| p.radius_m));
     let rho_p = num("particle_density_kg_m3")?.or(particle.as_ref().map(|p| p.density_kg_m3));

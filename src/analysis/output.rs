@@ -276,7 +276,9 @@ pub fn height_plot_svg(a: &Analysis) -> Result<String> {
                 Point::xy(t * 1e3, (plate - fit.y_px(t - tk)) * s * 1e3)
             })
             .collect();
-        plot.series.push(Series::new("free-fall fit", "fit", PALETTE[1]).marker(Marker::None).line(false).points(line));
+        plot.series.push(
+            Series::new("free-fall fit", "fit", PALETTE[1]).marker(Marker::None).line(false).points(line),
+        );
     }
     if let Some(ti) = a.impact_time_s {
         plot.series.push(

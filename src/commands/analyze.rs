@@ -27,7 +27,8 @@ pub fn progress_bar(len: usize, quiet: bool, what: &str) -> ProgressBar {
 
 pub fn run(a: AnalyzeArgs, quiet: bool) -> anyhow::Result<()> {
     let materials = Materials::with_user_file(a.materials.as_deref())?;
-    let particle = materials.particle_if_named(a.particle.as_deref(), &Origin::Option("--particle".into()))?;
+    let particle =
+        materials.particle_if_named(a.particle.as_deref(), &Origin::Option("--particle".into()))?;
     let liquid = materials.liquid_if_named(a.liquid.as_deref(), &Origin::Option("--liquid".into()))?;
     if !(a.phi > 0.0 && a.phi < 1.0) {
         return Err(Error::usage(

@@ -9,7 +9,8 @@ use std::path::Path;
 
 pub fn run(a: NumbersArgs) -> anyhow::Result<()> {
     let materials = Materials::with_user_file(a.materials.as_deref())?;
-    let particle = materials.particle_if_named(a.particle.as_deref(), &Origin::Option("--particle".into()))?;
+    let particle =
+        materials.particle_if_named(a.particle.as_deref(), &Origin::Option("--particle".into()))?;
     let liquid = materials.liquid_if_named(a.liquid.as_deref(), &Origin::Option("--liquid".into()))?;
     let need = |opt: &str, what: &str| Error::usage(opt, format!("give --particle or {opt} for the {what}"));
     let radius_m =

@@ -126,8 +126,7 @@ fn collect(a: SweepCollectArgs, quiet: bool) -> anyhow::Result<()> {
 
 fn measure_onset(a: SweepOnsetArgs, quiet: bool) -> anyhow::Result<()> {
     // The model is named in the calibration file; read it once to pick the runner.
-    let model =
-        splashlab::config::load::<splashlab::calibrate::CalibrationFile>(&a.calibration, &[])?.model;
+    let model = splashlab::config::load::<splashlab::calibrate::CalibrationFile>(&a.calibration, &[])?.model;
     let runner = runner_for(model);
     let cal = Calibration::load(&a.calibration, &*runner)?;
     if a.target >= cal.spec.target.len() {

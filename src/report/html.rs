@@ -1,8 +1,8 @@
 //! The report page: inline SVG plots, tables, where every number came from, and a self-check.
 
 use super::plots::{Agreement, Figures, OnsetAgreement, SimOnset};
-use crate::svg::{esc, num, Plot};
 use super::Inputs;
+use crate::svg::{esc, num, Plot};
 use std::fmt::Write as _;
 
 pub const STATE_CAPTION: &str = "Particle Weber number against Stokes number, log axes, as the paper's state diagram. \

@@ -4,10 +4,10 @@
 //! outcomes say), `simulated`, `fit`, `reference`. Synthetic data are never labelled measured.
 
 use super::runs::{AnalysisRun, SimRun};
-use crate::svg::{Axis, Marker, Plot, Point, Scale, Series, PALETTE};
 use crate::fit::onset::{GroupOnset, Onset};
 use crate::fit::outcomes::Outcome;
 use crate::physics;
+use crate::svg::{Axis, Marker, Plot, Point, Scale, Series, PALETTE};
 use std::collections::BTreeMap;
 
 /// A file-name-safe version of a label.

@@ -8,11 +8,11 @@
 //! on every run. What is kept, in `inputs/calibration/`: the file and scene that ran, and
 //! `result.json` (each evaluation's α and onset, and the fitted α or the refusal).
 
-use crate::error::{Error, Result};
 use crate::calibrate::{calibrate, Calibration, TraceRow};
+use crate::error::{Error, Result};
 use crate::fsutil::{write_atomic, write_json_atomic};
-use crate::svg::esc;
 use crate::study::demo_sim::DemoSimRunner;
+use crate::svg::esc;
 use crate::sweep::onset::Executor;
 use serde::Serialize;
 use std::cell::RefCell;

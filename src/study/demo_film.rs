@@ -10,11 +10,11 @@
 use crate::analysis::{analyze, Analysis, AnalysisSettings, View};
 use crate::error::{Error, Result};
 use crate::fsutil::write_json_atomic;
-use crate::svg::{self, esc, Axis, Marker, Plot, Point, Scale, Series};
 use crate::sim::effects::Effect;
 use crate::sim::observe::Row;
 use crate::sim::run::{write_film, FilmRecord, RenderOptions, Summary};
 use crate::sim::scene::ResolvedScene;
+use crate::svg::{self, esc, Axis, Marker, Plot, Point, Scale, Series};
 use std::fmt::Write as _;
 use std::path::Path;
 

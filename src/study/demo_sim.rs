@@ -251,7 +251,8 @@ pub fn run_sweep(dir: &Path, prefix: &Path) -> Result<SweepResult> {
     for case in &manifest.cases {
         let path = sweep::Manifest::case_dir(dir, &case.id).join(sweep::run::CASE_RECORD);
         let text = std::fs::read_to_string(&path).map_err(|e| Error::read(&path, e))?;
-        let mut record: Value = serde_json::from_str(&text).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
+        let mut record: Value =
+            serde_json::from_str(&text).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
         if let Some(obj) = record.as_object_mut() {
             obj.remove("wall_time_s");
         }

@@ -10,9 +10,9 @@
 
 use crate::analysis::{analyze, Analysis, AnalysisSettings, CentroidMode, View};
 use crate::error::Result;
-use crate::svg::{self, Axis, Marker, Plot, Point, Scale, Series};
 use crate::sim::preset::Preset;
 use crate::sim::scene::{EffectsChoice, ResolvedScene, SceneFile};
+use crate::svg::{self, Axis, Marker, Plot, Point, Scale, Series};
 use crate::video::synth::{BallisticDrop, ImpactOutcome, SynthCamera, TruthRow};
 use std::fmt::Write as _;
 use std::time::Instant;

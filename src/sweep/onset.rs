@@ -184,7 +184,11 @@ pub fn execute(
             let states = crate::sweep::slurm::wait(&job)?;
             if states.iter().any(|s| s != "COMPLETED") {
                 // A failed case fails its task too; the collection that follows names the case.
-                notices.push(format!("SLURM job {job} for {}: task states {}", dir.display(), states.join(", ")));
+                notices.push(format!(
+                    "SLURM job {job} for {}: task states {}",
+                    dir.display(),
+                    states.join(", ")
+                ));
             }
         }
     }

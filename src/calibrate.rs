@@ -108,6 +108,27 @@ pub struct Target {
     pub set: BTreeMap<String, toml::Value>,
 }
 
+/// The paper's splash onset at high St, the default target.
+pub const PAPER_ONSET_WE_P: f64 = 14.0;
+/// The range α is searched in by default.
+pub const DEFAULT_ALPHA_RANGE: [f64; 2] = [0.5, 10.0];
+/// The paper's rupture distance s_c / r_p, the default (and, with one target, fixed).
+pub const DEFAULT_S_C_OVER_R: f64 = 0.3;
+/// The range s_c / r_p is searched in by default (two or more targets).
+pub const DEFAULT_S_C_RANGE: [f64; 2] = [0.05, 1.0];
+/// Evaluations at most, by default.
+pub const DEFAULT_MAX_EVALUATIONS: usize = 20;
+/// How close in α the root finder stops, by default.
+pub const DEFAULT_ALPHA_TOLERANCE: f64 = 0.02;
+/// Nelder–Mead's starting simplex reaches this fraction of the search box in each direction.
+const SIMPLEX_FRACTION_OF_BOX: f64 = 0.2;
+/// Nelder–Mead stops when the simplex's objective values spread less than this fraction of
+/// the squared α tolerance (the objective is a sum of squared relative misfits).
+const SIMPLEX_SD_TOLERANCE_OVER_ALPHA_TOLERANCE_SQUARED: f64 = 1e-2;
+/// The objective outside the search box: above any misfit inside it, and growing with the
+/// distance outside so that Nelder–Mead turns back.
+const OUTSIDE_BOX_PENALTY: f64 = 1e3;
+
 fn default_alpha_path() -> String {
     "capillary.alpha".into()
 }
@@ -115,22 +136,22 @@ fn default_s_c_path() -> String {
     "capillary.s_c_over_r".into()
 }
 fn default_alpha_range() -> [f64; 2] {
-    [0.5, 10.0]
+    DEFAULT_ALPHA_RANGE
 }
 fn default_s_c() -> f64 {
-    0.3
+    DEFAULT_S_C_OVER_R
 }
 fn default_s_c_range() -> [f64; 2] {
-    [0.05, 1.0]
+    DEFAULT_S_C_RANGE
 }
 fn default_max_evaluations() -> usize {
-    20
+    DEFAULT_MAX_EVALUATIONS
 }
 fn default_alpha_tolerance() -> f64 {
-    0.02
+    DEFAULT_ALPHA_TOLERANCE
 }
 fn default_targets() -> Vec<Target> {
-    vec![Target { name: Some("high St".into()), we_p: 14.0, set: BTreeMap::new() }]
+    vec![Target { name: Some("high St".into()), we_p: PAPER_ONSET_WE_P, set: BTreeMap::new() }]
 }
 
 /// A calibration, read and checked: nothing has run yet.
@@ -474,7 +495,7 @@ impl CostFunction for Misfit<'_, '_> {
         let out_a = (spec.alpha_range[0] - a).max(a - spec.alpha_range[1]).max(0.0);
         let out_s = (spec.s_c_range[0] - s).max(s - spec.s_c_range[1]).max(0.0);
         if out_a > 0.0 || out_s > 0.0 {
-            return Ok(1e3 * (1.0 + out_a + out_s));
+            return Ok(OUTSIDE_BOX_PENALTY * (1.0 + out_a + out_s));
         }
         if self.0.evaluations() >= spec.max_evaluations {
             return Err(argmin::core::Error::msg(BUDGET));
@@ -547,13 +568,13 @@ pub fn calibrate(
         let (a0, s0) = cal.start();
         let [a_lo, a_hi] = spec.alpha_range;
         let [s_lo, s_hi] = spec.s_c_range;
-        // A simplex of a fifth of the box in each direction, kept inside it.
-        let da = 0.2 * (a_hi - a_lo);
-        let ds = 0.2 * (s_hi - s_lo);
+        // A simplex of a fraction of the box in each direction, kept inside it.
+        let da = SIMPLEX_FRACTION_OF_BOX * (a_hi - a_lo);
+        let ds = SIMPLEX_FRACTION_OF_BOX * (s_hi - s_lo);
         let step = |x: f64, d: f64, hi: f64| if x + d <= hi { x + d } else { x - d };
         let simplex = vec![vec![a0, s0], vec![step(a0, da, a_hi), s0], vec![a0, step(s0, ds, s_hi)]];
         let solver: NelderMead<Vec<f64>, f64> = NelderMead::new(simplex)
-            .with_sd_tolerance(spec.alpha_tolerance.powi(2) * 1e-2)
+            .with_sd_tolerance(spec.alpha_tolerance.powi(2) * SIMPLEX_SD_TOLERANCE_OVER_ALPHA_TOLERANCE_SQUARED)
             .map_err(|e| Error::Failed(e.to_string()))?;
         let result = ArgminExecutor::new(Misfit(&ev), solver)
             .configure(|s| s.max_iters(spec.max_evaluations as u64))

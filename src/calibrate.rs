@@ -574,7 +574,9 @@ pub fn calibrate(
         let step = |x: f64, d: f64, hi: f64| if x + d <= hi { x + d } else { x - d };
         let simplex = vec![vec![a0, s0], vec![step(a0, da, a_hi), s0], vec![a0, step(s0, ds, s_hi)]];
         let solver: NelderMead<Vec<f64>, f64> = NelderMead::new(simplex)
-            .with_sd_tolerance(spec.alpha_tolerance.powi(2) * SIMPLEX_SD_TOLERANCE_OVER_ALPHA_TOLERANCE_SQUARED)
+            .with_sd_tolerance(
+                spec.alpha_tolerance.powi(2) * SIMPLEX_SD_TOLERANCE_OVER_ALPHA_TOLERANCE_SQUARED,
+            )
             .map_err(|e| Error::Failed(e.to_string()))?;
         let result = ArgminExecutor::new(Misfit(&ev), solver)
             .configure(|s| s.max_iters(spec.max_evaluations as u64))

@@ -13,7 +13,7 @@
 //! rounds taking turns; rates fastest / median, ratios the median of the rounds' and their range):
 //! - dry-3d (2,873 particles) 1 thread 2.87e7 / 2.17e7 particle-steps/s;
 //! - wet-3d per step against dry's: the default (corrected) drag 3.25× (2.74–4.06), the drag
-//!   solved 3.71× (3.27–4.46), each pair's drag alone 2.10× (1.85–2.71) (the aim: under
+//!   solved 3.71× (3.27–4.46), each pair's drag alone 2.10× (1.85–2.71) (the simulator's aim: under
 //!   2×); by round the default's ratio rose from 2.87× (0.7 t₀) to 4.25× (3.3 t₀) as the dry
 //!   drop splashed (a scratch print of one run, the next after these);
 //! - 2 threads (on the simulator's team, `sim::team`): dry 3.29e7 / 2.42e7, wet 1.18e7 /

@@ -5,8 +5,9 @@
 //! absent.
 
 use assert_cmd::Command;
-use splashlab::video::synth::{BallisticDrop, Ejection, ImpactOutcome, SynthCamera, View};
+use splashlab::video::synth::{BallisticDrop, Ejection, ImpactOutcome, SynthCamera};
 use splashlab::video::{write_video, FrameSource, VideoFormat};
+use splashlab::view::View;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 

@@ -28,14 +28,9 @@ pub fn progress_bar(len: usize, quiet: bool, what: &str) -> ProgressBar {
 
 pub fn run(a: AnalyzeArgs, quiet: bool) -> anyhow::Result<()> {
     let materials = Materials::with_user_file(a.materials.as_deref())?;
-    let particle = match &a.particle {
-        Some(n) => Some(materials.particle(n, &Origin::Option("--particle".into()))?.clone()),
-        None => None,
-    };
-    let liquid = match &a.liquid {
-        Some(n) => Some(materials.liquid(n, &Origin::Option("--liquid".into()))?.clone()),
-        None => None,
-    };
+    let particle =
+        materials.particle_if_named(a.particle.as_deref(), &Origin::Option("--particle".into()))?;
+    let liquid = materials.liquid_if_named(a.liquid.as_deref(), &Origin::Option("--liquid".into()))?;
     if !(a.phi > 0.0 && a.phi < 1.0) {
         return Err(Error::usage(
             "--phi",
@@ -78,7 +73,8 @@ pub fn run(a: AnalyzeArgs, quiet: bool) -> anyhow::Result<()> {
     let staged = StagedDir::replacing(&a.out, "summary.json", &[&a.video])?;
     let pb = progress_bar(source.len(), quiet, "analysing");
     let analysis =
-        analyze_with_progress(source.as_mut(), &settings, &mut |done, _| pb.set_position(done as u64))?;
+        analyze_with_progress(source.as_mut(), &settings, &mut |done, _| pb.set_position(done as u64))
+            .map_err(|e| e.naming_flags(&[("fps", "--fps")]))?;
     pb.finish_and_clear();
     output::write_all(&analysis, source.as_mut(), staged.path(), a.overlay_every)?;
     let dest = staged.commit()?;
@@ -107,7 +103,7 @@ pub fn run(a: AnalyzeArgs, quiet: bool) -> anyhow::Result<()> {
         word(s.bounced),
         word(s.detached)
     );
-    println!("  splashed {} ({} ejected)", word(Some(s.splashed)), s.ejected_count);
+    println!("  splashed {} ({} ejected)", super::yes_no(s.splashed), s.ejected_count);
     println!("  background: {} ({} frames)", s.background_method.replace('_', " "), s.background_frames);
     for w in &s.warnings {
         eprintln!("warning: {w}");

@@ -46,7 +46,7 @@ pub fn run(a: ConvertArgs, quiet: bool) -> anyhow::Result<()> {
             "--format",
             format!(
                 "{} holds at most {} bits; these frames have {}",
-                format.describe(),
+                format.name(),
                 format.max_bit_depth(),
                 info.bit_depth
             ),

@@ -56,3 +56,11 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
 }
 
 pub use splashlab::video::parse_frame_range;
+/// A yes/no answer as a word for people.
+pub fn yes_no(v: bool) -> &'static str {
+    if v {
+        "yes"
+    } else {
+        "no"
+    }
+}

@@ -1,6 +1,7 @@
 //! `splashlab simulate`: run a scene into an output folder.
 
 use super::scene_kind::{self, SceneKind};
+use super::yes_no;
 use crate::cli::SimulateArgs;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use splashlab::config::Override;
@@ -138,8 +139,8 @@ pub fn run(a: SimulateArgs, quiet: bool) -> anyhow::Result<()> {
         summary.steps,
         summary.restored_energy_ratio,
         summary.ejected_count,
-        summary.splashed,
-        summary.bounced
+        yes_no(summary.splashed),
+        yes_no(summary.bounced)
     );
     Ok(())
 }

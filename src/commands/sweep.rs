@@ -3,7 +3,7 @@
 use crate::cli::{SweepCollectArgs, SweepCommand, SweepOnsetArgs, SweepPlanArgs, SweepRunArgs};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
-use splashlab::fit::calibrate::Calibration;
+use splashlab::calibrate::Calibration;
 use splashlab::fsutil::{self, StagedDir};
 use splashlab::sweep::onset::{self, Executor};
 use splashlab::sweep::run::{is_finished, CaseOutcome};
@@ -126,8 +126,7 @@ fn collect(a: SweepCollectArgs, quiet: bool) -> anyhow::Result<()> {
 
 fn measure_onset(a: SweepOnsetArgs, quiet: bool) -> anyhow::Result<()> {
     // The model is named in the calibration file; read it once to pick the runner.
-    let model =
-        splashlab::config::load::<splashlab::fit::calibrate::CalibrationFile>(&a.calibration, &[])?.model;
+    let model = splashlab::config::load::<splashlab::calibrate::CalibrationFile>(&a.calibration, &[])?.model;
     let runner = runner_for(model);
     let cal = Calibration::load(&a.calibration, &*runner)?;
     if a.target >= cal.spec.target.len() {
@@ -158,6 +157,9 @@ fn measure_onset(a: SweepOnsetArgs, quiet: bool) -> anyhow::Result<()> {
         &Executor::Local { jobs: a.jobs },
         &a.calibration,
     )?;
+    for notice in &r.notices {
+        eprintln!("{notice}");
+    }
     fsutil::write_json_atomic(
         &staged.path().join("onset.json"),
         &serde_json::json!({ "alpha": a.alpha, "s_c_over_r": s_c, "onset": r.onset, "simulations": r.simulations, "points": r.points }),

@@ -20,7 +20,7 @@
 //! 5. **compare**: the report ([`crate::report`]).
 //!
 //! Everything is seeded, so the output is the same bits on every run, apart from
-//! `timings.json`, the only file that holds wall times.
+//! `timings.json`, the only file that holds wall times (git ignores it in `reports/demo/`).
 
 use crate::analysis::{analyze, Analysis, AnalysisSettings, View};
 use crate::error::Result;
@@ -28,9 +28,10 @@ use crate::fit::onset::{compute_onsets, onsets_csv, probabilities_csv, OnsetSett
 use crate::fit::outcomes::read_outcomes;
 use crate::fsutil::{write_atomic, write_json_atomic};
 use crate::materials::{Materials, Origin};
-use crate::report::{self, svg::esc, Request};
+use crate::report::{self, Request};
 use crate::study::demo_sim::{self, SimResult, SweepResult};
 use crate::study::{demo_calibration, demo_film};
+use crate::svg::esc;
 use crate::video::synth::{BallisticDrop, Ejection, ImpactOutcome, SynthCamera};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -28,6 +28,18 @@ pub enum VideoFormat {
 }
 
 impl VideoFormat {
+    /// The format's name for people (`16-bit .cine`, `TIFF stack`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            VideoFormat::Cine8 => "8-bit .cine",
+            VideoFormat::Cine16 => "16-bit .cine",
+            VideoFormat::CinePacked10 => "packed 10-bit .cine",
+            VideoFormat::CinePacked12 => "packed 12-bit .cine",
+            VideoFormat::Tiff => "16-bit TIFF stack",
+            VideoFormat::PngFolder => "folder of 16-bit PNGs",
+        }
+    }
+
     /// The format a path's extension asks for: `.cine` → 16-bit .cine, `.tif`/`.tiff` → TIFF
     /// stack, no extension → a folder of PNGs. Any other extension (`.avi`, `.mp4`, `.png`) is
     /// refused rather than guessed: a folder named `x.avi` full of PNGs is not what was asked for.
@@ -45,18 +57,6 @@ impl VideoFormat {
                      an extension), not .{other}; give one of those names or say which with --format"
                 ),
             )),
-        }
-    }
-
-    /// What a person calls the format.
-    pub fn describe(self) -> &'static str {
-        match self {
-            VideoFormat::Cine8 => "an 8-bit .cine",
-            VideoFormat::Cine16 => "a 16-bit .cine",
-            VideoFormat::CinePacked10 => "a packed 10-bit .cine",
-            VideoFormat::CinePacked12 => "a packed 12-bit .cine",
-            VideoFormat::Tiff => "a TIFF stack",
-            VideoFormat::PngFolder => "a folder of PNGs",
         }
     }
 

@@ -7,7 +7,8 @@ use crate::sim::particles::Particles;
 use crate::sim::render;
 use crate::sim::run::pictures::xyz_of;
 use crate::sim::scene::ResolvedScene;
-use crate::video::synth::{SynthCamera, View};
+use crate::video::synth::SynthCamera;
+use crate::view::View;
 use std::path::Path;
 
 /// How to film a run (the `render.*` parameters named in errors; `splashlab simulate --render`). The run is recorded at the

@@ -38,7 +38,7 @@ use crate::sim::render;
 use crate::sim::scene::{self, ResolvedScene};
 use crate::sim::team;
 use crate::sim::vtp;
-use crate::video::synth::View;
+use crate::view::View;
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -20,7 +20,9 @@
 //! | `background_frames` | no | as `--background-frames`: `A..B`, 0-based, B excluded |
 //!
 //! `outcomes.csv` starts with exactly the columns of [`OUTCOME_COLUMNS`] (the `onset` command
-//! reads them) and then a few more. A run that fails is reported with `status = failed` and its
+//! reads them) and then a few more, among them the impact metrics with their errors (D₀, β_max,
+//! contact time, take-off speed, restitution, the ejected objects' diameter and speed quartiles
+//! and total area: `docs/metrics.md`). A run that fails is reported with `status = failed` and its
 //! error, and the others go on. Each run's own `summary.json`, `frames.csv`, `ejecta.csv` and
 //! `review.html` go to `runs/RUN_ID/`, and `index.html` links every run's page with its status
 //! and key numbers. A cache file in the output folder remembers each run's inputs (the video's
@@ -82,7 +84,7 @@ const MANIFEST_COLUMNS: &[&str] = &[
 ];
 
 /// One row of `outcomes.csv`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Outcome {
     pub run_id: String,
     pub video: String,
@@ -111,6 +113,25 @@ pub struct Outcome {
     pub detached: Option<bool>,
     pub impact_frame: Option<usize>,
     pub frames: Option<usize>,
+    // ---- the impact metrics (`docs/metrics.md`), each with its error
+    pub d0_m: Option<f64>,
+    pub d0_err_m: Option<f64>,
+    pub beta_max: Option<f64>,
+    pub beta_max_err: Option<f64>,
+    pub beta_max_time_s: Option<f64>,
+    pub contact_time_s: Option<f64>,
+    pub contact_time_err_s: Option<f64>,
+    pub takeoff_speed_m_s: Option<f64>,
+    pub takeoff_speed_err_m_s: Option<f64>,
+    pub restitution: Option<f64>,
+    pub restitution_err: Option<f64>,
+    pub ejected_diameter_median_um: Option<f64>,
+    pub ejected_diameter_q1_um: Option<f64>,
+    pub ejected_diameter_q3_um: Option<f64>,
+    pub ejected_speed_median_m_s: Option<f64>,
+    pub ejected_speed_q1_m_s: Option<f64>,
+    pub ejected_speed_q3_m_s: Option<f64>,
+    pub ejected_total_area_m2: Option<f64>,
     /// Line of the manifest (1 is the header).
     pub manifest_line: usize,
 }
@@ -284,6 +305,7 @@ fn run_one(run: &Run, out: &Path) -> Outcome {
         impact_frame: None,
         frames: None,
         manifest_line: run.line,
+        ..Outcome::default()
     };
     let r = match &run.resolved {
         Ok(r) => r,
@@ -336,6 +358,25 @@ fn run_one(run: &Run, out: &Path) -> Outcome {
             o.max_rise_m = s.max_rise_m;
             o.impact_frame = s.impact_frame;
             o.frames = Some(s.frames);
+            let m = &s.metrics;
+            o.d0_m = m.d0_m;
+            o.d0_err_m = m.d0_err_m;
+            o.beta_max = m.beta_max;
+            o.beta_max_err = m.beta_max_err;
+            o.beta_max_time_s = m.beta_max_time_s;
+            o.contact_time_s = m.contact_time_s;
+            o.contact_time_err_s = m.contact_time_err_s;
+            o.takeoff_speed_m_s = m.takeoff_speed_m_s;
+            o.takeoff_speed_err_m_s = m.takeoff_speed_err_m_s;
+            o.restitution = m.restitution;
+            o.restitution_err = m.restitution_err;
+            o.ejected_diameter_median_um = m.ejected_diameter_um.map(|q| q.median);
+            o.ejected_diameter_q1_um = m.ejected_diameter_um.map(|q| q.q1);
+            o.ejected_diameter_q3_um = m.ejected_diameter_um.map(|q| q.q3);
+            o.ejected_speed_median_m_s = m.ejected_speed_m_s.map(|q| q.median);
+            o.ejected_speed_q1_m_s = m.ejected_speed_m_s.map(|q| q.q1);
+            o.ejected_speed_q3_m_s = m.ejected_speed_m_s.map(|q| q.q3);
+            o.ejected_total_area_m2 = m.ejected_total_area_m2;
         }
     }
     o

@@ -24,6 +24,7 @@ pub mod batch;
 pub mod bounce;
 pub mod ejecta;
 pub mod impact;
+pub mod metrics;
 pub mod output;
 pub mod review;
 pub mod segment;
@@ -117,7 +118,8 @@ impl Default for AnalysisSettings {
     }
 }
 
-/// The droplet's make-up, for E_p ≈ (4/3) π r_d³ [φ ρ_p + (1 − φ) ρ_l] g h.
+/// The droplet's make-up, for E_p = V [φ ρ_p + (1 − φ) ρ_l] g h (V the measured volume, or
+/// (4/3) π r_d³ when the radius is given).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DropletMaterial {
@@ -211,6 +213,8 @@ pub struct Analysis {
     pub other_drops: usize,
     /// Every track of objects other than the drop, ejected or not.
     pub tracks: Vec<ejecta::EjectaTrack>,
+    /// The metrics laboratories report (D₀, β_max, contact time, restitution, ejecta sizes).
+    pub metrics: metrics::ImpactMetrics,
     /// Things a user should know (a result that is less sure than usual).
     pub warnings: Vec<String>,
 }
@@ -248,7 +252,12 @@ pub struct Summary {
     pub splashed: bool,
     pub ejected_count: usize,
     pub drop_radius_m: Option<f64>,
+    /// The droplet's potential energy at its highest rise, m g h_max, with m from the measured
+    /// volume before impact (side views) and the suspension's density.
     pub droplet_ep_max_j: Option<f64>,
+    /// The impact metrics, each with its error and the error's method.
+    #[serde(flatten)]
+    pub metrics: metrics::ImpactMetrics,
     pub plate_y_px: Option<f64>,
     pub plate_line: Option<&'static str>,
     pub threshold_relative_darkness: f64,
@@ -274,17 +283,23 @@ impl Analysis {
     pub fn summary(&self) -> Summary {
         let side = self.settings.view == View::Side;
         let ejected_count = self.tracks.iter().filter(|t| t.ejected).count();
+        // The mass: a sphere of the radius given, else the measured volume, else a sphere of the
+        // drop's area.
         let droplet_ep_max_j = match (&self.settings.droplet, &self.bounce) {
-            (Some(d), Some(b)) => d.radius_m.or(self.drop_radius_m).map(|r| {
-                crate::physics::droplet_potential_energy_j(
-                    r,
-                    d.packing_fraction,
-                    d.particle_density_kg_m3,
-                    d.liquid_density_kg_m3,
-                    b.max_rise_m,
-                    self.settings.gravity_m_s2,
-                )
-            }),
+            (Some(d), Some(b)) => {
+                let sphere = |r: f64| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+                let volume =
+                    d.radius_m.map(sphere).or(self.metrics.drop_volume_m3).or(self.drop_radius_m.map(sphere));
+                volume.map(|v| {
+                    crate::physics::suspension_density_kg_m3(
+                        d.packing_fraction,
+                        d.particle_density_kg_m3,
+                        d.liquid_density_kg_m3,
+                    ) * v
+                        * self.settings.gravity_m_s2
+                        * b.max_rise_m
+                })
+            }
             _ => None,
         };
         Summary {
@@ -314,6 +329,7 @@ impl Analysis {
             ejected_count,
             drop_radius_m: self.drop_radius_m,
             droplet_ep_max_j,
+            metrics: self.metrics.clone(),
             plate_y_px: if side { self.plate.map(|p| p.0) } else { None },
             plate_line: self.plate.map(|p| p.1),
             threshold_relative_darkness: self.segmenter.threshold(),
@@ -468,6 +484,7 @@ pub fn analyze_with_progress(
     let mut times = Vec::with_capacity(n);
     let mut com_weighted: Vec<Vec<Option<(f64, f64)>>> = Vec::with_capacity(n);
     let mut footprints: Vec<Vec<Option<u64>>> = Vec::with_capacity(n);
+    let mut outlines: Vec<Vec<Option<segment::Silhouette>>> = Vec::with_capacity(n);
     // A frame identical to the one before is a held copy (animations repeat stills), not a new
     // exposure: no noise-bearing camera frame repeats exactly.
     let mut repeated = vec![false; n];
@@ -512,10 +529,11 @@ pub fn analyze_with_progress(
                             .then(|| segmenter.count_darker(f, x, settings.footprint_darkness))
                     })
                     .collect();
-                (c, wc, fp)
+                let outline = c.iter().map(|x| big(x).then(|| segmenter.silhouette(f, x))).collect();
+                (c, wc, fp, outline)
             })
             .collect();
-        for (k, (mut c, wc, fp)) in segs.into_iter().enumerate() {
+        for (k, (mut c, wc, fp, outline)) in segs.into_iter().enumerate() {
             let i = i0 + k;
             if repeated[i] {
                 c.clear();
@@ -529,6 +547,7 @@ pub fn analyze_with_progress(
             comps.push(c);
             com_weighted.push(wc);
             footprints.push(fp);
+            outlines.push(outline);
         }
         i0 = i1;
         progress(i0, n);
@@ -572,7 +591,7 @@ pub fn analyze_with_progress(
         let drop = drop_idx.map(|d| {
             let c = &comps[i][d];
             let com = com_weighted[i][d].unwrap_or((c.centroid_x_px, c.centroid_y_px));
-            track::observe(c, com)
+            track::observe(c, com, &outlines[i][d].unwrap_or_default())
         });
         let footprint_px = drop_idx.and_then(|d| footprints[i][d]);
         let dets: Vec<ejecta::Detection> = comps[i]
@@ -627,6 +646,7 @@ pub fn analyze_with_progress(
         drop_lost_frame: choice.lost_frame,
         other_drops: choice.other_drop_count,
         tracks: Vec::new(),
+        metrics: metrics::ImpactMetrics::default(),
         warnings,
     };
     match settings.view {
@@ -634,6 +654,7 @@ pub fn analyze_with_progress(
         View::Bottom => bottom_impact(&mut a),
     }
     a.tracks = ejecta_tracker.finish(n - 1, a.impact_frame, &settings.ejecta, a.m_per_px());
+    a.metrics = metrics::measure(&a);
     Ok(a)
 }
 
@@ -647,8 +668,10 @@ const G_CHECK_FRACTION: f64 = 0.5;
 /// A free-fall fit residual above this (px RMS) is no free fall of a tracked drop.
 const MAX_FIT_RMS_PX: f64 = 3.0;
 
-/// One frame's components, with each large one's weighted centre and footprint when asked for.
-type FrameObjects = (Vec<Component>, Vec<Option<(f64, f64)>>, Vec<Option<u64>>);
+/// One frame's components, with each large one's weighted centre and footprint when asked for,
+/// and its sub-pixel outline.
+type FrameObjects =
+    (Vec<Component>, Vec<Option<(f64, f64)>>, Vec<Option<u64>>, Vec<Option<segment::Silhouette>>);
 
 /// The drop chosen among the tracks of large objects.
 struct DropChoice {

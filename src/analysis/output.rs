@@ -33,6 +33,16 @@ struct FrameRow {
     footprint_px: Option<u64>,
     objects: usize,
     repeated: bool,
+    in_contact: Option<bool>,
+    extent_px: Option<f64>,
+    extent_m: Option<f64>,
+    contact_diameter_px: Option<f64>,
+    contact_diameter_m: Option<f64>,
+    beta: Option<f64>,
+    top_height_m: Option<f64>,
+    bottom_height_m: Option<f64>,
+    volume_px3: Option<f64>,
+    volume_m3: Option<f64>,
 }
 
 /// One row of `ejecta.csv`: a track and the splash rule's verdict on it.
@@ -87,6 +97,16 @@ pub const FRAMES_COLUMNS: &[&str] = &[
     "footprint_px",
     "objects",
     "repeated",
+    "in_contact",
+    "extent_px",
+    "extent_m",
+    "contact_diameter_px",
+    "contact_diameter_m",
+    "beta",
+    "top_height_m",
+    "bottom_height_m",
+    "volume_px3",
+    "volume_m3",
 ];
 
 /// Column names of `ejecta.csv`.
@@ -115,6 +135,8 @@ pub const EJECTA_COLUMNS: &[&str] = &[
 pub fn frames_csv(a: &Analysis) -> Result<Vec<u8>> {
     let rows = a.frames.iter().map(|r| {
         let d = r.drop.as_ref();
+        // Side views: the outline's extent, contact width, heights and volume; bottom views the
+        // extent and the footprint's disc.
         FrameRow {
             frame: r.frame,
             time_s: r.time_s,
@@ -134,6 +156,16 @@ pub fn frames_csv(a: &Analysis) -> Result<Vec<u8>> {
             footprint_px: r.footprint_px,
             objects: r.objects,
             repeated: r.repeated,
+            in_contact: a.in_contact(r),
+            extent_px: a.extent_px(r),
+            extent_m: a.extent_px(r).map(|x| x * a.m_per_px()),
+            contact_diameter_px: a.contact_diameter_px(r),
+            contact_diameter_m: a.contact_diameter_px(r).map(|x| x * a.m_per_px()),
+            beta: a.beta(r),
+            top_height_m: a.top_height_m(r),
+            bottom_height_m: a.bottom_height_m(r),
+            volume_px3: a.volume_m3(r).map(|v| v / a.m_per_px().powi(3)),
+            volume_m3: a.volume_m3(r),
         }
     });
     csv_bytes(rows, FRAMES_COLUMNS)

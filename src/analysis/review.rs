@@ -977,6 +977,7 @@ mod tests {
             impact_frame: (status == "ok").then_some(34),
             frames: None,
             manifest_line: 2,
+            ..Outcome::default()
         };
         let runs =
             [row("a b&c", "ok", None), row("gone", "failed", Some("no <file>")), row("nopage", "ok", None)];

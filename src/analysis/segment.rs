@@ -64,6 +64,29 @@ impl Component {
     }
 }
 
+/// A component's outline with sub-pixel edges ([`Segmenter::silhouette`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Silhouette {
+    /// Horizontal extent: the rightmost edge minus the leftmost, over all rows (px).
+    pub extent_px: f64,
+    /// Leftmost edge (px, pixel-centre convention).
+    pub left_px: f64,
+    /// Rightmost edge (px).
+    pub right_px: f64,
+    /// Volume of the outline turned about a vertical axis: Σ over rows of π (w/2)² (px³).
+    pub volume_px3: f64,
+    /// Width of the lowest row (px): in side views, the wetted width at the plate line while the
+    /// drop touches it.
+    pub lowest_row_width_px: f64,
+}
+
+/// One row's leftmost and rightmost pixels of a component.
+struct RowWidth {
+    y: u32,
+    left: u32,
+    right: u32,
+}
+
 /// How a frame is cut into objects; built once per video.
 #[derive(Debug, Clone)]
 pub struct Segmenter {
@@ -388,6 +411,65 @@ impl Segmenter {
             (sx / s, sy / s)
         } else {
             (c.centroid_x_px, c.centroid_y_px)
+        }
+    }
+
+    /// The drop's outline with sub-pixel edges: in each row of `c`, its leftmost and rightmost
+    /// edges where the relative darkness crosses the threshold, interpolated linearly between the
+    /// last pixel inside and the first outside (a threshold near half the drop's contrast, as
+    /// Otsu's is, puts the crossing on the true edge of a blurred outline).
+    pub fn silhouette(&self, frame: &Frame, c: &Component) -> Silhouette {
+        let w = self.width as usize;
+        let px = frame.as_raw();
+        let t = self.threshold;
+        let d = |x: u32, y: u32| {
+            let i = y as usize * w + x as usize;
+            self.darkness(i, px[i])
+        };
+        // How far past the last pixel inside (at `x_in`) the threshold is crossed towards `x_out`.
+        let past = |x_in: u32, x_out: Option<u32>, y: u32| -> f64 {
+            let d_in = d(x_in, y);
+            match x_out.filter(|&x| self.analysed(y as usize * w + x as usize)) {
+                Some(x_out) => {
+                    let d_out = d(x_out, y);
+                    if d_in > d_out {
+                        ((d_in - t) / (d_in - d_out)).clamp(0.0, 1.0)
+                    } else {
+                        0.5
+                    }
+                }
+                None => 0.5,
+            }
+        };
+        let mut rows: Vec<RowWidth> = Vec::new();
+        for r in &c.runs {
+            match rows.last_mut() {
+                Some(last) if last.y == r.y => {
+                    last.left = last.left.min(r.x0);
+                    last.right = last.right.max(r.x1 - 1);
+                }
+                _ => rows.push(RowWidth { y: r.y, left: r.x0, right: r.x1 - 1 }),
+            }
+        }
+        let (mut min_left, mut max_right, mut volume) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+        let mut lowest_width = 0.0;
+        for r in &rows {
+            let left = r.left as f64 - past(r.left, r.left.checked_sub(1), r.y);
+            let right_out = (r.right + 1 < self.width).then_some(r.right + 1);
+            let right = r.right as f64 + past(r.right, right_out, r.y);
+            let width = right - left;
+            min_left = min_left.min(left);
+            max_right = max_right.max(right);
+            // A body of revolution about the vertical: each row a disc one pixel thick.
+            volume += std::f64::consts::PI * width * width / 4.0;
+            lowest_width = width;
+        }
+        Silhouette {
+            extent_px: (max_right - min_left).max(0.0),
+            left_px: min_left,
+            right_px: max_right,
+            volume_px3: volume,
+            lowest_row_width_px: lowest_width,
         }
     }
 

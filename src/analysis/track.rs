@@ -6,7 +6,7 @@
 //! coordinates: (0, 0) is the centre of the top-left pixel, y points down. A centre of mass is
 //! not trusted while the drop touches the frame's edge, since part of it is then outside.
 
-use super::segment::Component;
+use super::segment::{Component, Silhouette};
 use serde::{Deserialize, Serialize};
 
 /// How the drop's centre of mass is computed.
@@ -38,6 +38,12 @@ pub struct DropObservation {
     pub touches_plate: bool,
     /// Whether the centre of mass can be trusted (not cut by the edge).
     pub trusted: bool,
+    /// Horizontal extent with sub-pixel edges (px).
+    pub extent_px: f64,
+    /// Volume of the outline as a body of revolution about the vertical (px³).
+    pub volume_px3: f64,
+    /// Side views: the wetted width at the plate line (px), 0 when the drop does not touch it.
+    pub contact_width_px: f64,
 }
 
 /// Tracks of the large objects (drops, fragments, labels) through the recording, each a list of
@@ -127,8 +133,9 @@ pub const MAX_AREA_RATIO: f64 = 4.0;
 /// Frames an object may go unseen and its track still be continued.
 pub const MAX_MISSED_FRAMES: usize = 2;
 
-/// The observation of a component picked as the drop, with the centre of mass `com`.
-pub fn observe(c: &Component, com: (f64, f64)) -> DropObservation {
+/// The observation of a component picked as the drop, with the centre of mass `com` and its
+/// sub-pixel outline `outline`.
+pub fn observe(c: &Component, com: (f64, f64), outline: &Silhouette) -> DropObservation {
     DropObservation {
         area_px: c.area_px,
         com_x_px: com.0,
@@ -137,5 +144,8 @@ pub fn observe(c: &Component, com: (f64, f64)) -> DropObservation {
         touches_edge: c.touches_edge,
         touches_plate: c.touches_plate,
         trusted: !c.touches_edge,
+        extent_px: outline.extent_px,
+        volume_px3: outline.volume_px3,
+        contact_width_px: if c.touches_plate { outline.lowest_row_width_px } else { 0.0 },
     }
 }

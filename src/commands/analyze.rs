@@ -113,6 +113,9 @@ pub fn run(a: AnalyzeArgs, quiet: bool) -> anyhow::Result<()> {
         word(s.detached)
     );
     println!("  splashed {} ({} ejected)", word(Some(s.splashed)), s.ejected_count);
+    for line in splashlab::analysis::metrics::human_lines(&s) {
+        println!("  {line}");
+    }
     println!("  background: {} ({} frames)", s.background_method.replace('_', " "), s.background_frames);
     for w in &s.warnings {
         eprintln!("warning: {w}");

@@ -51,11 +51,14 @@ pub fn run(a: SynthArgs, quiet: bool) -> anyhow::Result<()> {
     )?;
     pb.finish_and_clear();
     video.write_truth_csv(&staged.path().join("truth.csv"))?;
+    let truth = scene.drop.truth_metrics(&scene.camera);
+    splashlab::fsutil::write_json_atomic(&staged.path().join("truth.json"), &truth)?;
     let text = toml::to_string_pretty(&scene).map_err(|e| Error::Failed(format!("scene: {e}")))?;
     write_atomic(&staged.path().join("scene.toml"), text.as_bytes())?;
     let dest = staged.commit()?;
     println!(
-        "{}: {n} frames, {}×{} at {} frames/s, impact at frame {} (U = {} m/s, true max rise {:.4} mm, {} ejected)",
+        "{}: {n} frames, {}×{} at {} frames/s, impact at frame {} (U = {} m/s, true max rise {:.4} mm, {} ejected, \
+         β_max {:.3}, contact time {}, restitution {})",
         dest.join(name).display(),
         scene.camera.width,
         scene.camera.height,
@@ -63,7 +66,10 @@ pub fn run(a: SynthArgs, quiet: bool) -> anyhow::Result<()> {
         scene.drop.frames_before_impact,
         scene.drop.impact_speed_m_s,
         scene.drop.max_rise_m() * 1e3,
-        scene.drop.ejected_count()
+        scene.drop.ejected_count(),
+        truth.beta_max,
+        truth.contact_time_s.map_or("none (it stays on the plate)".into(), |t| format!("{:.3} ms", t * 1e3)),
+        truth.restitution.map_or("none".into(), |e| format!("{e:.3}"))
     );
     Ok(())
 }

@@ -308,6 +308,18 @@ pub struct TruthRow {
     pub radius_y_px: f64,
     /// Whether the object lies wholly inside the frame.
     pub inside_frame: bool,
+    /// The drop: whether it touches the plate (side: its outline reaches the plate's surface;
+    /// bottom: it has a footprint).
+    pub in_contact: Option<bool>,
+    /// The drop: its wetted diameter (px): side views the chord of its outline half a pixel above
+    /// the plate (the centre of the last row above it), bottom views the footprint's; 0 off the
+    /// plate.
+    pub contact_diameter_px: Option<f64>,
+    /// The drop: the spreading factor D/D₀ (its width over its diameter before impact), when the
+    /// video knows that diameter.
+    pub beta: Option<f64>,
+    /// Side views, the drop: the volume of its outline turned about the vertical (px³).
+    pub volume_px3: Option<f64>,
 }
 
 /// A synthetic recording: a camera and the objects of every frame. Frames are rendered on
@@ -320,6 +332,8 @@ pub struct SynthVideo {
     info: VideoInfo,
     /// Time of frame 0 (s); frame i is at `time0_s + i / fps`.
     time0_s: f64,
+    /// The drop's radius before impact (px), when known: the truth then gives β.
+    drop_radius_px: Option<f64>,
 }
 
 impl SynthVideo {
@@ -333,7 +347,14 @@ impl SynthVideo {
         info.black_level = Some(0);
         info.white_level = Some((1u32 << camera.bit_depth) - 1);
         let background = camera.background();
-        SynthVideo { camera, frames, background, info, time0_s }
+        SynthVideo { camera, frames, background, info, time0_s, drop_radius_px: None }
+    }
+
+    /// The same video, knowing the drop's radius before impact (px), so that its truth gives the
+    /// spreading factor.
+    pub fn with_drop_radius(mut self, radius_px: f64) -> Self {
+        self.drop_radius_px = Some(radius_px);
+        self
     }
 
     /// The camera.
@@ -410,6 +431,17 @@ impl SynthVideo {
         for (i, f) in self.frames.iter().enumerate() {
             let time_s = self.frame_time_s(i);
             if let Some(d) = f.drop {
+                let side = self.camera.view == View::Side;
+                let plate = self.camera.plate_y_px;
+                let in_contact = if side { d.y_px + d.ry_px >= plate - 1e-9 } else { f.footprint.is_some() };
+                let contact_diameter_px = match (in_contact, side) {
+                    (false, _) => 0.0,
+                    (true, true) => {
+                        let dy = (plate - 0.5 - d.y_px) / d.ry_px;
+                        2.0 * d.rx_px * (1.0 - dy * dy).max(0.0).sqrt()
+                    }
+                    (true, false) => f.footprint.map_or(0.0, |e| 2.0 * e.rx_px),
+                };
                 rows.push(TruthRow {
                     frame: i,
                     time_s,
@@ -420,6 +452,10 @@ impl SynthVideo {
                     radius_x_px: d.rx_px,
                     radius_y_px: d.ry_px,
                     inside_frame: d.inside_frame(w, h),
+                    in_contact: Some(in_contact),
+                    contact_diameter_px: Some(contact_diameter_px),
+                    beta: self.drop_radius_px.map(|r| d.rx_px / r),
+                    volume_px3: side.then(|| 4.0 / 3.0 * std::f64::consts::PI * d.rx_px * d.rx_px * d.ry_px),
                 });
             }
             for p in &f.particles {
@@ -434,6 +470,10 @@ impl SynthVideo {
                     radius_x_px: p.radius_px,
                     radius_y_px: p.radius_px,
                     inside_frame: e.inside_frame(w, h),
+                    in_contact: None,
+                    contact_diameter_px: None,
+                    beta: None,
+                    volume_px3: None,
                 });
             }
         }
@@ -441,7 +481,7 @@ impl SynthVideo {
     }
 
     /// Write the truth table as CSV (`frame,time_s,kind,id,x_px,y_px,radius_x_px,radius_y_px,
-    /// inside_frame`), atomically.
+    /// inside_frame,in_contact,contact_diameter_px,beta,volume_px3`), atomically.
     pub fn write_truth_csv(&self, path: &Path) -> Result<()> {
         let mut w = csv::Writer::from_writer(Vec::new());
         for row in self.truth() {
@@ -588,6 +628,19 @@ pub enum ImpactOutcome {
         /// Ratio of rebound speed to impact speed.
         restitution: f64,
     },
+    /// The drop squashes and spreads on the plate, then leaves it: from first contact (t = 0) to
+    /// lift-off at `contact_time_s` its outline is an oblate spheroid resting on the plate, of
+    /// spreading factor β(t) = 1 + (β_max − 1) sin(π t / t_c) (half-width β R, half-height R / β²,
+    /// the volume conserved); at t_c it is round again and leaves upward at `restitution` × U,
+    /// rises (e U)² / (2 g) and rests where it lands.
+    Rebound {
+        /// Ratio of the take-off speed to the impact speed.
+        restitution: f64,
+        /// Largest spreading factor D/D₀ (at t_c / 2).
+        beta_max: f64,
+        /// Time from first contact to lift-off (s).
+        contact_time_s: f64,
+    },
     /// The drop sticks and flattens: its half-height relaxes to `final_height_fraction` × R with
     /// time constant `spreading_time_s`, area conserved in the picture.
     Stick {
@@ -605,6 +658,36 @@ pub enum ImpactOutcome {
         /// The ejected particles.
         ejections: Vec<Ejection>,
     },
+}
+
+/// β(t) of a [`ImpactOutcome::Rebound`]: 1 at contact and at lift-off, `beta_max` half-way.
+fn rebound_beta(t: f64, beta_max: f64, contact_time_s: f64) -> f64 {
+    1.0 + (beta_max - 1.0) * (std::f64::consts::PI * t / contact_time_s).sin().max(0.0)
+}
+
+/// The true impact metrics of a [`BallisticDrop`] (`truth.json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TruthMetrics {
+    /// Diameter before impact (m).
+    pub d0_m: f64,
+    /// Volume before impact (m³).
+    pub drop_volume_m3: f64,
+    /// Largest spreading factor D/D₀ while in contact.
+    pub beta_max: f64,
+    /// When it is reached, after first contact (s).
+    pub beta_max_time_s: f64,
+    /// First contact to lift-off (s); `null` when the drop never leaves the plate.
+    pub contact_time_s: Option<f64>,
+    /// Take-off speed over impact speed; `null` when the drop never leaves the plate.
+    pub restitution: Option<f64>,
+    /// Impact speed (m/s).
+    pub impact_speed_m_s: f64,
+    /// Largest rise of the centre of mass above its height at contact (m).
+    pub max_rise_m: f64,
+    /// Ejected particles.
+    pub ejected_count: usize,
+    /// Their diameters (µm).
+    pub ejected_diameters_um: Vec<f64>,
 }
 
 /// A particle ejected at impact.
@@ -671,10 +754,10 @@ impl BallisticDrop {
     }
 
     /// The maximum rise of the centre of mass after impact (m): (e U)² / (2 g) for a bounce,
-    /// 0 otherwise (the drop only sinks as it spreads).
+    /// and a rebound, 0 otherwise (the drop only sinks as it spreads).
     pub fn max_rise_m(&self) -> f64 {
         match self.outcome {
-            ImpactOutcome::Bounce { restitution } => {
+            ImpactOutcome::Bounce { restitution } | ImpactOutcome::Rebound { restitution, .. } => {
                 (restitution * self.impact_speed_m_s).powi(2) / (2.0 * self.gravity_m_s2)
             }
             _ => 0.0,
@@ -699,7 +782,61 @@ impl BallisticDrop {
     /// The whole video.
     pub fn video(&self, camera: &SynthCamera) -> SynthVideo {
         let (frames, t0) = self.frames(camera);
-        SynthVideo::new(camera.clone(), frames, t0)
+        SynthVideo::new(camera.clone(), frames, t0).with_drop_radius(self.drop_radius_px)
+    }
+
+    /// Bottom views: the wetted footprint's radius (px) at time `t` in contact, the body's
+    /// half-width being `rx`: it grows from a point like √t and stays inside the body; a
+    /// rebounding drop's shrinks back to a point at lift-off, like √(sin(π t / t_c)).
+    pub fn footprint_radius_px(&self, t: f64, rx: f64) -> f64 {
+        match &self.outcome {
+            ImpactOutcome::Stick { spreading_time_s: tau, .. }
+            | ImpactOutcome::Splash { spreading_time_s: tau, .. } => {
+                (0.9 * rx * (t / tau).sqrt().min(1.0)).max(1.0)
+            }
+            ImpactOutcome::Rebound { contact_time_s: tc, .. } => {
+                0.9 * rx * (std::f64::consts::PI * t / tc).sin().max(0.0).sqrt()
+            }
+            ImpactOutcome::Bounce { .. } => 0.0,
+        }
+    }
+
+    /// The true values of the impact metrics of this drop seen by `camera` (what
+    /// `splashlab synth` writes to `truth.json`).
+    pub fn truth_metrics(&self, camera: &SynthCamera) -> TruthMetrics {
+        let s = camera.m_per_px();
+        let d0_m = 2.0 * self.drop_radius_px * s;
+        let n = self.frames_before_impact + self.frames_after_impact;
+        let last_t = self.frame_time_s(camera, n.saturating_sub(1));
+        let (beta_max, beta_max_time_s, contact_time_s, restitution) = match &self.outcome {
+            ImpactOutcome::Bounce { restitution } => (1.0, 0.0, Some(0.0), Some(*restitution)),
+            ImpactOutcome::Rebound { restitution, beta_max, contact_time_s } => {
+                (*beta_max, 0.5 * contact_time_s, Some(*contact_time_s), Some(*restitution))
+            }
+            ImpactOutcome::Stick { final_height_fraction: f, spreading_time_s: tau }
+            | ImpactOutcome::Splash { final_height_fraction: f, spreading_time_s: tau, .. } => {
+                // Still spreading at the film's end: the largest β is the last frame's.
+                let ry = 1.0 - (1.0 - f) * (1.0 - (-last_t.max(0.0) / tau).exp());
+                (1.0 / ry, last_t.max(0.0), None, None)
+            }
+        };
+        TruthMetrics {
+            d0_m,
+            drop_volume_m3: std::f64::consts::PI / 6.0 * d0_m.powi(3),
+            beta_max,
+            beta_max_time_s,
+            contact_time_s,
+            restitution,
+            impact_speed_m_s: self.impact_speed_m_s,
+            max_rise_m: self.max_rise_m(),
+            ejected_count: self.ejected_count(),
+            ejected_diameters_um: match &self.outcome {
+                ImpactOutcome::Splash { ejections, .. } => {
+                    ejections.iter().map(|e| 2.0 * e.radius_px * s * 1e6).collect()
+                }
+                _ => Vec::new(),
+            },
+        }
     }
 
     /// The objects at time `t` (s, impact at 0).
@@ -728,6 +865,16 @@ impl BallisticDrop {
                         ImpactOutcome::Bounce { restitution } => {
                             let v = restitution * u;
                             ((r_m + v * t - 0.5 * g * t * t).max(r_m), r, r)
+                        }
+                        ImpactOutcome::Rebound { restitution, beta_max, contact_time_s: tc } => {
+                            if t < *tc {
+                                let b = rebound_beta(t, *beta_max, *tc);
+                                let ry = r / (b * b);
+                                (ry * s, r * b, ry)
+                            } else {
+                                let (v, tf) = (restitution * u, t - tc);
+                                ((r_m + v * tf - 0.5 * g * tf * tf).max(r_m), r, r)
+                            }
                         }
                         ImpactOutcome::Stick { final_height_fraction: f, spreading_time_s: tau }
                         | ImpactOutcome::Splash { final_height_fraction: f, spreading_time_s: tau, .. } => {
@@ -768,6 +915,13 @@ impl BallisticDrop {
                 } else {
                     match &self.outcome {
                         ImpactOutcome::Bounce { .. } => (r, false),
+                        ImpactOutcome::Rebound { beta_max, contact_time_s: tc, .. } => {
+                            if t < *tc {
+                                (r * rebound_beta(t, *beta_max, *tc), true)
+                            } else {
+                                (r, false)
+                            }
+                        }
                         ImpactOutcome::Stick { final_height_fraction: f, spreading_time_s: tau }
                         | ImpactOutcome::Splash { final_height_fraction: f, spreading_time_s: tau, .. } => {
                             (spread(t, *f, *tau).0, true)
@@ -776,14 +930,7 @@ impl BallisticDrop {
                 };
                 frame.drop = Some(Ellipse::circle(cx, cy, rx));
                 if contact {
-                    // The wetted footprint grows from a point like √t and stays inside the body.
-                    let tau = match &self.outcome {
-                        ImpactOutcome::Stick { spreading_time_s, .. }
-                        | ImpactOutcome::Splash { spreading_time_s, .. } => *spreading_time_s,
-                        ImpactOutcome::Bounce { .. } => 1.0,
-                    };
-                    let rf = 0.9 * rx * (t / tau).sqrt().min(1.0);
-                    frame.footprint = Some(Ellipse::circle(cx, cy, rf.max(1.0)));
+                    frame.footprint = Some(Ellipse::circle(cx, cy, self.footprint_radius_px(t, rx)));
                 }
                 if let (ImpactOutcome::Splash { ejections, .. }, true) = (&self.outcome, t > 0.0) {
                     for (id, e) in ejections.iter().enumerate() {

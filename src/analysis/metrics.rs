@@ -20,6 +20,65 @@ pub const DIAMETER_ERR_PX: f64 = 0.5;
 /// leaves two degrees of freedom for its error).
 pub const MIN_RISE_FRAMES: usize = 4;
 
+/// An end frame of the rise this far (px) off the fit of the others, and ...
+pub const END_OUTLIER_PX: f64 = 1.0;
+/// ... this many times that fit's residual, is left out.
+pub const END_OUTLIER_RMS: f64 = 5.0;
+
+/// The rise is fitted with its acceleration free when that acceleration's standard error is
+/// below this fraction of g, else with g.
+pub const FREE_ACCELERATION_ERR: f64 = 0.05;
+
+/// A least-squares flight y = c₀ + c₁ t + ½ c₂ t² (px, s), the acceleration c₂ fixed or fitted.
+struct Flight {
+    c: [f64; 3],
+    /// Covariance of (c₀, c₁, c₂); the acceleration's row is zero when it is fixed.
+    cov: nalgebra::Matrix3<f64>,
+    rms_px: f64,
+    free: bool,
+}
+
+impl Flight {
+    /// Fit (t, y) with the acceleration `fixed_acceleration` (px/s²), or fitted when `None`.
+    fn fit(t: &[f64], y: &[f64], fixed_acceleration: Option<f64>) -> Option<Flight> {
+        if let Some(g) = fixed_acceleration {
+            let f = super::impact::fit_free_fall(t, y, g)?;
+            let mut cov = nalgebra::Matrix3::zeros();
+            cov[(1, 1)] = f.v_err_px_s * f.v_err_px_s;
+            return Some(Flight { c: [f.a_px, f.v_px_s, g], cov, rms_px: f.rms_px, free: false });
+        }
+        let n = t.len();
+        if n < 4 {
+            return None;
+        }
+        let mut m = nalgebra::Matrix3::<f64>::zeros();
+        let mut r = nalgebra::Vector3::<f64>::zeros();
+        for (&t, &y) in t.iter().zip(y) {
+            let v = nalgebra::Vector3::new(1.0, t, 0.5 * t * t);
+            m += v * v.transpose();
+            r += v * y;
+        }
+        let inv = m.try_inverse()?;
+        let c = inv * r;
+        let rss: f64 =
+            t.iter().zip(y).map(|(&t, &y)| (y - c[0] - c[1] * t - 0.5 * c[2] * t * t).powi(2)).sum();
+        let cov = inv * (rss / (n - 3) as f64);
+        Some(Flight { c: [c[0], c[1], c[2]], cov, rms_px: (rss / n as f64).sqrt(), free: true })
+    }
+
+    fn y_px(&self, t: f64) -> f64 {
+        self.c[0] + self.c[1] * t + 0.5 * self.c[2] * t * t
+    }
+
+    fn v_px_s(&self, t: f64) -> f64 {
+        self.c[1] + self.c[2] * t
+    }
+
+    fn v_err_px_s(&self, t: f64) -> f64 {
+        (self.cov[(1, 1)] + t * t * self.cov[(2, 2)] + 2.0 * t * self.cov[(1, 2)]).max(0.0).sqrt()
+    }
+}
+
 /// Lower quartile, median and upper quartile of a sample (linear interpolation between order
 /// statistics).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -84,12 +143,19 @@ pub struct ImpactMetrics {
     /// leaving it (s).
     pub contact_time_ballistic_s: Option<f64>,
     pub contact_time_ballistic_err_s: Option<f64>,
-    /// Side views: the upward speed at lift-off from a free-flight fit of the rise (m/s).
+    /// Side views: the upward speed at lift-off from a free-flight fit (gravity fixed) of the
+    /// rise of the outline's volume centre (m/s).
     pub takeoff_speed_m_s: Option<f64>,
     pub takeoff_speed_err_m_s: Option<f64>,
     /// Frames in the rise fit (lift-off to apex, the next contact or the film's end).
     pub rise_fit_frames: Option<usize>,
     pub rise_fit_rms_px: Option<f64>,
+    /// The rise's acceleration in its fit (m/s², down): fitted when the rise pins it to 5 % of
+    /// g, else g.
+    pub rise_acceleration_m_s2: Option<f64>,
+    /// End frames left out of the rise fit: off the flight the others follow by more than
+    /// 1 px and 5 times the fit's residual.
+    pub rise_fit_left_out_frames: Vec<usize>,
     /// Restitution coefficient: take-off speed over impact speed.
     pub restitution: Option<f64>,
     pub restitution_err: Option<f64>,
@@ -116,7 +182,10 @@ const M_CONTACT_D: &str =
     "half a pixel (side: one row's sub-pixel edges; bottom: the footprint's pixel count)";
 const M_CONTACT_T: &str = "one frame: contact starts and ends between frames";
 const M_CONTACT_BALLISTIC: &str = "the two fits' residuals over their speeds, in quadrature";
-const M_TAKEOFF: &str = "standard error of the fitted velocity (least squares, gravity fixed)";
+const M_TAKEOFF: &str =
+    "standard error of the fitted velocity (least squares, gravity fixed: the rise does not pin its acceleration to 5 % of g)";
+const M_TAKEOFF_FREE: &str =
+    "standard error of the fitted velocity at lift-off (least squares, the acceleration fitted: the rise pins it to 5 % of g)";
 const M_RESTITUTION: &str = "relative errors of the take-off and impact speeds in quadrature";
 const M_EJECTA_D: &str =
     "the spread of the objects (quartiles); each diameter ± 1 px (threshold at half contrast)";
@@ -140,7 +209,8 @@ impl Analysis {
     pub fn contact_diameter_px(&self, r: &FrameRecord) -> Option<f64> {
         let d = r.drop.as_ref()?;
         Some(match self.settings.view {
-            View::Side => d.contact_width_px,
+            View::Side if self.in_contact(r) == Some(true) => d.contact_width_px,
+            View::Side => 0.0,
             View::Bottom => match r.footprint_px {
                 Some(n) if n >= self.settings.min_footprint_px => {
                     2.0 * (n as f64 / std::f64::consts::PI).sqrt()
@@ -150,12 +220,14 @@ impl Analysis {
         })
     }
 
-    /// Whether the drop touches the plate in frame record `r` (side: reaches the plate line;
-    /// bottom: shows a footprint).
+    /// Whether the drop touches the plate in frame record `r`. Side views: its outline fills the
+    /// last row above the plate (stricter than [`super::track::DropObservation::touches_plate`],
+    /// which also counts a drop one row above it, so that a fast drop is never missed: a slow
+    /// one lifting off stays that close for frames); bottom views: it shows a footprint.
     pub fn in_contact(&self, r: &FrameRecord) -> Option<bool> {
         let d = r.drop.as_ref()?;
         Some(match self.settings.view {
-            View::Side => d.touches_plate,
+            View::Side => d.touches_plate && d.bbox[3] + 1 >= self.segmenter.rows(),
             View::Bottom => r.footprint_px.is_some_and(|n| n >= self.settings.min_footprint_px),
         })
     }
@@ -233,10 +305,20 @@ pub fn measure(a: &Analysis) -> ImpactMetrics {
         }
     }
 
-    // Lift-off: the first frame after the impact that shows the drop off the plate.
+    // Contact: from the first frame in contact (the impact frame, or the next one when the drop
+    // there is one row short of the plate) to lift-off, the first frame after it that shows the
+    // drop off the plate.
+    let first =
+        a.frames[k..].iter().take(3).find(|r| !r.repeated && a.in_contact(r) == Some(true)).map(|r| r.frame);
     let mut liftoff = None;
     let mut missing = None;
-    for r in &a.frames[k + 1..] {
+    if first.is_none() {
+        missing = Some(format!(
+            "the drop's outline does not fill the row above the plate in the frames after impact (frame {k})"
+        ));
+    }
+    let kc = first.unwrap_or(k);
+    for r in a.frames[kc + 1..].iter().filter(|_| first.is_some()) {
         if r.repeated {
             continue;
         }
@@ -257,7 +339,7 @@ pub fn measure(a: &Analysis) -> ImpactMetrics {
     match liftoff {
         Some(l) => {
             m.liftoff_frame = Some(l);
-            m.contact_time_s = Some(a.frames[l].time_s - a.frames[k].time_s);
+            m.contact_time_s = Some(a.frames[l].time_s - a.frames[kc].time_s);
             m.contact_time_err_s = Some(1.0 / a.fps);
             m.uncertainty_methods.insert("contact_time_s", M_CONTACT_T);
         }
@@ -301,7 +383,7 @@ pub fn measure(a: &Analysis) -> ImpactMetrics {
     if !side {
         m.restitution_missing = Some("a bottom view shows no height: restitution needs a side view".into());
     } else if let Some(l) = liftoff {
-        rise(a, k, l, &mut m);
+        rise(a, l, &mut m);
     } else {
         m.restitution_missing = m.contact_time_missing.clone();
     }
@@ -312,7 +394,7 @@ pub fn measure(a: &Analysis) -> ImpactMetrics {
 /// The take-off speed from a free-flight fit of the centre of mass from lift-off frame `l` to
 /// the apex (or the next contact, or the film's end), and the restitution and ballistic contact
 /// time from it.
-fn rise(a: &Analysis, k: usize, l: usize, m: &mut ImpactMetrics) {
+fn rise(a: &Analysis, l: usize, m: &mut ImpactMetrics) {
     let s = a.m_per_px();
     let (plate, _) = a.plate.expect("side views have a plate");
     let mut flight: Vec<&FrameRecord> = Vec::new();
@@ -321,6 +403,8 @@ fn rise(a: &Analysis, k: usize, l: usize, m: &mut ImpactMetrics) {
             continue;
         }
         match r.drop.as_ref() {
+            // Still within a row of the plate just after lift-off: not yet free.
+            Some(d) if flight.is_empty() && d.touches_plate => continue,
             Some(d) if d.trusted && !d.touches_plate => {
                 // A held picture (the same drop as the frame before) is no new moment.
                 if flight.last().is_some_and(|p| p.drop == r.drop) {
@@ -331,11 +415,18 @@ fn rise(a: &Analysis, k: usize, l: usize, m: &mut ImpactMetrics) {
             _ => break,
         }
     }
-    // Up to the apex: the highest centre of mass.
+    // Up to the apex: the highest centre of mass, that of the outline as a body of revolution
+    // (an oscillating drop's area centroid wobbles about it).
     let apex = flight
         .iter()
         .enumerate()
-        .min_by(|x, y| x.1.drop.as_ref().unwrap().com_y_px.total_cmp(&y.1.drop.as_ref().unwrap().com_y_px))
+        .min_by(|x, y| {
+            x.1.drop
+                .as_ref()
+                .unwrap()
+                .volume_centre_y_px
+                .total_cmp(&y.1.drop.as_ref().unwrap().volume_centre_y_px)
+        })
         .map(|(i, _)| i);
     let Some(apex) = apex else {
         m.restitution_missing = Some(format!("no whole drop is seen in flight after lift-off (frame {l})"));
@@ -353,32 +444,62 @@ fn rise(a: &Analysis, k: usize, l: usize, m: &mut ImpactMetrics) {
         return;
     }
     let tl = a.frames[l].time_s;
-    let t: Vec<f64> = rising.iter().map(|r| r.time_s - tl).collect();
-    let y: Vec<f64> = rising.iter().map(|r| r.drop.as_ref().unwrap().com_y_px).collect();
+    let mut rising: Vec<&FrameRecord> = rising.to_vec();
     let g_px = a.settings.gravity_m_s2 / s;
-    let Some(fit) = super::impact::fit_free_fall(&t, &y, g_px) else {
+    let fit_of = |rs: &[&FrameRecord], fixed: Option<f64>| {
+        let t: Vec<f64> = rs.iter().map(|r| r.time_s - tl).collect();
+        let y: Vec<f64> = rs.iter().map(|r| r.drop.as_ref().unwrap().volume_centre_y_px).collect();
+        Flight::fit(&t, &y, fixed)
+    };
+    // An end frame far off the flight the others follow is no moment of it (an animation's last
+    // frame shown off the frame grid, a drop half-merged with the plate): left out, and named.
+    for _ in 0..2 {
+        if rising.len() <= MIN_RISE_FRAMES {
+            break;
+        }
+        let Some(all) = fit_of(&rising, Some(g_px)) else { break };
+        let residual =
+            |r: &FrameRecord| (r.drop.as_ref().unwrap().volume_centre_y_px - all.y_px(r.time_s - tl)).abs();
+        let (first, last) = (residual(rising[0]), residual(rising[rising.len() - 1]));
+        let end = if first > last { 0 } else { rising.len() - 1 };
+        let mut rest = rising.clone();
+        let out = rest.remove(end);
+        let Some(without) = fit_of(&rest, Some(g_px)) else { break };
+        let off = (out.drop.as_ref().unwrap().volume_centre_y_px - without.y_px(out.time_s - tl)).abs();
+        if off > END_OUTLIER_PX && off > END_OUTLIER_RMS * without.rms_px {
+            m.rise_fit_left_out_frames.push(out.frame);
+            rising = rest;
+        } else {
+            break;
+        }
+    }
+    // The acceleration fitted when the rise pins it (drag, and a scale or rate a few per cent
+    // off, bend a long arc away from g), else g.
+    let free = fit_of(&rising, None).filter(|f| f.cov[(2, 2)].sqrt() < FREE_ACCELERATION_ERR * g_px);
+    let Some(fit) = free.or_else(|| fit_of(&rising, Some(g_px))) else {
         m.restitution_missing = Some("the rise fit failed".into());
         return;
     };
     // The lowest point's offset below the centre of mass over the rise.
     let offset = rising
         .iter()
-        .map(|r| r.drop.as_ref().unwrap().bbox[3] as f64 + 0.5 - r.drop.as_ref().unwrap().com_y_px)
+        .map(|r| r.drop.as_ref().unwrap().bbox[3] as f64 + 0.5 - r.drop.as_ref().unwrap().volume_centre_y_px)
         .sum::<f64>()
         / rising.len() as f64;
     // Lift-off: the earlier root of a + v t + ½ g t² + offset = plate (the lowest point leaving
     // the plate on the way up); between the last contact frame and the first flight frame when
     // the parabola does not reach the plate.
-    let (qa, qb, qc) = (0.5 * g_px, fit.v_px_s, fit.a_px + offset - plate);
+    let (qa, qb, qc) = (0.5 * fit.c[2], fit.c[1], fit.c[0] + offset - plate);
     let disc = qb * qb - 4.0 * qa * qc;
     let t_lift = if disc >= 0.0 && qa > 0.0 { (-qb - disc.sqrt()) / (2.0 * qa) } else { -0.5 / a.fps };
-    let v_up = -fit.v_at_px_s(t_lift) * s;
-    let v_err = fit.v_err_px_s * s;
+    let v_up = -fit.v_px_s(t_lift) * s;
+    let v_err = fit.v_err_px_s(t_lift) * s;
     m.takeoff_speed_m_s = Some(v_up);
     m.takeoff_speed_err_m_s = Some(v_err);
     m.rise_fit_frames = Some(rising.len());
     m.rise_fit_rms_px = Some(fit.rms_px);
-    m.uncertainty_methods.insert("takeoff_speed_m_s", M_TAKEOFF);
+    m.rise_acceleration_m_s2 = Some(fit.c[2] * s);
+    m.uncertainty_methods.insert("takeoff_speed_m_s", if fit.free { M_TAKEOFF_FREE } else { M_TAKEOFF });
     if let (Some((u, u_err)), Some(fall), Some(t_imp)) = (a.impact_speed_m_s, a.fall, a.impact_time_s) {
         if u > 0.0 && v_up > 0.0 {
             let e = v_up / u;
@@ -399,7 +520,6 @@ fn rise(a: &Analysis, k: usize, l: usize, m: &mut ImpactMetrics) {
             m.uncertainty_methods.insert("contact_time_ballistic_s", M_CONTACT_BALLISTIC);
         }
     }
-    let _ = k;
 }
 
 /// The ejected objects: their diameters, speeds and total area.
@@ -463,7 +583,7 @@ pub fn human_lines(s: &super::Summary) -> Vec<String> {
         let contact = both(m.contact_diameter_max_m, m.contact_diameter_max_err_m, 1e3)
             .map(|c| format!("; widest wetted diameter {c} mm"))
             .unwrap_or_default();
-        out.push(format!("β_max {b}{when}{frame}{contact}"));
+        out.push(format!("β_max {b},{when}{frame}{contact}"));
     }
     match (both(m.contact_time_s, m.contact_time_err_s, 1e3), &m.contact_time_missing) {
         (Some(t), _) => {

@@ -78,6 +78,10 @@ pub struct Silhouette {
     /// Width of the lowest row (px): in side views, the wetted width at the plate line while the
     /// drop touches it.
     pub lowest_row_width_px: f64,
+    /// Height of the centre of the outline's volume (px, down): each row weighted by its width
+    /// squared, the centre of mass of a body of revolution. It follows an oscillating drop's
+    /// flight where the area centroid wobbles.
+    pub volume_centre_y_px: f64,
 }
 
 /// One row's leftmost and rightmost pixels of a component.
@@ -452,7 +456,7 @@ impl Segmenter {
             }
         }
         let (mut min_left, mut max_right, mut volume) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
-        let mut lowest_width = 0.0;
+        let (mut lowest_width, mut sy) = (0.0, 0.0);
         for r in &rows {
             let left = r.left as f64 - past(r.left, r.left.checked_sub(1), r.y);
             let right_out = (r.right + 1 < self.width).then_some(r.right + 1);
@@ -462,6 +466,7 @@ impl Segmenter {
             max_right = max_right.max(right);
             // A body of revolution about the vertical: each row a disc one pixel thick.
             volume += std::f64::consts::PI * width * width / 4.0;
+            sy += std::f64::consts::PI * width * width / 4.0 * r.y as f64;
             lowest_width = width;
         }
         Silhouette {
@@ -470,6 +475,7 @@ impl Segmenter {
             right_px: max_right,
             volume_px3: volume,
             lowest_row_width_px: lowest_width,
+            volume_centre_y_px: if volume > 0.0 { sy / volume } else { c.centroid_y_px },
         }
     }
 

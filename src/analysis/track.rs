@@ -21,8 +21,10 @@ pub enum CentroidMode {
     Intensity,
 }
 
-/// The main drop in one frame.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// The main drop in one frame. Two observations are equal when their pixels are (area, centre,
+/// box and flags): a held picture re-encoded with palette noise moves the sub-pixel edges a
+/// little but is the same picture.
+#[derive(Debug, Clone, Serialize)]
 pub struct DropObservation {
     /// Area (px), holes filled.
     pub area_px: u64,
@@ -44,6 +46,21 @@ pub struct DropObservation {
     pub volume_px3: f64,
     /// Side views: the wetted width at the plate line (px), 0 when the drop does not touch it.
     pub contact_width_px: f64,
+    /// The centre of the outline's volume, y (px, down): the centre of mass of a body of
+    /// revolution about the vertical.
+    pub volume_centre_y_px: f64,
+}
+
+impl PartialEq for DropObservation {
+    fn eq(&self, o: &Self) -> bool {
+        self.area_px == o.area_px
+            && self.com_x_px == o.com_x_px
+            && self.com_y_px == o.com_y_px
+            && self.bbox == o.bbox
+            && self.touches_edge == o.touches_edge
+            && self.touches_plate == o.touches_plate
+            && self.trusted == o.trusted
+    }
 }
 
 /// Tracks of the large objects (drops, fragments, labels) through the recording, each a list of
@@ -147,5 +164,6 @@ pub fn observe(c: &Component, com: (f64, f64), outline: &Silhouette) -> DropObse
         extent_px: outline.extent_px,
         volume_px3: outline.volume_px3,
         contact_width_px: if c.touches_plate { outline.lowest_row_width_px } else { 0.0 },
+        volume_centre_y_px: outline.volume_centre_y_px,
     }
 }

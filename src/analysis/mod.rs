@@ -129,7 +129,8 @@ pub struct DropletMaterial {
     pub particle_density_kg_m3: f64,
     /// Liquid density (kg/m³).
     pub liquid_density_kg_m3: f64,
-    /// Drop radius (m); measured from the drop's area before impact when not given.
+    /// Drop radius (m), for the mass of a sphere; when not given the mass comes from the measured
+    /// volume (side views) or a sphere of the drop's area before impact (bottom views).
     pub radius_m: Option<f64>,
 }
 

@@ -164,7 +164,7 @@ pub fn frames_csv(a: &Analysis) -> Result<Vec<u8>> {
             beta: a.beta(r),
             top_height_m: a.top_height_m(r),
             bottom_height_m: a.bottom_height_m(r),
-            volume_px3: a.volume_m3(r).map(|v| v / a.m_per_px().powi(3)),
+            volume_px3: a.volume_m3(r).and(d.map(|d| d.volume_px3)),
             volume_m3: a.volume_m3(r),
         }
     });

@@ -43,10 +43,13 @@ fn worst_beta_error(a: &Analysis, truth: &[TruthRow]) -> f64 {
     worst
 }
 
+/// A name and a change to the camera.
+type CameraVariant = (&'static str, fn(SynthCamera) -> SynthCamera);
+
 #[test]
 fn side_view_rebound_gives_beta_max_contact_time_and_restitution() {
     // Three films: the default camera (noise, blur 0.8 px, reflection), more blur, more noise.
-    let variants: [(&str, fn(SynthCamera) -> SynthCamera); 3] = [
+    let variants: [CameraVariant; 3] = [
         ("default camera", |c| c),
         ("blur 1.5 px", |c| SynthCamera { blur_sigma_px: 1.5, seed: 42, ..c }),
         ("4× the shot noise", |c| SynthCamera { full_well_electrons: 625.0, seed: 43, ..c }),

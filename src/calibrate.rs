@@ -388,8 +388,14 @@ pub struct CalibrationResult {
     pub s_c_fitted: bool,
     /// "brent_root" or "nelder_mead".
     pub method: &'static str,
-    /// Why the search stopped.
+    /// Why the search stopped, in words ("converged", "... reached before convergence").
     pub termination: String,
+    /// Whether the search converged to `alpha_tolerance` within `max_evaluations`.
+    pub converged: bool,
+    /// `"converged"`; `"not_converged"` (the budget ran out: the α given is the best one
+    /// measured); or `"target_outside_interval"` (converged, but on fresh seeds the onset's 95 %
+    /// interval misses a target: the seeds' noise is larger than the search's tolerance).
+    pub status: &'static str,
     /// The targets and the onsets reached with fresh seeds.
     pub targets: Vec<TargetOutcome>,
     /// Distinct points measured in the search (the re-measurement not counted).
@@ -589,6 +595,7 @@ pub fn calibrate(
             .ok_or_else(|| Error::Failed("no evaluation".into()))?;
         (best.alpha, best.s_c_over_r, "nelder_mead", termination)
     };
+    let (termination, converged) = termination;
     let evaluations = ev.evaluations();
     let fresh = ev.measure(best_alpha, best_s, &cal.fresh_seeds, "fresh_seeds")?;
     let mut targets = Vec::new();
@@ -618,6 +625,14 @@ pub fn calibrate(
         s_c_fitted: spec.target.len() > 1,
         method,
         termination,
+        converged,
+        status: if !converged {
+            "not_converged"
+        } else if targets.iter().all(|t| t.target_within_interval) {
+            "converged"
+        } else {
+            "target_outside_interval"
+        },
         targets,
         evaluations,
         simulations: *ev.simulations.borrow(),
@@ -645,14 +660,18 @@ fn argmin_error(e: argmin::core::Error) -> Error {
 /// Why argmin stopped; a failure other than the evaluation budget is the calibration's failure.
 fn termination_text<O, S, I: State>(
     r: std::result::Result<argmin::core::OptimizationResult<O, S, I>, argmin::core::Error>,
-) -> Result<String> {
+) -> Result<(String, bool)> {
+    use argmin::core::TerminationReason;
     match r {
-        Ok(res) => Ok(res
-            .state()
-            .get_termination_reason()
-            .map(|t| t.to_string())
-            .unwrap_or_else(|| "stopped".into())),
-        Err(e) if e.to_string() == BUDGET => Ok(format!("{BUDGET} before convergence")),
+        Ok(res) => Ok(match res.state().get_termination_reason() {
+            Some(TerminationReason::SolverConverged) => ("converged".into(), true),
+            Some(TerminationReason::MaxItersReached) => {
+                ("iteration limit (max_evaluations) reached before convergence".into(), false)
+            }
+            Some(other) => (other.to_string().to_lowercase(), false),
+            None => ("stopped".into(), false),
+        }),
+        Err(e) if e.to_string() == BUDGET => Ok((format!("{BUDGET} before convergence"), false)),
         Err(e) => Err(argmin_error(e)),
     }
 }

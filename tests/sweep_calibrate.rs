@@ -43,6 +43,8 @@ fn alpha_alone_lands_on_the_known_answer() {
     let alpha = r["alpha"].as_f64().unwrap();
     // The onset is known to ±0.5 or so from 90 runs; α = We*/5, so ±0.1 in α.
     assert!((alpha - 2.8).abs() < 0.15, "α = {alpha}");
+    assert_eq!(r["converged"], true);
+    assert_eq!(r["termination"], "converged");
     assert_eq!(r["s_c_over_r"], 0.3);
     assert_eq!(r["s_c_fitted"], false);
     let evaluations = r["evaluations"].as_u64().unwrap();
@@ -88,9 +90,13 @@ fn alpha_and_s_c_together_reduce_the_misfit_of_two_targets() {
         .arg("--out")
         .arg(&out)
         .assert()
-        .success()
+        // Eight evaluations do not settle a simplex: the command says so, after writing its best.
+        .code(1)
+        .stderr(contains("did not converge"))
         .stdout(contains("nelder_mead"));
     let r = json(&out.join("calibration.json"));
+    assert_eq!(r["status"], "not_converged");
+    assert_eq!(r["converged"], false);
     assert_eq!(r["s_c_fitted"], true);
     assert!(r["evaluations"].as_u64().unwrap() <= 8);
     assert_eq!(r["targets"].as_array().unwrap().len(), 2);
@@ -187,4 +193,27 @@ fn sweep_onset_measures_one_point() {
     assert_eq!(r["simulations"], 90);
     let rows = csv::Reader::from_path(out.join("onset.csv")).unwrap().records().count();
     assert_eq!(rows, 9);
+}
+
+#[test]
+fn a_search_that_runs_out_of_evaluations_says_so_and_exits_non_zero() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cal = write(
+        tmp.path(),
+        "we_p = { from = 8.0, to = 20.0, count = 7 }\nseeds = { first = 1, count = 4 }\nalpha_range = [1.0, 6.0]\n\
+         max_evaluations = 3\nalpha_tolerance = 0.0001\n",
+    );
+    let out = tmp.path().join("cal");
+    splashlab()
+        .arg("calibrate")
+        .arg(&cal)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(1)
+        .stderr(contains("did not converge"))
+        .stdout(contains("before convergence"));
+    let r = json(&out.join("calibration.json"));
+    assert_eq!(r["status"], "not_converged");
+    assert!(r["alpha"].as_f64().unwrap().is_finite(), "the best α so far is kept: {r}");
 }

@@ -72,5 +72,20 @@ pub fn run(a: CalibrateArgs, quiet: bool) -> anyhow::Result<()> {
     if !quiet {
         eprintln!("wrote {}", dest.join("calibration.json").display());
     }
+    if result.status == "target_outside_interval" {
+        eprintln!(
+            "warning: the search converged, but on fresh seeds a target lies outside the onset's 95 % interval: \
+             the onset's seed-to-seed noise is larger than alpha_tolerance; more seeds per We_p would settle it"
+        );
+    }
+    if !result.converged {
+        return Err(Error::Failed(format!(
+            "the calibration did not converge ({}); the best α measured, {:.4}, and its trace are in {}",
+            result.termination,
+            result.alpha,
+            dest.display()
+        ))
+        .into());
+    }
     Ok(())
 }

@@ -124,7 +124,14 @@ pub fn detail(c: &CalibrationOutcome) -> String {
     let evals: Vec<String> = c
         .evaluations
         .iter()
-        .map(|e| format!("α = {} → We_p* = {:.3} ({})", e.alpha, e.onset_we_p, e.onset_method))
+        .map(|e| {
+            format!(
+                "α = {} → We_p* = {:.3} ({})",
+                crate::readable::sig(e.alpha, 4),
+                e.onset_we_p,
+                e.onset_method
+            )
+        })
         .collect();
     let mut s = format!(
         "<code>splashlab calibrate</code> on <code>inputs/calibration/config/calibration.toml</code> (a copy of \
@@ -148,8 +155,12 @@ pub fn detail(c: &CalibrationOutcome) -> String {
         (false, Some(a)) => {
             let _ = write!(s, "<b>α = {a:.4}</b> ({})", esc(&c.termination));
             if let Some((w, lo, hi)) = c.onset_we_p {
-                let _ =
-                    write!(s, ", reaching We_p* = {w:.3} (95 % interval {lo:.3} to {hi:.3}, fresh seeds)");
+                let _ = write!(
+                    s,
+                    ", reaching We_p* = {w:.3} (95 % interval {} to {}, fresh seeds)",
+                    crate::readable::sig(lo, 4),
+                    crate::readable::sig(hi, 4)
+                );
             }
             s.push('.');
         }

@@ -27,6 +27,22 @@ pub fn sig(x: f64, digits: usize) -> String {
     }
 }
 
+/// `x` to `digits` significant figures with trailing zeros dropped, for values a person typed
+/// or that are exact (`5`, `0.25`, `1.5e-5`): `short(5.0, 4)` is `5`, `short(1.0 / 3.0, 4)` `0.3333`.
+pub fn short(x: f64, digits: usize) -> String {
+    let s = sig(x, digits);
+    let (mantissa, exponent) = match s.split_once('e') {
+        Some((m, e)) => (m.to_string(), format!("e{e}")),
+        None => (s.clone(), String::new()),
+    };
+    let mantissa = if mantissa.contains('.') {
+        mantissa.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        mantissa
+    };
+    mantissa + &exponent
+}
+
 /// `x` with the decimals that resolve `step` (a frame interval, a pixel, a grid spacing): the
 /// first decimal at or below a tenth of it. `to_step(0.0209999, 1e-3)` is `0.0210`.
 pub fn to_step(x: f64, step: f64) -> String {
@@ -66,6 +82,11 @@ mod tests {
         assert_eq!(sig(-0.25, 2), "-0.25");
         assert_eq!(sig(f64::INFINITY, 3), "∞");
         assert_eq!(sig(0.0, 3), "0");
+        assert_eq!(short(5.0, 4), "5");
+        assert_eq!(short(0.25, 4), "0.25");
+        assert_eq!(short(1.0 / 3.0, 4), "0.3333");
+        assert_eq!(short(1.5e-5, 4), "1.5e-5");
+        assert_eq!(short(120.0, 4), "120");
     }
 
     #[test]

@@ -181,3 +181,20 @@ fn an_unconverged_drag_solve_is_a_warning_in_the_summary_and_on_stderr() {
     let w = s["warnings"][0].as_str().unwrap();
     assert!(w.starts_with(&format!("{unconverged} of ")), "{w}");
 }
+
+#[test]
+fn pictures_asked_for_after_the_run_are_refused_before_it_starts() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/bounce-2d.toml");
+    let out = dir.path().join("run");
+    let o = Command::cargo_bin("splashlab")
+        .unwrap()
+        .args(["simulate", scene.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .args(["--set", "run.duration_t0=1", "--snapshot-times", "0.5,5"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--snapshot-times") && err.contains("5 t₀ is after the run's end at 1 t₀"), "{err}");
+    assert!(!out.exists());
+}

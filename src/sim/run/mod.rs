@@ -110,6 +110,25 @@ pub fn simulate(scene: &ResolvedScene, options: &RunOptions) -> Result<Outcome> 
     simulate_with_progress(scene, options, &mut no_progress)
 }
 
+/// Pictures asked for after the run's end are refused before it starts, rather than taken
+/// silently at the end.
+fn check_picture_times(times_s: &[f64], scene: &ResolvedScene) -> Result<()> {
+    let end_t0 = scene.duration_s / scene.t0_s;
+    match times_s.iter().find(|&&t| t > scene.duration_s + 0.5 * scene.dt_s) {
+        Some(&t) => Err(Error::usage(
+            "snapshot_times",
+            format!(
+                "{} t₀ is after the run's end at {} t₀ (run.duration_t0): give times from 0 to {} t₀, \
+                 or lengthen the run",
+                crate::readable::short(t / scene.t0_s, 4),
+                crate::readable::short(end_t0, 4),
+                crate::readable::short(end_t0, 4)
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// [`simulate`], reporting its progress to `progress`, which may stop it ([`ProgressFn`]).
 pub fn simulate_with_progress(
     scene: &ResolvedScene,
@@ -124,6 +143,9 @@ pub fn simulate_with_progress(
     // plain thread. A pool worker that waits for another pool's `install` steals its own pool's
     // tasks meanwhile, that is, starts other cases nested inside this one: every run's wall time
     // then included the runs nested in it, and far more runs than cores ran at once.
+    if let Some(t) = &options.snapshot_times {
+        check_picture_times(&render::parse_snapshot_times(t, scene.t0_s)?, scene)?;
+    }
     let nested = rayon::current_thread_index().is_some();
     let threads = options.threads.unwrap_or_else(|| if nested { 1 } else { rayon::current_num_threads() });
     let pool = rayon::ThreadPoolBuilder::new()

@@ -8,7 +8,8 @@ use serde::{Deserialize, Serialize};
 /// (largest upward centre-of-mass speed / U₀)² ≥ 1e-3, an upward speed of 3 % of U₀. The paper
 /// counts "any upward motion after the impact"; drops that do not bounce here never move upward
 /// at all (their largest upward speed is ≤ 0: `data/scenes/bounce-2d.toml`), while the 2D
-/// bounces at low St restore 1e-3 to 5e-3.
+/// bounces restore from 1e-3 up to about 0.45 (the restored energy spans two and a half decades
+/// across Stokes numbers, sizes and packings).
 pub const BOUNCE_RATIO: f64 = 1e-3;
 
 /// One timeseries row (the CSV columns, units in the names).

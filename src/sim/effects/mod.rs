@@ -7,10 +7,12 @@
 //! that apply them in `sim::integrate` (`contacts.rs`, `explicit_drag.rs`). Effects that live in their own module with their own state, such as the
 //! capillary bridges, plug in through [`ForceHook`].
 //!
-//! **2D.** A 2D scene is a monolayer: spheres whose centres move in the x–z plane. Every force
-//! law, mass and time scale is the 3D one (so St, We_p and the contact time mean the same in both),
-//! and the packing fraction is the discs' area fraction. This is the usual choice for 2D granular
-//! drops and keeps the 2D and 3D scenes directly comparable.
+//! **2D.** A 2D scene is a monolayer: spheres whose centres move in the x–z plane. Masses, time
+//! scales, the Hertz contact and the dry-limit dashpot are the 3D ones (so St, We_p and the contact
+//! time mean the same in both), and the packing fraction is the discs' area fraction. Lubrication
+//! is the exception: by default (`lubrication_2d = "cylinder"`) discs follow the gap law of two
+//! parallel cylinders, whose liquid can leave the gap only in the plane (c ∝ (s + R_l)^(-3/2), see
+//! `lubrication.rs`); `lubrication_2d = "sphere"` keeps the 3D law.
 
 pub mod capillary;
 pub mod dry_restitution;

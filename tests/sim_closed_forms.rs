@@ -6,6 +6,7 @@ use splashlab::physics::{hertz_contact_time_s, hertz_peak_overlap_m, hertz_stiff
 use splashlab::sim::effects::lubrication::Geometry;
 use splashlab::sim::effects::{dry_restitution, lubrication};
 use splashlab::sim::integrate::{LubricationModel, Model, Simulation};
+use splashlab::sim::numerics::Numerics;
 use splashlab::sim::particles::Particles;
 
 const R: f64 = 138e-6;
@@ -37,12 +38,13 @@ fn lubrication(
         viscosity_pa_s: mu,
         wall_viscosity_pa_s: wall_mu,
         roughness_ratio: 0.01,
-        cutoff_ratio: 0.5,
-        tolerance: 1e-12,
-        max_iterations: 100,
-        explicit_limit,
-        corrected_limit,
-        drag_after_kick: true,
+        numerics: Numerics {
+            solver_tolerance: 1e-12,
+            solver_max_iterations: 100,
+            explicit_drag_limit: explicit_limit,
+            corrected_drag_limit: corrected_limit,
+            ..Numerics::default()
+        },
     }
 }
 
@@ -275,10 +277,9 @@ fn restitution_falls_with_stokes(geometry: Geometry, stokes: &[f64]) {
             SCHEMES.into_iter().zip(results.iter_mut())
         {
             let mut m = model(dt);
-            m.lubrication = Some(LubricationModel {
-                cutoff_ratio: cutoff,
-                ..lubrication(geometry, mu, mu, (explicit_limit, corrected_limit))
-            });
+            let mut lub = lubrication(geometry, mu, mu, (explicit_limit, corrected_limit));
+            lub.numerics.lubrication_cutoff_over_radius = cutoff;
+            m.lubrication = Some(lub);
             let mut p = Particles::default();
             p.push(Vector3::new(0.0, 0.0, R + 0.6 * R), Vector3::new(0.0, 0.0, -u), R, mass);
             let mut sim = Simulation::new(m, p, Vec::new());
@@ -327,10 +328,9 @@ fn stiff_drag_creep_speed_is_weight_over_drag() {
     let creep = |mu: f64, after_kick: bool, limits: (f64, f64)| {
         let mut m = model(dt);
         m.gravity_m_s2 = Some(g);
-        m.lubrication = Some(LubricationModel {
-            drag_after_kick: after_kick,
-            ..lubrication(Geometry::Sphere, 0.0, mu, limits)
-        });
+        let mut lub = lubrication(Geometry::Sphere, 0.0, mu, limits);
+        lub.numerics.drag_after_kick = after_kick;
+        m.lubrication = Some(lub);
         let mut p = Particles::default();
         p.push(Vector3::new(0.0, 0.0, R + 0.05 * R), Vector3::zeros(), R, mass);
         let mut sim = Simulation::new(m, p, Vec::new());

@@ -9,6 +9,7 @@ use rand::{Rng, SeedableRng};
 use splashlab::physics::{hertz_contact_time_s, hertz_stiffness, sphere_mass_kg};
 use splashlab::sim::effects::dry_restitution;
 use splashlab::sim::integrate::{LubricationModel, Model, Simulation};
+use splashlab::sim::numerics::Numerics;
 use splashlab::sim::particles::Particles;
 
 const R: f64 = 138e-6;
@@ -88,12 +89,13 @@ fn model(
             viscosity_pa_s: mu,
             wall_viscosity_pa_s: 0.5 * mu,
             roughness_ratio: 0.01,
-            cutoff_ratio: 0.5,
-            tolerance: 1e-12,
-            max_iterations: 500,
-            explicit_limit,
-            corrected_limit,
-            drag_after_kick: true,
+            numerics: Numerics {
+                solver_tolerance: 1e-12,
+                solver_max_iterations: 500,
+                explicit_drag_limit: explicit_limit,
+                corrected_drag_limit: corrected_limit,
+                ..Numerics::default()
+            },
         }),
         gravity_m_s2: gravity.then_some(9.81),
         dt_s: dt,

@@ -130,7 +130,7 @@ impl Simulation {
         });
     }
 
-    /// The explicit schemes after the half kick (`LubricationModel::drag_after_kick`), from the
+    /// The explicit schemes after the half kick (`Numerics::drag_after_kick`), from the
     /// predictor v₁ = v + dt D/m in `st.p` ([`Self::kick_and_predict_drag`] or
     /// [`Self::predict_drag`]), D the last force pass's per-pair drag, taken at the velocities
     /// that pass predicted for after this kick (`explicit_pass`): the per-pair scheme takes v₁,

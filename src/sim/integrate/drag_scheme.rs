@@ -48,9 +48,9 @@ pub(super) struct LubState {
 }
 
 impl Simulation {
-    /// The drag between the first half kick and the drift (`LubricationModel::drag_after_kick`).
+    /// The drag between the first half kick and the drift (`Numerics::drag_after_kick`).
     pub(super) fn drag_after_kick(&self) -> bool {
-        self.model.lubrication.as_ref().is_some_and(|l| l.drag_after_kick)
+        self.model.lubrication.as_ref().is_some_and(|l| l.numerics.drag_after_kick)
     }
 
     /// The pair, wall and gravity forces at the current positions and velocities (and, with the
@@ -58,14 +58,18 @@ impl Simulation {
     /// step is explicit or probes whether the next can be. Returns how the next step integrates the
     /// drag: explicitly while the drag's load is within a limit (within `RETURN_FRACTION` of it
     /// after an implicit step, so that a load near a limit does not switch every step), each
-    /// pair's backward Euler up to `explicit_limit` and the corrected scheme up to `corrected_limit`;
+    /// pair's backward Euler up to `explicit_drag_limit` and the corrected scheme up to
+    /// `corrected_drag_limit`;
     /// solved above. The pass computes the drag for one scheme (the corrected one needs the plain
     /// coefficients): a per-pair pass over the limit hands one step to the solve and has the
     /// next pass compute the corrected drag; a corrected pass well within the per-pair limit has the next
     /// pass compute that.
     pub(super) fn pair_forces(&mut self) -> DragScheme {
-        let (single, corrected) =
-            self.model.lubrication.as_ref().map_or((0.0, 0.0), |l| (l.explicit_limit, l.corrected_limit));
+        let (single, corrected) = self
+            .model
+            .lubrication
+            .as_ref()
+            .map_or((0.0, 0.0), |l| (l.numerics.explicit_drag_limit, l.numerics.corrected_drag_limit));
         let corrected_on = corrected > single;
         let from_solve = self.drag_step == DragScheme::Solved;
         let probe = !from_solve || self.probe_next || (self.steps + 1) % PROBE_INTERVAL_STEPS == 0;

@@ -8,10 +8,10 @@
 //! L = max_i dt (2 Σ_j c_ij + c_wall,i) / m_i: an explicit update damps every relative mode by
 //! (1 − dt λ) per step, which is stable below 2 and never reverses a velocity below 1. The
 //! step uses each pair's own backward Euler while L stays within
-//! `LubricationModel::explicit_limit` (`numerics.explicit_drag_limit`), the corrected scheme
-//! (`corrected_drag.rs`) up to `corrected_limit`, and is implicit otherwise (`solve.rs`).
+//! `numerics.explicit_drag_limit`, the corrected scheme (`corrected_drag.rs`) up to
+//! `numerics.corrected_drag_limit`, and is implicit otherwise (`solve.rs`).
 //!
-//! **After the kick** (`LubricationModel::drag_after_kick`, the default). The pass computes each
+//! **After the kick** (`Numerics::drag_after_kick`, the default). The pass computes each
 //! lubricated pair's drag D for the next step (`drag`): what backward Euler would give the pair
 //! alone over the step, c/(1 + dt c/m*) along the line of centres at mid-step, at the velocities
 //! the step will have after its first half kick. Those are v + dt F/m with the forces this very

@@ -105,7 +105,7 @@ impl Simulation {
         t3
     }
 
-    /// A step's first half with the drag after the kick (`LubricationModel::drag_after_kick`):
+    /// A step's first half with the drag after the kick (`Numerics::drag_after_kick`):
     /// the half kick, the drag from the kicked velocities v_a to v_b (by `scheme`), and the drift
     /// with v_b. The solve books
     /// K(v_a) − K(v_b); the kick's h F·(v_a − v_b), the work of the forces on the velocity the

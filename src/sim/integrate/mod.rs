@@ -44,6 +44,7 @@
 
 use crate::sim::effects::{dry_restitution, hertz, lubrication, ForceHook};
 use crate::sim::neighbours::NeighbourList;
+use crate::sim::numerics::Numerics;
 use crate::sim::particles::Particles;
 use crate::sim::team;
 use nalgebra::Vector3;
@@ -98,30 +99,14 @@ pub struct LubricationModel {
     pub wall_viscosity_pa_s: f64,
     /// R_l / r_p.
     pub roughness_ratio: f64,
-    /// h_c / r_p.
-    pub cutoff_ratio: f64,
-    /// Relative residual to reach.
-    pub tolerance: f64,
-    /// Most iterations per step.
-    pub max_iterations: usize,
-    /// The drag is integrated explicitly, in the force pass, while its load (the Gershgorin
-    /// bound dt·λ_max of M⁻¹C, see `explicit_drag.rs`) stays at or below this; above it, and
-    /// always when 0, it is solved implicitly. At most 1: the drag may then stop a relative
-    /// velocity within a step but never reverse it.
-    pub explicit_limit: f64,
-    /// Above `explicit_limit` and up to this load the drag is still explicit, by the corrected
-    /// scheme (each pair's drag as a predictor, then fixed-point steps of the coupled backward
-    /// Euler over the same pairs: two after the kick, one before; see `explicit_drag.rs`), and
-    /// solved only above it. At most 2
-    /// (the load bounds the spectral radius of dt M⁻¹C); at or below `explicit_limit` it is off.
-    pub corrected_limit: f64,
-    /// Every step takes the drag between the first half kick and the drift (kick, drag, drift,
-    /// kick) instead of before the kick, so that the drift moves with the dragged velocity:
-    /// under a stiff drag a pressed pair then creeps at F/c, where the drag before the kick let
-    /// it drift at F/c + (dt/2) F/m*, (1 + dt c/2m*) times too fast (see `Simulation::step`).
-    /// The explicit schemes then apply the drag the force pass computed at the velocities the
-    /// kick of the last forces predicts; before the kick, at the force pass's own velocities.
-    pub drag_after_kick: bool,
+    /// The numerical settings, as the scene resolved them: the cut-off
+    /// ([`Numerics::lubrication_cutoff_over_radius`]), the solve's tolerance and iteration limit,
+    /// the explicit schemes' limits ([`Numerics::explicit_drag_limit`],
+    /// [`Numerics::corrected_drag_limit`]) and where the drag sits in the step
+    /// ([`Numerics::drag_after_kick`]: between the first half kick and the drift, so that the
+    /// drift moves with the dragged velocity, see `Simulation::step`). Each field's doc gives its
+    /// meaning, default and range.
+    pub numerics: Numerics,
 }
 
 /// The force model and numerics of a simulation; an effect that is off is `None` here.
@@ -244,7 +229,7 @@ impl Simulation {
         let r_max = particles.radius_m.iter().cloned().fold(0.0, f64::max);
         let mut range = 0.0_f64;
         if let Some(l) = &model.lubrication {
-            range = range.max(l.cutoff_ratio * r_max);
+            range = range.max(l.numerics.lubrication_cutoff_over_radius * r_max);
         }
         for h in &hooks {
             range = range.max(h.range_m());
@@ -262,7 +247,7 @@ impl Simulation {
                         l.wall_viscosity_pa_s,
                         r,
                         l.roughness_ratio,
-                        l.cutoff_ratio,
+                        l.numerics.lubrication_cutoff_over_radius,
                     )
                 })
                 .collect(),
@@ -286,8 +271,10 @@ impl Simulation {
         let inverse_mass = particles.mass_kg.iter().map(|m| 1.0 / m).collect();
         let damping_force = if model.dry_damping.is_some() { vec![V3::zeros(); n] } else { Vec::new() };
         let wet = model.lubrication.is_some();
-        let (explicit_limit, corrected_limit) =
-            model.lubrication.as_ref().map_or((0.0, 0.0), |l| (l.explicit_limit, l.corrected_limit));
+        let (explicit_limit, corrected_limit) = model
+            .lubrication
+            .as_ref()
+            .map_or((0.0, 0.0), |l| (l.numerics.explicit_drag_limit, l.numerics.corrected_drag_limit));
         let (drag_force, drag_load) =
             if wet { (vec![V3::zeros(); n], vec![0.0; n]) } else { (Vec::new(), Vec::new()) };
         let mut sim = Simulation {
@@ -465,12 +452,13 @@ mod tests {
                 viscosity_pa_s: 0.1,
                 wall_viscosity_pa_s: 0.05,
                 roughness_ratio: 0.01,
-                cutoff_ratio: 0.5,
-                tolerance: 1e-10,
-                max_iterations: 100,
-                explicit_limit,
-                corrected_limit,
-                drag_after_kick: true,
+                numerics: Numerics {
+                    solver_tolerance: 1e-10,
+                    solver_max_iterations: 100,
+                    explicit_drag_limit: explicit_limit,
+                    corrected_drag_limit: corrected_limit,
+                    ..Numerics::default()
+                },
             }),
             gravity_m_s2: Some(9.81),
             dt_s: 5e-8,

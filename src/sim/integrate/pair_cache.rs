@@ -116,7 +116,7 @@ impl Simulation {
                         l.viscosity_pa_s,
                         r_eff,
                         l.roughness_ratio,
-                        l.cutoff_ratio,
+                        l.numerics.lubrication_cutoff_over_radius,
                     );
                     let reach = lim + law.cutoff_gap_m();
                     pairs.lubrication.push(LubConst { law, sum_radius_m: lim, reach2_m2: reach * reach });

@@ -177,11 +177,11 @@ impl Simulation {
         // q = A p with Σ p·q (chunked as `sum`).
         let apply = |p: &[V3], out: &mut [V3]| -> f64 { pair_product(par, kept, p, out, finish) };
         let b_norm = b_norm2.sqrt();
-        let tol = lm.tolerance * b_norm;
+        let tol = lm.numerics.solver_tolerance * b_norm;
         let mut iterations = 0u64;
         let mut converged = rr.sqrt() <= tol;
         if !converged {
-            while iterations < lm.max_iterations as u64 {
+            while iterations < lm.numerics.solver_max_iterations as u64 {
                 let pq = apply(p, q);
                 if pq <= 0.0 {
                     break;

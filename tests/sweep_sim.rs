@@ -39,6 +39,13 @@ fn a_sweep_of_the_simulator_collects_its_summaries() {
     col("splashed");
     let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
     assert_eq!(rows.len(), 4);
+    // Flat columns: the summary's nested timing as timing.*, no JSON in any cell.
+    col("timing.forces_s");
+    for row in &rows {
+        for cell in row.iter() {
+            assert!(!cell.starts_with('{') && !cell.starts_with('['), "a JSON cell in results.csv: {cell}");
+        }
+    }
     for row in rows {
         assert_eq!(&row[particles], "30");
         // The override reached the simulator.

@@ -5,7 +5,7 @@ use crate::fsutil;
 use crate::sweep::manifest::{Case, Manifest, CASES_DIR};
 use crate::sweep::run::{CaseRecord, CASE_RECORD, FAILED_RECORD};
 use serde::Serialize;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// The merged table's file name inside a sweep folder.
@@ -103,11 +103,23 @@ pub fn collect(dir: &Path) -> Result<Collected> {
     Ok(collected)
 }
 
-/// The table of `rows`: `case_id`, `seed`, parameters, tags, then the summaries' keys (sorted;
-/// arrays joined with `;`, objects as JSON).
+/// The table of `rows`: `case_id`, `seed`, parameters, tags, then the summaries' values as flat
+/// columns (sorted): a nested object's fields as `key.field` (`timing.forces_s`), an array of
+/// numbers or words joined with `;`, an array of objects as `key.0.field`, ... A spreadsheet or
+/// pandas reads every cell as one value; no cell holds JSON.
 pub fn write_table(path: &Path, manifest: &Manifest, rows: &[Row]) -> Result<()> {
+    let flat: Vec<BTreeMap<String, String>> = rows
+        .iter()
+        .map(|r| {
+            let mut cells = BTreeMap::new();
+            for (k, v) in &r.summary {
+                flatten(k, v, &mut cells);
+            }
+            cells
+        })
+        .collect();
     let tags: BTreeSet<&str> = rows.iter().flat_map(|r| r.case.tags.keys().map(|k| k.as_str())).collect();
-    let mut keys: BTreeSet<&str> = rows.iter().flat_map(|r| r.summary.keys().map(|k| k.as_str())).collect();
+    let mut keys: BTreeSet<&str> = flat.iter().flat_map(|c| c.keys().map(|k| k.as_str())).collect();
     // A summary key named like one of the case's own columns (the simulator's `seed`) repeats it.
     for own in ["case_id", "seed"]
         .iter()
@@ -124,7 +136,7 @@ pub fn write_table(path: &Path, manifest: &Manifest, rows: &[Row]) -> Result<()>
     header.extend(keys.iter().map(|k| k.to_string()));
     let csv_err = |e: csv::Error| Error::Failed(format!("{}: {e}", path.display()));
     w.write_record(&header).map_err(csv_err)?;
-    for r in rows {
+    for (r, cells) in rows.iter().zip(&flat) {
         let mut rec: Vec<String> = vec![r.case.id.clone(), r.case.seed.to_string()];
         for p in &manifest.parameters {
             rec.push(r.case.values.get(p).map(toml_cell).unwrap_or_default());
@@ -133,12 +145,36 @@ pub fn write_table(path: &Path, manifest: &Manifest, rows: &[Row]) -> Result<()>
             rec.push(r.case.tags.get(*t).map(|v| v.to_string()).unwrap_or_default());
         }
         for k in &keys {
-            rec.push(r.summary.get(*k).map(json_cell).unwrap_or_default());
+            rec.push(cells.get(*k).cloned().unwrap_or_default());
         }
         w.write_record(&rec).map_err(csv_err)?;
     }
     let bytes = w.into_inner().map_err(|e| Error::Failed(e.to_string()))?;
     fsutil::write_atomic(path, &bytes)
+}
+
+/// A summary value as flat cells under `name`: objects by `name.field`, arrays of objects by
+/// `name.index.field`, arrays of scalars joined with `;`, null as an empty cell.
+fn flatten(name: &str, v: &serde_json::Value, cells: &mut BTreeMap<String, String>) {
+    use serde_json::Value;
+    match v {
+        Value::Object(o) => {
+            for (k, x) in o {
+                flatten(&format!("{name}.{k}"), x, cells);
+            }
+        }
+        Value::Array(a) if a.iter().any(|x| x.is_object() || x.is_array()) => {
+            for (i, x) in a.iter().enumerate() {
+                flatten(&format!("{name}.{i}"), x, cells);
+            }
+        }
+        Value::Array(a) => {
+            cells.insert(name.to_string(), a.iter().map(scalar_cell).collect::<Vec<_>>().join(";"));
+        }
+        scalar => {
+            cells.insert(name.to_string(), scalar_cell(scalar));
+        }
+    }
 }
 
 fn toml_cell(v: &toml::Value) -> String {
@@ -148,11 +184,10 @@ fn toml_cell(v: &toml::Value) -> String {
     }
 }
 
-fn json_cell(v: &serde_json::Value) -> String {
+fn scalar_cell(v: &serde_json::Value) -> String {
     match v {
         serde_json::Value::Null => String::new(),
         serde_json::Value::String(s) => s.clone(),
-        serde_json::Value::Array(a) => a.iter().map(json_cell).collect::<Vec<_>>().join(";"),
         other => other.to_string(),
     }
 }

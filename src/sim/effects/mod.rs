@@ -3,7 +3,7 @@
 //!
 //! Built-in effects run inside the simulator's own loops (so an effect that is off costs no pass
 //! and no memory): their per-pair and per-particle kernels are here beside their laws
-//! ([`hertz::touching_force`], [`hertz::wall_contact`], [`gravity::wall_and_weight`]), the passes
+//! (`hertz::touching_force`, `hertz::wall_contact`, `gravity::wall_and_weight`), the passes
 //! that apply them in `sim::integrate` (`contacts.rs`, `explicit_drag.rs`). Effects that live in their own module with their own state, such as the
 //! capillary bridges, plug in through [`ForceHook`].
 //!

@@ -25,7 +25,7 @@ pub enum Progress {
 pub const PROGRESS_INTERVAL_STEPS: u64 = 256;
 
 /// A run's progress callback. `ControlFlow::Break` stops the run at that report: the run then
-/// returns [`Error::Interrupted`] and writes nothing (the VTP snapshots it wrote so far are
+/// returns [`Error::Interrupted`](crate::Error::Interrupted) and writes nothing (the VTP snapshots it wrote so far are
 /// removed, a scene file's output folder is left as it was).
 pub type ProgressFn<'a> = dyn FnMut(&Progress) -> ControlFlow<()> + Send + 'a;
 

@@ -14,7 +14,7 @@
 //!
 //! A stage never imports a later one. The modules below are declared floor by floor, each using
 //! only the floors above it in this list: the ground floor ([`physics`], [`materials`], the
-//! [`svg`] plot writer, the camera [`view`], ...), then [`video`], then [`analysis`] and [`sim`],
+//! [`outcomes`] table, the [`svg`] plot writer, the camera [`view`], ...), then [`video`], then [`analysis`] and [`sim`],
 //! then [`fit`] (onsets from outcome tables) and [`sweep`] (which fits its onsets with
 //! [`fit::logistic`]), then [`calibrate`] (which runs sweeps), and last [`report`] and [`study`].
 
@@ -22,6 +22,7 @@ pub mod config;
 pub mod error;
 pub mod fsutil;
 pub mod materials;
+pub mod outcomes;
 pub mod physics;
 pub mod readable;
 pub mod svg;

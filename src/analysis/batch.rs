@@ -19,7 +19,7 @@
 //! | `background` | no | as `--background`: an image of the empty scene, relative to the manifest's folder |
 //! | `background_frames` | no | as `--background-frames`: `A..B`, 0-based, B excluded |
 //!
-//! `outcomes.csv` starts with exactly the columns of [`OUTCOME_COLUMNS`] (the `onset` command
+//! `outcomes.csv` starts with exactly the columns of [`crate::outcomes::OUTCOME_COLUMNS`] (the `onset` command
 //! reads them) and then a few more, among them the impact metrics with their errors (D₀, β_max,
 //! contact time, take-off speed, restitution, the ejected objects' diameter and speed quartiles
 //! and total area: `docs/metrics.md`). A run that fails is reported with `status = failed` and its
@@ -33,33 +33,11 @@ use super::background::BackgroundSource;
 use super::{analyze, AnalysisSettings, DropletMaterial, View};
 use crate::error::{Error, Result};
 use crate::materials::{Materials, Origin};
+use crate::outcomes::{outcomes_csv, Outcome};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashSet};
 use std::path::{Path, PathBuf};
-
-/// The first columns of `outcomes.csv`, in this order.
-pub const OUTCOME_COLUMNS: &[&str] = &[
-    "run_id",
-    "video",
-    "particle",
-    "liquid",
-    "radius_m",
-    "particle_density_kg_m3",
-    "viscosity_pa_s",
-    "surface_tension_n_m",
-    "impact_speed_m_s",
-    "impact_speed_err_m_s",
-    "particle_weber",
-    "stokes",
-    "splashed",
-    "ejected_count",
-    "bounced",
-    "ep_over_ek",
-    "max_rise_m",
-    "status",
-    "error",
-];
 
 const MANIFEST_COLUMNS: &[&str] = &[
     "run_id",
@@ -82,59 +60,6 @@ const MANIFEST_COLUMNS: &[&str] = &[
     "background",
     "background_frames",
 ];
-
-/// One row of `outcomes.csv`.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-pub struct Outcome {
-    pub run_id: String,
-    pub video: String,
-    pub particle: Option<String>,
-    pub liquid: Option<String>,
-    pub radius_m: Option<f64>,
-    pub particle_density_kg_m3: Option<f64>,
-    pub viscosity_pa_s: Option<f64>,
-    pub surface_tension_n_m: Option<f64>,
-    pub impact_speed_m_s: Option<f64>,
-    pub impact_speed_err_m_s: Option<f64>,
-    pub particle_weber: Option<f64>,
-    pub stokes: Option<f64>,
-    pub splashed: Option<bool>,
-    pub ejected_count: Option<usize>,
-    pub bounced: Option<bool>,
-    pub ep_over_ek: Option<f64>,
-    pub max_rise_m: Option<f64>,
-    /// `ok` or `failed`.
-    pub status: String,
-    pub error: Option<String>,
-    // ---- beyond the fixed columns
-    pub view: Option<View>,
-    /// `measured` (from the free-fall fit) or `manifest`.
-    pub impact_speed_source: Option<String>,
-    pub detached: Option<bool>,
-    pub impact_frame: Option<usize>,
-    pub frames: Option<usize>,
-    // ---- the impact metrics (`docs/metrics.md`), each with its error
-    pub d0_m: Option<f64>,
-    pub d0_err_m: Option<f64>,
-    pub beta_max: Option<f64>,
-    pub beta_max_err: Option<f64>,
-    pub beta_max_time_s: Option<f64>,
-    pub contact_time_s: Option<f64>,
-    pub contact_time_err_s: Option<f64>,
-    pub takeoff_speed_m_s: Option<f64>,
-    pub takeoff_speed_err_m_s: Option<f64>,
-    pub restitution: Option<f64>,
-    pub restitution_err: Option<f64>,
-    pub ejected_diameter_median_um: Option<f64>,
-    pub ejected_diameter_q1_um: Option<f64>,
-    pub ejected_diameter_q3_um: Option<f64>,
-    pub ejected_speed_median_m_s: Option<f64>,
-    pub ejected_speed_q1_m_s: Option<f64>,
-    pub ejected_speed_q3_m_s: Option<f64>,
-    pub ejected_total_area_m2: Option<f64>,
-    /// Line of the manifest (1 is the header).
-    pub manifest_line: usize,
-}
 
 /// A manifest row, its values resolved.
 #[derive(Debug, Clone)]
@@ -239,15 +164,6 @@ pub fn run_batch(
     )?;
     crate::fsutil::write_json_atomic(&cache_path, &new_cache)?;
     Ok(BatchReport { outcomes, reused })
-}
-
-/// `outcomes.csv` as bytes.
-pub fn outcomes_csv(outcomes: &[Outcome]) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for o in outcomes {
-        w.serialize(o).map_err(|e| Error::Failed(e.to_string()))?;
-    }
-    w.into_inner().map_err(|e| Error::Failed(e.to_string()))
 }
 
 /// The video's size and modification time and the manifest row, or `None` when the video

@@ -13,7 +13,7 @@
 //! embedded image: a point (x, y) of the recording (pixel centres at integers) is drawn at
 //! ((x + 0.5)·sx, (y + 0.5)·sy), sx and sy the image's size over the recording's.
 
-use super::batch::Outcome;
+use crate::outcomes::Outcome;
 use super::output::max_rise_frame;
 use super::segment::Component;
 use super::{Analysis, FallFeature, View};

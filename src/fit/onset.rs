@@ -20,7 +20,7 @@
 //!   cases, which leave the fit empty with the reason in the note instead of failing the run.
 
 use super::logistic::{fit_logistic, fit_logistic_firth, LogisticFit, Method};
-use super::outcomes::{Columns, Outcome, OutcomeTable};
+use crate::outcomes::{known, Columns, Outcome, OutcomeTable};
 use crate::error::{Error, Result};
 use crate::physics;
 use std::collections::BTreeMap;
@@ -111,7 +111,7 @@ pub struct GroupOnset {
 pub fn compute_onsets(table: &OutcomeTable, settings: &OnsetSettings) -> Vec<GroupOnset> {
     let mut groups: BTreeMap<(String, String), Vec<&Outcome>> = BTreeMap::new();
     for r in &table.rows {
-        groups.entry((r.particle.clone(), r.liquid.clone())).or_default().push(r);
+        groups.entry((r.particle.clone().unwrap_or_default(), r.liquid.clone().unwrap_or_default())).or_default().push(r);
     }
     groups.into_iter().map(|((p, l), rows)| onset_of_group(&p, &l, &rows, settings)).collect()
 }
@@ -125,20 +125,20 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
 
 fn onset_of_group(particle: &str, liquid: &str, rows: &[&Outcome], settings: &OnsetSettings) -> GroupOnset {
     let mut notes = vec![];
-    let radius_m = mean(rows.iter().map(|r| r.radius_m));
-    let rho = mean(rows.iter().map(|r| r.particle_density_kg_m3));
-    let mu = mean(rows.iter().map(|r| r.viscosity_pa_s));
-    let sigma = mean(rows.iter().map(|r| r.surface_tension_n_m));
+    let radius_m = mean(rows.iter().map(|r| known(r.radius_m)));
+    let rho = mean(rows.iter().map(|r| known(r.particle_density_kg_m3)));
+    let mu = mean(rows.iter().map(|r| known(r.viscosity_pa_s)));
+    let sigma = mean(rows.iter().map(|r| known(r.surface_tension_n_m)));
     let varies = |f: &dyn Fn(&Outcome) -> f64, m: f64| rows.iter().any(|r| (f(r) - m).abs() > 1e-6 * m.abs());
-    if varies(&|r| r.radius_m, radius_m)
-        || varies(&|r| r.particle_density_kg_m3, rho)
-        || varies(&|r| r.viscosity_pa_s, mu)
-        || varies(&|r| r.surface_tension_n_m, sigma)
+    if varies(&|r| known(r.radius_m), radius_m)
+        || varies(&|r| known(r.particle_density_kg_m3), rho)
+        || varies(&|r| known(r.viscosity_pa_s), mu)
+        || varies(&|r| known(r.surface_tension_n_m), sigma)
     {
         notes.push("material numbers differ between runs: their means are used".to_string());
     }
     let mut runs: Vec<(f64, bool)> =
-        rows.iter().filter_map(|r| r.splashed.map(|s| (r.impact_speed_m_s, s))).collect();
+        rows.iter().filter_map(|r| r.splashed.map(|s| (known(r.impact_speed_m_s), s))).collect();
     let unjudged = rows.len() - runs.len();
     if unjudged > 0 {
         notes.push(format!("{unjudged} run(s) without a splash verdict left out"));
@@ -456,7 +456,7 @@ pub fn read_onsets(path: &Path) -> Result<Vec<Onset>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fit::outcomes::parse_outcomes;
+    use crate::outcomes::parse_outcomes;
     use approx::assert_relative_eq;
 
     /// P2 in water, worked by hand:

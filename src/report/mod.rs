@@ -14,7 +14,7 @@ pub mod runs;
 
 use crate::error::{Error, Result};
 use crate::fit::onset::{compute_onsets, read_onsets, GroupOnset, Onset, OnsetSettings};
-use crate::fit::outcomes::{read_outcomes, Outcome, OutcomeTable};
+use crate::outcomes::{read_outcomes, Outcome, OutcomeTable};
 use crate::fsutil::write_atomic;
 use crate::materials::Materials;
 use runs::{AnalysisRun, SimRun};
@@ -42,7 +42,7 @@ fn row_origin(o: &Outcome, default: &str) -> String {
 pub fn group_origin(rows: &[Outcome], particle: &str, liquid: &str, default: &str) -> String {
     let mut v: Vec<String> = rows
         .iter()
-        .filter(|r| r.particle == particle && r.liquid == liquid)
+        .filter(|r| r.particle.as_deref() == Some(particle) && r.liquid.as_deref() == Some(liquid))
         .map(|r| row_origin(r, default))
         .collect();
     v.sort();
@@ -256,7 +256,7 @@ pub fn write(inputs: &Inputs, dir: &Path) -> Result<Drawn> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fit::outcomes::parse_outcomes;
+    use crate::outcomes::parse_outcomes;
 
     #[test]
     fn origins_are_labelled_and_mixed_groups_say_so() {

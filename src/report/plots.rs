@@ -5,7 +5,7 @@
 
 use super::runs::{AnalysisRun, SimRun};
 use crate::fit::onset::{GroupOnset, Onset};
-use crate::fit::outcomes::Outcome;
+use crate::outcomes::{known, Outcome};
 use crate::physics;
 use crate::svg::{Axis, Marker, Plot, Point, Scale, Series, PALETTE};
 use std::collections::BTreeMap;
@@ -170,10 +170,10 @@ pub fn state_diagram(f: &Figures) -> Plot {
             }
         };
         let label =
-            if o.run_id.is_empty() { format!("{} in {}", o.particle, o.liquid) } else { o.run_id.clone() };
+            if o.run_id.is_empty() { format!("{} in {}", o.particle.as_deref().unwrap_or(""), o.liquid.as_deref().unwrap_or("")) } else { o.run_id.clone() };
         by_origin.entry(origin.clone()).or_default()[kind].push(
-            Point::xy(o.stokes(), o.particle_weber())
-                .labelled(format!("{label}, U = {} m/s", o.impact_speed_m_s)),
+            Point::xy(o.st(), o.we_p())
+                .labelled(format!("{label}, U = {} m/s", known(o.impact_speed_m_s))),
         );
     }
     for (origin, [splash, none, bounce]) in by_origin {
@@ -309,14 +309,19 @@ pub fn measured_energy_points(outcomes: &[(&Outcome, String)]) -> Vec<EnergyPoin
     let mut groups: BTreeMap<(String, String, String), Vec<&Outcome>> = BTreeMap::new();
     for (o, origin) in outcomes {
         if o.ep_over_ek.is_some_and(|v| v.is_finite()) {
-            groups.entry((o.particle.clone(), o.liquid.clone(), origin.clone())).or_default().push(o);
+            groups.entry((o.particle.clone().unwrap_or_default(), o.liquid.clone().unwrap_or_default(), origin.clone())).or_default().push(o);
         }
     }
     let mut out = vec![];
     for ((particle, liquid, origin), mut rows) in groups {
-        rows.sort_by(|a, b| a.impact_speed_m_s.total_cmp(&b.impact_speed_m_s));
+        rows.sort_by(|a, b| known(a.impact_speed_m_s).total_cmp(&known(b.impact_speed_m_s)));
         let st_per_u =
-            physics::stokes(rows[0].particle_density_kg_m3, rows[0].radius_m, 1.0, rows[0].viscosity_pa_s);
+            physics::stokes(
+                known(rows[0].particle_density_kg_m3),
+                known(rows[0].radius_m),
+                1.0,
+                known(rows[0].viscosity_pa_s),
+            );
         let group = format!("{particle} in {liquid}, St/U = {} s/m", crate::svg::num(st_per_u));
         let mut level: Vec<&Outcome> = vec![];
         let flush = |level: &mut Vec<&Outcome>, out: &mut Vec<EnergyPoint>| {
@@ -331,7 +336,7 @@ pub fn measured_energy_points(outcomes: &[(&Outcome, String)]) -> Vec<EnergyPoin
             } else {
                 0.0
             };
-            let st = level.iter().map(|o| o.stokes()).sum::<f64>() / n as f64;
+            let st = level.iter().map(|o| o.st()).sum::<f64>() / n as f64;
             out.push(EnergyPoint {
                 group: group.clone(),
                 origin: origin.clone(),
@@ -343,7 +348,7 @@ pub fn measured_energy_points(outcomes: &[(&Outcome, String)]) -> Vec<EnergyPoin
             level.clear();
         };
         for o in rows {
-            if level.first().is_some_and(|f| o.impact_speed_m_s > f.impact_speed_m_s * 1.03) {
+            if level.first().is_some_and(|f| known(o.impact_speed_m_s) > known(f.impact_speed_m_s) * 1.03) {
                 flush(&mut level, &mut out);
             }
             level.push(o);

@@ -11,7 +11,7 @@
 //! down.
 
 use crate::error::{Error, Result};
-use crate::fit::outcomes::Columns;
+use crate::outcomes::Columns;
 use crate::materials::{Materials, Origin};
 use crate::physics;
 use serde_json::Value;

@@ -25,7 +25,7 @@
 use crate::analysis::{analyze, Analysis, AnalysisSettings, View};
 use crate::error::Result;
 use crate::fit::onset::{compute_onsets, onsets_csv, probabilities_csv, OnsetSettings};
-use crate::fit::outcomes::read_outcomes;
+use crate::outcomes::{outcomes_csv_with_columns, read_outcomes, Outcome};
 use crate::fsutil::{write_atomic, write_json_atomic};
 use crate::materials::{Materials, Origin};
 use crate::report::{self, Request};
@@ -211,9 +211,27 @@ pub(crate) fn frames_csv(a: &Analysis) -> String {
     s
 }
 
-fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
-    v.map(|v| v.to_string()).unwrap_or_default()
-}
+/// The columns of the demo's `inputs/outcomes.csv`: what `onset` and the report read, with the
+/// rows' origin.
+const DEMO_OUTCOME_COLUMNS: &[&str] = &[
+    "run_id",
+    "video",
+    "particle",
+    "liquid",
+    "radius_m",
+    "particle_density_kg_m3",
+    "viscosity_pa_s",
+    "surface_tension_n_m",
+    "impact_speed_m_s",
+    "impact_speed_err_m_s",
+    "splashed",
+    "ejected_count",
+    "bounced",
+    "ep_over_ek",
+    "max_rise_m",
+    "origin",
+    "status",
+];
 
 /// Run the demo into `dir` (an empty folder, a staging folder in practice): `index.html` and
 /// the report's plots at the top, what they were made from under `inputs/`, wall times in
@@ -229,10 +247,7 @@ pub fn run_demo(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<DemoOutcom
     progress("analysing the synthetic-camera videos");
     let t0 = Instant::now();
     let recs = recordings(&materials)?;
-    let mut rows = String::from(
-        "run_id,video,particle,liquid,radius_m,particle_density_kg_m3,viscosity_pa_s,surface_tension_n_m,\
-         impact_speed_m_s,impact_speed_err_m_s,splashed,ejected_count,bounced,ep_over_ek,max_rise_m,origin,status\n",
-    );
+    let mut rows = vec![];
     let mut checks = vec![];
     let mut frames_total = 0;
     let mut h_runs = vec![];
@@ -254,25 +269,26 @@ pub fn run_demo(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<DemoOutcom
         let origin = Origin::Option("demo".into());
         let p = materials.particle(rec.particle, &origin)?;
         let l = materials.liquid(rec.liquid, &origin)?;
-        let _ = writeln!(
-            rows,
-            "{},synthetic:{},{},{},{},{},{},{},{},{},{},{},{},{},{},synthetic,ok",
-            rec.run_id,
-            rec.run_id,
-            rec.particle,
-            rec.liquid,
-            p.radius_m,
-            p.density_kg_m3,
-            l.viscosity_pa_s,
-            l.surface_tension_n_m,
-            opt(s.impact_speed_m_s),
-            opt(s.impact_speed_err_m_s),
-            s.splashed,
-            s.ejected_count,
-            opt(s.bounced),
-            opt(s.ep_over_ek),
-            opt(s.max_rise_m),
-        );
+        rows.push(Outcome {
+            run_id: rec.run_id.clone(),
+            video: format!("synthetic:{}", rec.run_id),
+            particle: Some(rec.particle.to_string()),
+            liquid: Some(rec.liquid.to_string()),
+            radius_m: Some(p.radius_m),
+            particle_density_kg_m3: Some(p.density_kg_m3),
+            viscosity_pa_s: Some(l.viscosity_pa_s),
+            surface_tension_n_m: Some(l.surface_tension_n_m),
+            impact_speed_m_s: s.impact_speed_m_s,
+            impact_speed_err_m_s: s.impact_speed_err_m_s,
+            splashed: Some(s.splashed),
+            ejected_count: Some(s.ejected_count),
+            bounced: s.bounced,
+            ep_over_ek: s.ep_over_ek,
+            max_rise_m: s.max_rise_m,
+            origin: Some("synthetic".into()),
+            status: "ok".into(),
+            ..Outcome::default()
+        });
         let ep_true = match rec.drop.outcome {
             ImpactOutcome::Bounce { restitution } => Some(restitution * restitution),
             _ => None,
@@ -291,7 +307,7 @@ pub fn run_demo(dir: &Path, progress: &mut dyn FnMut(&str)) -> Result<DemoOutcom
         });
     }
     let outcomes_path = inputs.join("outcomes.csv");
-    write_atomic(&outcomes_path, rows.as_bytes())?;
+    write_atomic(&outcomes_path, &outcomes_csv_with_columns(&rows, DEMO_OUTCOME_COLUMNS)?)?;
     let agree = checks.iter().filter(|c| c.ejected_count == c.ejected_true).count();
     let speed_err = checks
         .iter()

@@ -1,4 +1,5 @@
-//! The outcomes table: one row per recorded (or simulated) impact, as `splashlab batch` writes it.
+//! The outcomes table: one row per recorded (or simulated) impact, as `splashlab batch` writes it
+//! and `onset`, `report` and the demo read it (the demo writes a few of the columns).
 //!
 //! Columns are found by name, in any order; extra columns are allowed. Units are part of the
 //! names (SI): a column with the right quantity in another unit (`impact_speed_mm_s` where
@@ -6,9 +7,34 @@
 //! missing. Empty cells are "not measured" (a side view has no splash verdict, a bottom view no
 //! rise). Rows whose `status` is `failed` are kept aside and reported, not used.
 
+use crate::view::View;
 use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::path::Path;
+
+/// The first columns of `outcomes.csv`, in this order.
+pub const OUTCOME_COLUMNS: &[&str] = &[
+    "run_id",
+    "video",
+    "particle",
+    "liquid",
+    "radius_m",
+    "particle_density_kg_m3",
+    "viscosity_pa_s",
+    "surface_tension_n_m",
+    "impact_speed_m_s",
+    "impact_speed_err_m_s",
+    "particle_weber",
+    "stokes",
+    "splashed",
+    "ejected_count",
+    "bounced",
+    "ep_over_ek",
+    "max_rise_m",
+    "status",
+    "error",
+];
 
 /// Columns every outcomes table must have.
 pub const REQUIRED_COLUMNS: [&str; 8] = [
@@ -25,52 +51,146 @@ pub const REQUIRED_COLUMNS: [&str; 8] = [
 /// Unit suffixes the project uses, longest first, to recognise the same quantity in other units.
 const UNIT_SUFFIXES: [&str; 7] = ["_kg_m3", "_pa_s", "_m_s", "_n_m", "_j", "_m", "_s"];
 
-/// One impact.
-#[derive(Debug, Clone, PartialEq)]
+/// One impact: a row of `outcomes.csv`, as `batch` writes it and the readers get it back.
+///
+/// The material numbers and the speed are `None` in a failed run that never learnt them; a row
+/// read by [`parse_outcomes`] always has them (they are required columns).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Outcome {
-    /// 1-based line of the row in its file, for messages.
-    pub line: u64,
     pub run_id: String,
     pub video: String,
-    pub particle: String,
-    pub liquid: String,
-    pub radius_m: f64,
-    pub particle_density_kg_m3: f64,
-    pub viscosity_pa_s: f64,
-    pub surface_tension_n_m: f64,
-    pub impact_speed_m_s: f64,
+    pub particle: Option<String>,
+    pub liquid: Option<String>,
+    pub radius_m: Option<f64>,
+    pub particle_density_kg_m3: Option<f64>,
+    pub viscosity_pa_s: Option<f64>,
+    pub surface_tension_n_m: Option<f64>,
+    pub impact_speed_m_s: Option<f64>,
     pub impact_speed_err_m_s: Option<f64>,
-    /// Whether one or more particles left the drop; `None` when the view could not tell.
+    pub particle_weber: Option<f64>,
+    pub stokes: Option<f64>,
     pub splashed: Option<bool>,
-    pub ejected_count: Option<u32>,
+    pub ejected_count: Option<usize>,
     pub bounced: Option<bool>,
     pub ep_over_ek: Option<f64>,
     pub max_rise_m: Option<f64>,
+    /// `ok` or `failed`.
+    pub status: String,
+    pub error: Option<String>,
+    // ---- beyond the fixed columns
+    pub view: Option<View>,
+    /// `measured` (from the free-fall fit) or `manifest`.
+    pub impact_speed_source: Option<String>,
+    pub detached: Option<bool>,
+    pub impact_frame: Option<usize>,
+    pub frames: Option<usize>,
+    // ---- the impact metrics (`docs/metrics.md`), each with its error
+    pub d0_m: Option<f64>,
+    pub d0_err_m: Option<f64>,
+    pub beta_max: Option<f64>,
+    pub beta_max_err: Option<f64>,
+    pub beta_max_time_s: Option<f64>,
+    pub contact_time_s: Option<f64>,
+    pub contact_time_err_s: Option<f64>,
+    pub takeoff_speed_m_s: Option<f64>,
+    pub takeoff_speed_err_m_s: Option<f64>,
+    pub restitution: Option<f64>,
+    pub restitution_err: Option<f64>,
+    pub ejected_diameter_median_um: Option<f64>,
+    pub ejected_diameter_q1_um: Option<f64>,
+    pub ejected_diameter_q3_um: Option<f64>,
+    pub ejected_speed_median_m_s: Option<f64>,
+    pub ejected_speed_q1_m_s: Option<f64>,
+    pub ejected_speed_q3_m_s: Option<f64>,
+    pub ejected_total_area_m2: Option<f64>,
+    /// Line of the manifest (1 is the header).
+    pub manifest_line: usize,
+    // ---- what only a read table has
     /// Where the row's data come from (`measured`, `synthetic`, ...); `None` when the table has
-    /// no `origin` column or the cell is empty.
+    /// no `origin` column or the cell is empty. `batch` does not write it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub origin: Option<String>,
+    /// 1-based line of the row in the file it was read from, for messages; 0 when not read.
+    #[serde(skip)]
+    pub line: u64,
 }
 
 impl Outcome {
-    /// We_p from the row's own material numbers and speed.
-    pub fn particle_weber(&self) -> f64 {
+    /// We_p from the row's own material numbers and speed (NaN when one is unknown).
+    pub fn we_p(&self) -> f64 {
         crate::physics::particle_weber(
-            self.particle_density_kg_m3,
-            self.radius_m,
-            self.impact_speed_m_s,
-            self.surface_tension_n_m,
+            known(self.particle_density_kg_m3),
+            known(self.radius_m),
+            known(self.impact_speed_m_s),
+            known(self.surface_tension_n_m),
         )
     }
 
-    /// St from the row's own material numbers and speed.
-    pub fn stokes(&self) -> f64 {
+    /// St from the row's own material numbers and speed (NaN when one is unknown).
+    pub fn st(&self) -> f64 {
         crate::physics::stokes(
-            self.particle_density_kg_m3,
-            self.radius_m,
-            self.impact_speed_m_s,
-            self.viscosity_pa_s,
+            known(self.particle_density_kg_m3),
+            known(self.radius_m),
+            known(self.impact_speed_m_s),
+            known(self.viscosity_pa_s),
         )
     }
+
+    /// The cell of column `name` as plain text (`Display` of the value, empty when unknown), for
+    /// tables that write a chosen set of the columns.
+    pub fn cell(&self, name: &str) -> Result<String> {
+        fn text<T: std::fmt::Display>(v: &Option<T>) -> String {
+            v.as_ref().map(|v| v.to_string()).unwrap_or_default()
+        }
+        Ok(match name {
+            "run_id" => self.run_id.clone(),
+            "video" => self.video.clone(),
+            "particle" => text(&self.particle),
+            "liquid" => text(&self.liquid),
+            "radius_m" => text(&self.radius_m),
+            "particle_density_kg_m3" => text(&self.particle_density_kg_m3),
+            "viscosity_pa_s" => text(&self.viscosity_pa_s),
+            "surface_tension_n_m" => text(&self.surface_tension_n_m),
+            "impact_speed_m_s" => text(&self.impact_speed_m_s),
+            "impact_speed_err_m_s" => text(&self.impact_speed_err_m_s),
+            "particle_weber" => text(&self.particle_weber),
+            "stokes" => text(&self.stokes),
+            "splashed" => text(&self.splashed),
+            "ejected_count" => text(&self.ejected_count),
+            "bounced" => text(&self.bounced),
+            "ep_over_ek" => text(&self.ep_over_ek),
+            "max_rise_m" => text(&self.max_rise_m),
+            "origin" => text(&self.origin),
+            "status" => self.status.clone(),
+            "error" => text(&self.error),
+            other => return Err(Error::Failed(format!("outcomes table: no column `{other}` to write"))),
+        })
+    }
+}
+
+/// A number a row may lack, NaN when it does (a row as read always has the required ones).
+pub fn known(v: Option<f64>) -> f64 {
+    v.unwrap_or(f64::NAN)
+}
+
+/// `outcomes.csv` as `batch` writes it: every field of [`Outcome`], [`OUTCOME_COLUMNS`] first.
+pub fn outcomes_csv(outcomes: &[Outcome]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for o in outcomes {
+        w.serialize(o).map_err(|e| Error::Failed(e.to_string()))?;
+    }
+    w.into_inner().map_err(|e| Error::Failed(e.to_string()))
+}
+
+/// An outcomes table with only `columns`, in that order, each cell as [`Outcome::cell`] gives it.
+pub fn outcomes_csv_with_columns(outcomes: &[Outcome], columns: &[&str]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(columns).map_err(|e| Error::Failed(e.to_string()))?;
+    for o in outcomes {
+        let cells = columns.iter().map(|c| o.cell(c)).collect::<Result<Vec<String>>>()?;
+        w.write_record(&cells).map_err(|e| Error::Failed(e.to_string()))?;
+    }
+    w.into_inner().map_err(|e| Error::Failed(e.to_string()))
 }
 
 /// A table as read: the good rows and what was left out.
@@ -175,7 +295,7 @@ pub fn parse_outcomes(path: &Path, text: &str) -> Result<OutcomeTable> {
             }
         };
         let ejected_count = match num("ejected_count")? {
-            Some(v) if v >= 0.0 && v.fract() == 0.0 => Some(v as u32),
+            Some(v) if v >= 0.0 && v.fract() == 0.0 => Some(v as usize),
             Some(v) => {
                 return Err(Error::input(
                     path,
@@ -202,21 +322,26 @@ pub fn parse_outcomes(path: &Path, text: &str) -> Result<OutcomeTable> {
         table.rows.push(Outcome {
             line,
             video: cell("video").unwrap_or("").to_string(),
-            particle: req_str("particle")?,
-            liquid: req_str("liquid")?,
-            radius_m: positive("radius_m")?,
-            particle_density_kg_m3: positive("particle_density_kg_m3")?,
-            viscosity_pa_s: positive("viscosity_pa_s")?,
-            surface_tension_n_m: surface_tension,
-            impact_speed_m_s: positive("impact_speed_m_s")?,
+            particle: Some(req_str("particle")?),
+            liquid: Some(req_str("liquid")?),
+            radius_m: Some(positive("radius_m")?),
+            particle_density_kg_m3: Some(positive("particle_density_kg_m3")?),
+            viscosity_pa_s: Some(positive("viscosity_pa_s")?),
+            surface_tension_n_m: Some(surface_tension),
+            impact_speed_m_s: Some(positive("impact_speed_m_s")?),
             impact_speed_err_m_s: num("impact_speed_err_m_s")?,
+            // Written by `batch`, not required and not checked: the readers compute their own.
+            particle_weber: cell("particle_weber").and_then(|s| s.parse().ok()),
+            stokes: cell("stokes").and_then(|s| s.parse().ok()),
             splashed: boolean("splashed")?,
             ejected_count,
             bounced: boolean("bounced")?,
             ep_over_ek: num("ep_over_ek")?,
             max_rise_m: num("max_rise_m")?,
+            status: "ok".into(),
             origin: cell("origin").filter(|s| !s.is_empty()).map(|s| s.to_string()),
             run_id,
+            ..Outcome::default()
         });
     }
     Ok(table)

@@ -127,31 +127,20 @@ fn kill_at_every_point(
     assert_eq!(siblings(&out), Vec::<String>::new(), "leftovers removed");
 }
 
-const SCENE: &str = r#"
-dimensions = 2
-[particle]
-name = "P2"
-[liquid]
-stokes = 0.5
-surface_tension_n_m = 0.0
-[drop]
-shape = "disc"
-particle_count = 40
-packing_fraction = 0.75
-speed_m_s = 1.0
-[run]
-duration_t0 = 2
-snapshot_interval_t0 = 0.5
-"#;
 
 #[test]
 fn simulate_killed_at_the_swap_leaves_a_whole_result() {
     let tmp = tempfile::tempdir().unwrap();
-    let scene = tmp.path().join("scene.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/p2-disc-2d.toml");
+    // 40 particles for 2 t₀, a snapshot every 0.5 t₀; `extra` may set the run again.
+    let smaller = ["drop.particle_count=40", "run.duration_t0=2", "run.snapshot_interval_t0=0.5"];
     let sim = |out: &Path, extra: &[&str]| {
         let mut c = bin();
-        c.arg("simulate").arg(&scene).arg("--out").arg(out).args(["--threads", "1", "--quiet"]).args(extra);
+        c.arg("simulate").arg(&scene).arg("--out").arg(out).args(["--threads", "1", "--quiet"]);
+        for set in smaller {
+            c.args(["--set", set]);
+        }
+        c.args(extra);
         c
     };
     // The old run writes snapshots and pictures; the new one neither, and runs longer.

@@ -9,24 +9,11 @@ use splashlab::sim::{simulate, RunOptions};
 
 /// 150 P2 beads at μ = 0.14 Pa·s, 1 m/s: the packed drop starts with a load just below 1 (explicit),
 /// the impact squeezes it above (solved), and it relaxes below 0.8 again.
-const SCENE: &str = r#"
-dimensions = 3
-effects = ["hertz", "lubrication", "gravity"]
-[particle]
-name = "P2"
-[liquid]
-name = "glycerol-85wt"
-viscosity_pa_s = 0.14
-[drop]
-shape = "sphere"
-particle_count = 150
-packing_fraction = 0.55
-speed_m_s = 1.0
-[run]
-duration_t0 = 3
-snapshot_interval_t0 = 0
-seed = 7
-"#;
+/// The lubricated 3D drop, run for 3 t₀ without snapshots.
+fn scene_text() -> String {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/p2-glycerol-sphere.toml");
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
 
 /// A viscosity at which the corrected scheme's load (of the plain coefficients, higher than the per-pair
 /// scheme's) crosses 1 during the impact.
@@ -39,12 +26,14 @@ fn run_at(
     steps_per_contact: f64,
 ) -> splashlab::sim::Outcome {
     let sets = [
+        Override::parse("run.duration_t0=3").unwrap(),
+        Override::parse("run.snapshot_interval_t0=0").unwrap(),
         Override::parse(&format!("liquid.viscosity_pa_s={viscosity}")).unwrap(),
         Override::parse(&format!("numerics.explicit_drag_limit={explicit}")).unwrap(),
         Override::parse(&format!("numerics.corrected_drag_limit={corrected}")).unwrap(),
         Override::parse(&format!("numerics.steps_per_contact={steps_per_contact}")).unwrap(),
     ];
-    let scene = scene_from_toml(SCENE, &sets).unwrap();
+    let scene = scene_from_toml(&scene_text(), &sets).unwrap();
     simulate(&scene, &RunOptions { threads: Some(1), ..Default::default() }).unwrap()
 }
 

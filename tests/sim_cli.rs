@@ -3,29 +3,16 @@
 use assert_cmd::Command;
 use predicates::prelude::*;
 
-const SCENE: &str = r#"
-dimensions = 2
-effects = "auto"
-[particle]
-name = "P2"
-[liquid]
-stokes = 0.5
-surface_tension_n_m = 0.0
-[drop]
-shape = "disc"
-particle_count = 60
-packing_fraction = 0.75
-speed_m_s = 1.0
-[run]
-duration_t0 = 4
-snapshot_interval_t0 = 2
-"#;
+/// The small 2D drop the tests simulate.
+fn scene_fixture() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/p2-disc-2d.toml")
+}
 
 #[test]
 fn simulate_writes_summary_timeseries_and_snapshots() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("s.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::copy(scene_fixture(), &scene).unwrap();
     let out = dir.path().join("run");
     Command::cargo_bin("splashlab")
         .unwrap()
@@ -87,7 +74,7 @@ fn simulate_writes_summary_timeseries_and_snapshots() {
 fn bad_override_exits_2_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("s.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::copy(scene_fixture(), &scene).unwrap();
     let out = dir.path().join("run");
     Command::cargo_bin("splashlab")
         .unwrap()
@@ -128,7 +115,7 @@ fn a_missing_scene_exits_2_naming_the_file_and_the_reason_once() {
 fn quiet_prints_no_end_of_run_block() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("s.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::copy(scene_fixture(), &scene).unwrap();
     let out = dir.path().join("run");
     Command::cargo_bin("splashlab")
         .unwrap()
@@ -150,7 +137,7 @@ fn quiet_prints_no_end_of_run_block() {
 fn an_unconverged_drag_solve_is_a_warning_in_the_summary_and_on_stderr() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("s.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::copy(scene_fixture(), &scene).unwrap();
     let out = dir.path().join("run");
     let run = |extra: &[&str]| {
         Command::cargo_bin("splashlab")

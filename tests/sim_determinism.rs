@@ -2,52 +2,28 @@
 //! bits on any thread count: every threaded pair pass adds each particle's sum in the serial
 //! order, and every sum is chunked).
 
+use splashlab::config::Override;
 use splashlab::sim::scene::scene_from_toml;
 use splashlab::sim::{simulate, RunOptions};
 
-const SCENE: &str = r#"
-dimensions = 3
-effects = ["hertz", "lubrication", "gravity"]
-[particle]
-name = "P2"
-[liquid]
-name = "glycerol-85wt"
-[drop]
-shape = "sphere"
-particle_count = 150
-packing_fraction = 0.55
-speed_m_s = 1.0
-[run]
-duration_t0 = 1.5
-seed = 7
-"#;
-
-/// The same drop in water with capillary bridges (and surface detection every 5 steps).
-const CAPILLARY_SCENE: &str = r#"
-dimensions = 3
-effects = ["hertz", "lubrication", "capillary"]
-[particle]
-name = "P2"
-[liquid]
-name = "water"
-[drop]
-shape = "sphere"
-particle_count = 150
-packing_fraction = 0.55
-speed_m_s = 1.0
-[capillary]
-surface_interval_steps = 5
-[run]
-duration_t0 = 1.5
-seed = 7
-"#;
-
-fn bits(threads: usize) -> (Vec<u64>, splashlab::sim::Summary) {
-    bits_of(SCENE, threads)
+/// The lubricated 3D drop (150 particles, 1.5 t₀, seed 7) with `sets` applied.
+fn scene(sets: &[&str]) -> splashlab::sim::scene::ResolvedScene {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/p2-glycerol-sphere.toml");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let sets: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    scene_from_toml(&text, &sets).unwrap()
 }
 
-fn bits_of(text: &str, threads: usize) -> (Vec<u64>, splashlab::sim::Summary) {
-    let scene = scene_from_toml(text, &[]).unwrap();
+/// The same drop in water with capillary bridges (and surface detection every 5 steps).
+const CAPILLARY: &[&str] =
+    &["liquid.name=water", r#"effects=["hertz", "lubrication", "capillary"]"#, "capillary.surface_interval_steps=5"];
+
+fn bits(threads: usize) -> (Vec<u64>, splashlab::sim::Summary) {
+    bits_of(&[], threads)
+}
+
+fn bits_of(sets: &[&str], threads: usize) -> (Vec<u64>, splashlab::sim::Summary) {
+    let scene = scene(sets);
     let out = simulate(&scene, &RunOptions { threads: Some(threads), ..Default::default() }).unwrap();
     let p = &out.particles;
     let mut b = Vec::new();
@@ -79,13 +55,11 @@ fn same_seed_same_threads_same_bits_and_across_thread_counts() {
 /// (Solved steps run threaded only from 12,000 pairs: the next test.)
 #[test]
 fn a_threaded_drop_gives_the_serial_bits() {
-    for numerics in ["", "explicit_drag_limit = 1\ncorrected_drag_limit = 0"] {
-        let text = SCENE
-            .replace("particle_count = 150", "particle_count = 1200")
-            .replace("duration_t0 = 1.5", "duration_t0 = 0.6")
-            .replace("[run]", &format!("[numerics]\n{numerics}\n[run]"));
-        let (a, sa) = bits_of(&text, 2);
-        let (b, _) = bits_of(&text, 1);
+    let per_pair: &[&str] = &["numerics.explicit_drag_limit=1", "numerics.corrected_drag_limit=0"];
+    for numerics in [&[][..], per_pair] {
+        let sets = [&["drop.particle_count=1200", "run.duration_t0=0.6"][..], numerics].concat();
+        let (a, sa) = bits_of(&sets, 2);
+        let (b, _) = bits_of(&sets, 1);
         assert!(a == b, "1 and 2 threads differ ({numerics:?})");
         assert!(sa.particles >= 1024 && sa.impact_time_s.is_some(), "{sa:?}");
         let s = &sa.solver;
@@ -106,12 +80,14 @@ fn a_threaded_drop_gives_the_serial_bits() {
 /// threaded pass on a small drop.)
 #[test]
 fn a_threaded_solve_gives_the_serial_bits() {
-    let text = SCENE
-        .replace("particle_count = 150", "particle_count = 2300")
-        .replace("duration_t0 = 1.5", "duration_t0 = 0.3")
-        .replace("[run]", "[numerics]\nexplicit_drag_limit = 0\ncorrected_drag_limit = 0\n[run]");
-    let (a, sa) = bits_of(&text, 2);
-    let (b, _) = bits_of(&text, 1);
+    let sets = [
+        "drop.particle_count=2300",
+        "run.duration_t0=0.3",
+        "numerics.explicit_drag_limit=0",
+        "numerics.corrected_drag_limit=0",
+    ];
+    let (a, sa) = bits_of(&sets, 2);
+    let (b, _) = bits_of(&sets, 1);
     assert!(a == b, "1 and 2 threads differ with the drag solved");
     assert!(
         sa.impact_time_s.is_some() && sa.solver.iterations > 0 && sa.solver.explicit_steps == 0,
@@ -119,12 +95,11 @@ fn a_threaded_solve_gives_the_serial_bits() {
     );
 }
 
-/// The scene with `numerics` lines added: two runs on 2 threads and one on 1 give the same bits.
-fn same_bits_with(numerics: &str) -> splashlab::sim::Summary {
-    let text = SCENE.replace("[run]", &format!("[numerics]\n{numerics}\n[run]"));
-    let (a, sa) = bits_of(&text, 2);
-    let (b, _) = bits_of(&text, 2);
-    let (c, _) = bits_of(&text, 1);
+/// The scene with `numerics` settings: two runs on 2 threads and one on 1 give the same bits.
+fn same_bits_with(numerics: &[&str]) -> splashlab::sim::Summary {
+    let (a, sa) = bits_of(numerics, 2);
+    let (b, _) = bits_of(numerics, 2);
+    let (c, _) = bits_of(numerics, 1);
     assert!(a == b && a == c, "runs differ ({numerics})");
     sa
 }
@@ -132,29 +107,29 @@ fn same_bits_with(numerics: &str) -> splashlab::sim::Summary {
 /// The same with the drag solved on every step.
 #[test]
 fn solved_drag_gives_the_same_bits_on_every_run() {
-    let s = same_bits_with("explicit_drag_limit = 0\ncorrected_drag_limit = 0");
+    let s = same_bits_with(&["numerics.explicit_drag_limit=0", "numerics.corrected_drag_limit=0"]);
     assert!(s.solver.solves > 0 && s.solver.explicit_steps == 0, "{:?}", s.solver);
 }
 
 /// The same with each pair's explicit backward Euler to a load of 1 (the corrected scheme then off).
 #[test]
 fn explicit_drag_gives_the_same_bits_on_every_run() {
-    let s = same_bits_with("explicit_drag_limit = 1");
+    let s = same_bits_with(&["numerics.explicit_drag_limit=1"]);
     assert!(s.solver.explicit_steps > 0 && s.solver.corrected_steps == 0, "{:?}", s.solver);
 }
 
 #[test]
 fn capillary_runs_are_the_same_bits_on_one_and_two_threads() {
-    let (a, sa) = bits_of(CAPILLARY_SCENE, 2);
-    let (b, _) = bits_of(CAPILLARY_SCENE, 1);
+    let (a, sa) = bits_of(CAPILLARY, 2);
+    let (b, _) = bits_of(CAPILLARY, 1);
     assert_eq!(a, b, "1 and 2 threads differ with capillary bridges");
     assert!(sa.effects.contains(&"capillary".to_string()));
 }
 
 #[test]
 fn another_seed_gives_another_packing() {
-    let s1 = scene_from_toml(SCENE, &[]).unwrap();
-    let s2 = scene_from_toml(SCENE, &[splashlab::config::Override::parse("run.seed=8").unwrap()]).unwrap();
+    let s1 = scene(&[]);
+    let s2 = scene(&["run.seed=8"]);
     let (p1, _) = splashlab::sim::packing::pack(&s1).unwrap();
     let (p2, _) = splashlab::sim::packing::pack(&s2).unwrap();
     assert_ne!(p1.position_m, p2.position_m);

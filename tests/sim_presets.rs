@@ -7,25 +7,24 @@ use splashlab::config::Override;
 use splashlab::sim::preset::Preset;
 use splashlab::sim::scene::scene_from_toml;
 
-const SCENE: &str = r#"
-dimensions = 3
-effects = ["hertz", "lubrication", "gravity"]
-[particle]
-name = "P2"
-[liquid]
-name = "glycerol-85wt"
-[drop]
-shape = "sphere"
-diameter_m = 1.2e-3
-speed_m_s = 1.0
-[run]
-duration_t0 = 2
-snapshot_interval_t0 = 0
-"#;
+/// The lubricated 3D drop, smaller (50 particles) and shorter (2 t₀, no snapshots): its `[numerics]`
+/// table is what the tests write.
+fn scene_text() -> String {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/p2-glycerol-sphere.toml");
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// What the tests change in the fixture, as `--set` arguments.
+const SMALLER: [&str; 3] = ["drop.particle_count=50", "run.duration_t0=2", "run.snapshot_interval_t0=0"];
+
+fn smaller() -> Vec<Override> {
+    SMALLER.iter().map(|s| Override::parse(s).unwrap()).collect()
+}
 
 fn with(numerics: &str, sets: &[&str]) -> splashlab::sim::ResolvedScene {
-    let text = format!("{SCENE}[numerics]\n{numerics}\n");
-    let o: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    let text = format!("{}[numerics]\n{numerics}\n", scene_text());
+    let mut o = smaller();
+    o.extend(sets.iter().map(|s| Override::parse(s).unwrap()));
     scene_from_toml(&text, &o).unwrap()
 }
 
@@ -78,7 +77,7 @@ fn explicit_fields_win_over_the_preset_in_the_file_and_with_set() {
     let s = with("preset = \"precise\"\nsteps_per_contact = 40", &[]);
     assert_eq!(s.numerics.steps_per_contact, 40.0);
     // Checks apply to the resolved value.
-    let e = scene_from_toml(&format!("{SCENE}[numerics]\npreset = \"fast\"\nsteps_per_contact = 2\n"), &[])
+    let e = scene_from_toml(&format!("{}[numerics]\npreset = \"fast\"\nsteps_per_contact = 2\n", scene_text()), &smaller())
         .unwrap_err()
         .to_string();
     assert!(e.contains("numerics.steps_per_contact"), "{e}");
@@ -88,12 +87,13 @@ fn explicit_fields_win_over_the_preset_in_the_file_and_with_set() {
 fn a_run_records_its_preset_and_a_bad_name_is_refused() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = tmp.path().join("scene.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::write(&scene, scene_text()).unwrap();
     let out = tmp.path().join("run");
     Command::cargo_bin("splashlab")
         .unwrap()
         .args(["simulate", "--quiet"])
         .arg(&scene)
+        .args(SMALLER.iter().flat_map(|s| ["--set", s]))
         .args(["--set", "numerics.preset=fast", "--out"])
         .arg(&out)
         .assert()
@@ -110,6 +110,7 @@ fn a_run_records_its_preset_and_a_bad_name_is_refused() {
         .unwrap()
         .args(["simulate", "--quiet"])
         .arg(&scene)
+        .args(SMALLER.iter().flat_map(|s| ["--set", s]))
         .arg("--out")
         .arg(&out2)
         .assert()
@@ -118,12 +119,13 @@ fn a_run_records_its_preset_and_a_bad_name_is_refused() {
         serde_json::from_str(&std::fs::read_to_string(out2.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["numerics_preset"], "default");
 
-    std::fs::write(&scene, format!("{SCENE}[numerics]\npreset = \"quick\"\n")).unwrap();
+    std::fs::write(&scene, format!("{}[numerics]\npreset = \"quick\"\n", scene_text())).unwrap();
     let out3 = tmp.path().join("run3");
     Command::cargo_bin("splashlab")
         .unwrap()
         .args(["simulate", "--quiet"])
         .arg(&scene)
+        .args(SMALLER.iter().flat_map(|s| ["--set", s]))
         .arg("--out")
         .arg(&out3)
         .assert()

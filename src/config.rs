@@ -21,12 +21,12 @@ impl Override {
     /// Parse `key=value`.
     pub fn parse(text: &str) -> Result<Self> {
         let (path, raw) = text.split_once('=').ok_or_else(|| {
-            Error::usage("--set", format!("`{text}`: expected key=value, for example drop.speed_m_s=2.5"))
+            Error::usage("set", format!("`{text}`: expected key=value, for example drop.speed_m_s=2.5"))
         })?;
         let path = path.trim();
         if path.is_empty() || path.split('.').any(|p| p.is_empty()) {
             return Err(Error::usage(
-                "--set",
+                "set",
                 format!("`{text}`: the key must be a dotted path such as liquid.viscosity_pa_s"),
             ));
         }
@@ -48,7 +48,7 @@ impl Override {
                 table.entry((*part).to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
             table = entry.as_table_mut().ok_or_else(|| {
                 Error::usage(
-                    "--set",
+                    "set",
                     format!("{}: `{}` is a value, not a table", self.path, parts[..=i].join(".")),
                 )
             })?;

@@ -253,14 +253,14 @@ impl StagedDir {
         if dest.exists() {
             if !dest.is_dir() {
                 return Err(Error::usage(
-                    "--out",
+                    "out",
                     format!("{} exists and is not a folder: refusing to replace it", dest.display()),
                 ));
             }
             let empty = fs::read_dir(&dest).map_err(|e| Error::read(&dest, e))?.next().is_none();
             if !empty && !dest.join(marker).is_file() {
                 return Err(Error::usage(
-                    "--out",
+                    "out",
                     format!(
                         "{} exists and is not an earlier output of this command (no {marker} in it): \
                          refusing to replace it; give a new or empty folder",
@@ -280,7 +280,7 @@ impl StagedDir {
         let dest = resolve_dest(dest)?;
         if dest.exists() && !dest.is_dir() {
             return Err(Error::usage(
-                "--out",
+                "out",
                 format!("{} exists and is not a folder: refusing to replace it", dest.display()),
             ));
         }
@@ -327,7 +327,7 @@ fn resolve_dest(dest: &Path) -> Result<PathBuf> {
         _ => dest.to_path_buf(),
     };
     if dest.file_name().is_none() {
-        return Err(Error::usage("--out", format!("{} is not a folder name", dest.display())));
+        return Err(Error::usage("out", format!("{} is not a folder name", dest.display())));
     }
     Ok(dest)
 }
@@ -337,7 +337,7 @@ fn refuse_holding(dest: &Path, inputs: &[&Path]) -> Result<()> {
     let Ok(real) = fs::canonicalize(dest) else { return Ok(()) };
     if std::env::current_dir().and_then(fs::canonicalize).is_ok_and(|cwd| cwd.starts_with(&real)) {
         return Err(Error::usage(
-            "--out",
+            "out",
             format!(
                 "{} is or holds the current folder, which the run would replace: give another",
                 dest.display()
@@ -347,7 +347,7 @@ fn refuse_holding(dest: &Path, inputs: &[&Path]) -> Result<()> {
     for input in inputs {
         if fs::canonicalize(input).is_ok_and(|p| p.starts_with(&real)) {
             return Err(Error::usage(
-                "--out",
+                "out",
                 format!(
                     "{} holds the input {}, which replacing the folder would delete: give another --out \
                      or move the input out of it",

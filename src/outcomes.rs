@@ -7,8 +7,8 @@
 //! missing. Empty cells are "not measured" (a side view has no splash verdict, a bottom view no
 //! rise). Rows whose `status` is `failed` are kept aside and reported, not used.
 
-use crate::view::View;
 use crate::error::{Error, Result};
+use crate::view::View;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::path::Path;
@@ -454,9 +454,43 @@ bounced,ep_over_ek,max_rise_m,status,error";
         let reordered = "splashed,impact_speed_m_s,liquid,particle,extra,surface_tension_n_m,viscosity_pa_s,\
 radius_m,particle_density_kg_m3\n0,0.5,water,P1,x,0.072,0.001,76e-6,2520\n";
         let t = parse_outcomes(Path::new("o.csv"), reordered).unwrap();
-        assert_eq!(t.rows[0].particle, "P1");
+        assert_eq!(t.rows[0].particle.as_deref(), Some("P1"));
         assert_eq!(t.rows[0].splashed, Some(false));
-        assert_eq!(t.rows[0].impact_speed_m_s, 0.5);
+        assert_eq!(t.rows[0].impact_speed_m_s, Some(0.5));
+    }
+
+    #[test]
+    fn a_table_of_chosen_columns_reads_back_as_written() {
+        let row = Outcome {
+            run_id: "r1".into(),
+            video: "synthetic:r1".into(),
+            particle: Some("P2".into()),
+            liquid: Some("water".into()),
+            radius_m: Some(138e-6),
+            particle_density_kg_m3: Some(3840.0),
+            viscosity_pa_s: Some(1e-3),
+            surface_tension_n_m: Some(0.072),
+            impact_speed_m_s: Some(1.25),
+            splashed: Some(true),
+            ejected_count: Some(2),
+            origin: Some("synthetic".into()),
+            status: "ok".into(),
+            ..Outcome::default()
+        };
+        let columns = ["run_id", "video", "particle", "liquid", "radius_m", "particle_density_kg_m3"]
+            .into_iter()
+            .chain(["viscosity_pa_s", "surface_tension_n_m", "impact_speed_m_s", "bounced", "splashed"])
+            .chain(["ejected_count", "origin", "status"])
+            .collect::<Vec<_>>();
+        let text = String::from_utf8(outcomes_csv_with_columns(&[row.clone()], &columns).unwrap()).unwrap();
+        assert_eq!(
+            text.lines().nth(1),
+            Some("r1,synthetic:r1,P2,water,0.000138,3840,0.001,0.072,1.25,,true,2,synthetic,ok")
+        );
+        let back = parse_outcomes(Path::new("o.csv"), &text).unwrap();
+        assert_eq!(back.rows, vec![Outcome { line: 2, ..row }]);
+        assert!(outcomes_csv_with_columns(&[], &["no_such_column"]).is_ok());
+        assert!(Outcome::default().cell("no_such_column").is_err());
     }
 
     #[test]

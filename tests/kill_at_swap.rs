@@ -127,7 +127,6 @@ fn kill_at_every_point(
     assert_eq!(siblings(&out), Vec::<String>::new(), "leftovers removed");
 }
 
-
 #[test]
 fn simulate_killed_at_the_swap_leaves_a_whole_result() {
     let tmp = tempfile::tempdir().unwrap();

@@ -11,7 +11,8 @@ use splashlab::sim::{simulate, RunOptions};
 /// the impact squeezes it above (solved), and it relaxes below 0.8 again.
 /// The lubricated 3D drop, run for 3 t₀ without snapshots.
 fn scene_text() -> String {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/p2-glycerol-sphere.toml");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/p2-glycerol-sphere.toml");
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 

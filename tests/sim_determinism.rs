@@ -8,15 +8,19 @@ use splashlab::sim::{simulate, RunOptions};
 
 /// The lubricated 3D drop (150 particles, 1.5 t₀, seed 7) with `sets` applied.
 fn scene(sets: &[&str]) -> splashlab::sim::scene::ResolvedScene {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/p2-glycerol-sphere.toml");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/p2-glycerol-sphere.toml");
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let sets: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
     scene_from_toml(&text, &sets).unwrap()
 }
 
 /// The same drop in water with capillary bridges (and surface detection every 5 steps).
-const CAPILLARY: &[&str] =
-    &["liquid.name=water", r#"effects=["hertz", "lubrication", "capillary"]"#, "capillary.surface_interval_steps=5"];
+const CAPILLARY: &[&str] = &[
+    "liquid.name=water",
+    r#"effects=["hertz", "lubrication", "capillary"]"#,
+    "capillary.surface_interval_steps=5",
+];
 
 fn bits(threads: usize) -> (Vec<u64>, splashlab::sim::Summary) {
     bits_of(&[], threads)

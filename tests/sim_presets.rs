@@ -10,7 +10,8 @@ use splashlab::sim::scene::scene_from_toml;
 /// The lubricated 3D drop, smaller (50 particles) and shorter (2 t₀, no snapshots): its `[numerics]`
 /// table is what the tests write.
 fn scene_text() -> String {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/p2-glycerol-sphere.toml");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scenes/p2-glycerol-sphere.toml");
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
@@ -77,9 +78,12 @@ fn explicit_fields_win_over_the_preset_in_the_file_and_with_set() {
     let s = with("preset = \"precise\"\nsteps_per_contact = 40", &[]);
     assert_eq!(s.numerics.steps_per_contact, 40.0);
     // Checks apply to the resolved value.
-    let e = scene_from_toml(&format!("{}[numerics]\npreset = \"fast\"\nsteps_per_contact = 2\n", scene_text()), &smaller())
-        .unwrap_err()
-        .to_string();
+    let e = scene_from_toml(
+        &format!("{}[numerics]\npreset = \"fast\"\nsteps_per_contact = 2\n", scene_text()),
+        &smaller(),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("numerics.steps_per_contact"), "{e}");
 }
 

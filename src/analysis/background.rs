@@ -123,7 +123,7 @@ pub fn estimate(
         &BackgroundSource::Frames { start, end } => {
             if start >= end || end > n || end - start < 1 {
                 return Err(Error::usage(
-                    "--background-frames",
+                    "background_frames",
                     format!("expected a range A..B of frames within 0..{n} with A < B, got {start}..{end}"),
                 ));
             }
@@ -464,6 +464,6 @@ mod tests {
         let mut src = source(moving_square(6));
         let err = estimate(&mut src, &BackgroundSource::Frames { start: 4, end: 9 }, 9, 3).unwrap_err();
         assert!(err.is_bad_input());
-        assert!(err.to_string().contains("--background-frames"), "{err}");
+        assert!(err.to_string().starts_with("background_frames: "), "{err}");
     }
 }

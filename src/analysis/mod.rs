@@ -414,7 +414,7 @@ pub fn analyze_with_progress(
     let roi = settings.roi.unwrap_or(Roi { x0: 0, y0: 0, x1: w, y1: h });
     if roi.x1 > w || roi.y1 > h {
         return Err(Error::usage(
-            "--roi",
+            "roi",
             format!(
                 "expected a region within the {w} × {h} px frame, got {},{},{},{}",
                 roi.x0, roi.y0, roi.x1, roi.y1
@@ -428,7 +428,7 @@ pub fn analyze_with_progress(
         View::Side => match settings.plate_row {
             Some(r) if r == 0 || r >= h => {
                 return Err(Error::usage(
-                    "--plate-row",
+                    "plate_row",
                     format!("expected a row between 1 and {}, got {r}", h - 1),
                 ))
             }
@@ -807,14 +807,14 @@ const AREA_JUMP_RATIO: f64 = 2.5;
 fn check_settings(s: &AnalysisSettings) -> Result<()> {
     if !(s.um_per_px > 0.0 && s.um_per_px.is_finite()) {
         return Err(Error::usage(
-            "--scale-um-per-px",
+            "scale_um_per_px",
             format!("expected a positive scale, got {}", s.um_per_px),
         ));
     }
     if let Some(t) = s.threshold {
         if !(t > 0.0 && t < 1.0) {
             return Err(Error::usage(
-                "--threshold",
+                "threshold",
                 format!("expected a relative darkness between 0 and 1, got {t}"),
             ));
         }

@@ -13,11 +13,11 @@
 //! embedded image: a point (x, y) of the recording (pixel centres at integers) is drawn at
 //! ((x + 0.5)·sx, (y + 0.5)·sy), sx and sy the image's size over the recording's.
 
-use crate::outcomes::Outcome;
 use super::output::max_rise_frame;
 use super::segment::Component;
 use super::{Analysis, FallFeature, View};
 use crate::error::{Error, Result};
+use crate::outcomes::Outcome;
 use crate::svg::{esc, Axis, Marker, Plot, Point, Scale, Series};
 use crate::video::{Frame, FrameSource};
 use base64::Engine as _;

@@ -26,8 +26,30 @@ mod demo;
 mod scene_kind;
 mod tradeoff;
 
-/// Run the parsed command.
+/// The library's setting names (in `Error::Usage`) and the flags that give them on the command line.
+const FLAGS: &[(&str, &str)] = &[
+    ("out", "--out"),
+    ("set", "--set"),
+    ("shard", "--shard"),
+    ("roi", "--roi"),
+    ("plate_row", "--plate-row"),
+    ("background_frames", "--background-frames"),
+    ("scale_um_per_px", "--scale-um-per-px"),
+    ("threshold", "--threshold"),
+];
+
+/// Run the parsed command; a bad setting is named by its flag.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
+    run_command(cli).map_err(|mut e| {
+        if let Some(inner) = e.downcast_mut::<splashlab::Error>() {
+            let taken = std::mem::replace(inner, splashlab::Error::Failed(String::new()));
+            *inner = taken.naming_flags(FLAGS);
+        }
+        e
+    })
+}
+
+fn run_command(cli: Cli) -> anyhow::Result<()> {
     let quiet = cli.quiet;
     match cli.command {
         // ---- physics

@@ -2,8 +2,8 @@
 
 use crate::cli::OnsetArgs;
 use splashlab::fit::onset::{compute_onsets, onsets_csv, probabilities_csv, OnsetSettings};
-use splashlab::outcomes::read_outcomes;
 use splashlab::fsutil::{write_atomic, StagedDir};
+use splashlab::outcomes::read_outcomes;
 use splashlab::report::origin_label;
 use splashlab::report::plots::onset_probability_plot;
 use splashlab::Error;

@@ -20,8 +20,8 @@
 //!   cases, which leave the fit empty with the reason in the note instead of failing the run.
 
 use super::logistic::{fit_logistic, fit_logistic_firth, LogisticFit, Method};
-use crate::outcomes::{known, Columns, Outcome, OutcomeTable};
 use crate::error::{Error, Result};
+use crate::outcomes::{known, Columns, Outcome, OutcomeTable};
 use crate::physics;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -111,7 +111,10 @@ pub struct GroupOnset {
 pub fn compute_onsets(table: &OutcomeTable, settings: &OnsetSettings) -> Vec<GroupOnset> {
     let mut groups: BTreeMap<(String, String), Vec<&Outcome>> = BTreeMap::new();
     for r in &table.rows {
-        groups.entry((r.particle.clone().unwrap_or_default(), r.liquid.clone().unwrap_or_default())).or_default().push(r);
+        groups
+            .entry((r.particle.clone().unwrap_or_default(), r.liquid.clone().unwrap_or_default()))
+            .or_default()
+            .push(r);
     }
     groups.into_iter().map(|((p, l), rows)| onset_of_group(&p, &l, &rows, settings)).collect()
 }

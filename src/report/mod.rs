@@ -14,9 +14,9 @@ pub mod runs;
 
 use crate::error::{Error, Result};
 use crate::fit::onset::{compute_onsets, read_onsets, GroupOnset, Onset, OnsetSettings};
-use crate::outcomes::{read_outcomes, Outcome, OutcomeTable};
 use crate::fsutil::write_atomic;
 use crate::materials::Materials;
+use crate::outcomes::{read_outcomes, Outcome, OutcomeTable};
 use runs::{AnalysisRun, SimRun};
 use std::path::{Path, PathBuf};
 

@@ -169,11 +169,13 @@ pub fn state_diagram(f: &Figures) -> Plot {
                 None => continue,
             }
         };
-        let label =
-            if o.run_id.is_empty() { format!("{} in {}", o.particle.as_deref().unwrap_or(""), o.liquid.as_deref().unwrap_or("")) } else { o.run_id.clone() };
+        let label = if o.run_id.is_empty() {
+            format!("{} in {}", o.particle.as_deref().unwrap_or(""), o.liquid.as_deref().unwrap_or(""))
+        } else {
+            o.run_id.clone()
+        };
         by_origin.entry(origin.clone()).or_default()[kind].push(
-            Point::xy(o.st(), o.we_p())
-                .labelled(format!("{label}, U = {} m/s", known(o.impact_speed_m_s))),
+            Point::xy(o.st(), o.we_p()).labelled(format!("{label}, U = {} m/s", known(o.impact_speed_m_s))),
         );
     }
     for (origin, [splash, none, bounce]) in by_origin {
@@ -309,19 +311,25 @@ pub fn measured_energy_points(outcomes: &[(&Outcome, String)]) -> Vec<EnergyPoin
     let mut groups: BTreeMap<(String, String, String), Vec<&Outcome>> = BTreeMap::new();
     for (o, origin) in outcomes {
         if o.ep_over_ek.is_some_and(|v| v.is_finite()) {
-            groups.entry((o.particle.clone().unwrap_or_default(), o.liquid.clone().unwrap_or_default(), origin.clone())).or_default().push(o);
+            groups
+                .entry((
+                    o.particle.clone().unwrap_or_default(),
+                    o.liquid.clone().unwrap_or_default(),
+                    origin.clone(),
+                ))
+                .or_default()
+                .push(o);
         }
     }
     let mut out = vec![];
     for ((particle, liquid, origin), mut rows) in groups {
         rows.sort_by(|a, b| known(a.impact_speed_m_s).total_cmp(&known(b.impact_speed_m_s)));
-        let st_per_u =
-            physics::stokes(
-                known(rows[0].particle_density_kg_m3),
-                known(rows[0].radius_m),
-                1.0,
-                known(rows[0].viscosity_pa_s),
-            );
+        let st_per_u = physics::stokes(
+            known(rows[0].particle_density_kg_m3),
+            known(rows[0].radius_m),
+            1.0,
+            known(rows[0].viscosity_pa_s),
+        );
         let group = format!("{particle} in {liquid}, St/U = {} s/m", crate::svg::num(st_per_u));
         let mut level: Vec<&Outcome> = vec![];
         let flush = |level: &mut Vec<&Outcome>, out: &mut Vec<EnergyPoint>| {

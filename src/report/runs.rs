@@ -11,8 +11,8 @@
 //! down.
 
 use crate::error::{Error, Result};
-use crate::outcomes::Columns;
 use crate::materials::{Materials, Origin};
+use crate::outcomes::Columns;
 use crate::physics;
 use serde_json::Value;
 use std::collections::BTreeMap;

@@ -25,9 +25,9 @@
 use crate::analysis::{analyze, Analysis, AnalysisSettings, View};
 use crate::error::Result;
 use crate::fit::onset::{compute_onsets, onsets_csv, probabilities_csv, OnsetSettings};
-use crate::outcomes::{outcomes_csv_with_columns, read_outcomes, Outcome};
 use crate::fsutil::{write_atomic, write_json_atomic};
 use crate::materials::{Materials, Origin};
+use crate::outcomes::{outcomes_csv_with_columns, read_outcomes, Outcome};
 use crate::report::{self, Request};
 use crate::study::demo_sim::{self, SimResult, SweepResult};
 use crate::study::{demo_calibration, demo_film};

@@ -18,8 +18,7 @@ impl Shard {
 
     /// Parse `I/N` (I from 0).
     pub fn parse(text: &str) -> Result<Self> {
-        let bad =
-            || Error::usage("--shard", format!("`{text}`: expected I/N with 0 ≤ I < N, for example 0/4"));
+        let bad = || Error::usage("shard", format!("`{text}`: expected I/N with 0 ≤ I < N, for example 0/4"));
         let (i, n) = text.split_once('/').ok_or_else(bad)?;
         let index: usize = i.trim().parse().map_err(|_| bad())?;
         let count: usize = n.trim().parse().map_err(|_| bad())?;

@@ -482,7 +482,9 @@ radius_m,particle_density_kg_m3\n0,0.5,water,P1,x,0.072,0.001,76e-6,2520\n";
             .chain(["viscosity_pa_s", "surface_tension_n_m", "impact_speed_m_s", "bounced", "splashed"])
             .chain(["ejected_count", "origin", "status"])
             .collect::<Vec<_>>();
-        let text = String::from_utf8(outcomes_csv_with_columns(&[row.clone()], &columns).unwrap()).unwrap();
+        let text =
+            String::from_utf8(outcomes_csv_with_columns(std::slice::from_ref(&row), &columns).unwrap())
+                .unwrap();
         assert_eq!(
             text.lines().nth(1),
             Some("r1,synthetic:r1,P2,water,0.000138,3840,0.001,0.072,1.25,,true,2,synthetic,ok")
@@ -491,6 +493,15 @@ radius_m,particle_density_kg_m3\n0,0.5,water,P1,x,0.072,0.001,76e-6,2520\n";
         assert_eq!(back.rows, vec![Outcome { line: 2, ..row }]);
         assert!(outcomes_csv_with_columns(&[], &["no_such_column"]).is_ok());
         assert!(Outcome::default().cell("no_such_column").is_err());
+    }
+
+    #[test]
+    fn batch_writes_the_fixed_columns_then_the_run_fields_and_no_read_only_ones() {
+        let text = String::from_utf8(outcomes_csv(&[Outcome::default()]).unwrap()).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        assert_eq!(header[..OUTCOME_COLUMNS.len()], OUTCOME_COLUMNS[..]);
+        assert_eq!(header.last(), Some(&"manifest_line"));
+        assert!(!header.contains(&"origin") && !header.contains(&"line"), "{header:?}");
     }
 
     #[test]

@@ -104,7 +104,7 @@ fn same_bits_with(numerics: &[&str]) -> splashlab::sim::Summary {
     let (a, sa) = bits_of(numerics, 2);
     let (b, _) = bits_of(numerics, 2);
     let (c, _) = bits_of(numerics, 1);
-    assert!(a == b && a == c, "runs differ ({numerics})");
+    assert!(a == b && a == c, "runs differ ({numerics:?})");
     sa
 }
 

@@ -104,24 +104,12 @@ fn no_command_prints_rust_formatting_or_float_noise() {
         &["analyze", &video, "--view", "side", "--scale-um-per-px", "20", "--out", &s(&d.join("a"))],
         true,
     );
-    step(
-        "analyze with materials",
-        &[
-            "analyze",
-            &video,
-            "--view",
-            "side",
-            "--scale-um-per-px",
-            "20",
-            "--particle",
-            "P3",
-            "--liquid",
-            "silicone-oil-1055",
-            "--out",
-            &s(&d.join("a2")),
-        ],
-        true,
-    );
+    let with_materials =
+        format!("analyze {video} --view side --scale-um-per-px 20 --particle P3 --liquid silicone-oil-1055");
+    let mut args: Vec<&str> = with_materials.split_whitespace().collect();
+    let out_a2 = s(&d.join("a2"));
+    args.extend(["--out", &out_a2]);
+    step("analyze with materials", &args, true);
     // Bad input: the messages too.
     std::fs::write(d.join("hello.cine"), b"hello, this is not a cine file at all").unwrap();
     step("info on a bad file", &["info", "hello.cine"], false);

@@ -182,10 +182,6 @@ impl FrameSource for GifReader {
         &self.info
     }
 
-    fn frame_time_s(&self, index: usize) -> f64 {
-        self.info.nominal_time_s(index)
-    }
-
     fn read_frame(&mut self, index: usize) -> Result<Frame> {
         let grey = self.frames.get(index).ok_or_else(|| {
             Error::input(

@@ -209,17 +209,25 @@ pub trait FrameSource: Send {
     /// The recording's metadata.
     fn info(&self) -> &VideoInfo;
 
+    /// Each frame's own time (s after the trigger), when the file carries them (a .cine TIME64
+    /// block, frame times in `video.json`).
+    fn own_frame_times_s(&self) -> Option<&[f64]> {
+        None
+    }
+
     /// Time of frame `index` (s), relative to the trigger when the file carries frame times,
     /// else `(first_frame_number + index) / fps`, else the index itself when no rate is known.
-    fn frame_time_s(&self, index: usize) -> f64;
+    fn frame_time_s(&self, index: usize) -> f64 {
+        self.info().time_or_nominal_s(self.own_frame_times_s(), index)
+    }
 
     /// Read frame `index` (0-based, from the first frame in the file).
     fn read_frame(&mut self, index: usize) -> Result<Frame>;
 
-    /// Whether the file carries each frame's own time (a .cine TIME64 block, frame times in
-    /// `video.json`), so that frame times are known even where the rate is not.
+    /// Whether the file carries each frame's own time, so that frame times are known even
+    /// where the rate is not.
     fn has_frame_times(&self) -> bool {
-        false
+        self.own_frame_times_s().is_some()
     }
 
     /// Format-specific raw header values (for `splashlab info --json`), when the reader has any.

@@ -176,12 +176,8 @@ impl FrameSource for SequenceReader {
         &self.info
     }
 
-    fn frame_time_s(&self, index: usize) -> f64 {
-        self.info.time_or_nominal_s(self.times_s.as_deref(), index)
-    }
-
-    fn has_frame_times(&self) -> bool {
-        self.times_s.is_some()
+    fn own_frame_times_s(&self) -> Option<&[f64]> {
+        self.times_s.as_deref()
     }
 
     fn read_frame(&mut self, index: usize) -> Result<Frame> {

@@ -165,9 +165,13 @@ fn a_calibration_runs_its_evaluations_as_array_jobs() {
     let mut cmd = Command::new(bin());
     cmd.args(["--quiet", "calibrate"]).arg(&cal).arg("--out").arg(&out).args(["--slurm", "2"]);
     let o = run_with_deadline(cmd, "splashlab-sweep", Duration::from_secs(180));
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Three evaluations do not converge: the command says so (exit 1) after writing its best α.
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("did not converge"), "{err}");
     let result: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("calibration.json")).unwrap()).unwrap();
+    assert_eq!(result["status"], "not_converged");
     assert_eq!(result["evaluations"], 3);
     assert_eq!(result["simulations"], 4 * 7 * 3);
     // Each evaluation's sweep ran as a two-task array: two task logs, cases from both shares.

@@ -55,7 +55,12 @@ fn analyse_drop(
     // white backlight, a uniform image at the film's white level.
     let moves_little = movie == "movie5" && (drop == "1" || drop == "2");
     let background = if moves_little {
-        let file = std::env::temp_dir().join(format!("splashlab-white-{w}x{h}-{}.png", std::process::id()));
+        // One file per drop and thread: tests running at once must not read each other's half-written file.
+        let file = std::env::temp_dir().join(format!(
+            "splashlab-white-{w}x{h}-{}-{movie}-{drop}-{:?}.png",
+            std::process::id(),
+            std::thread::current().id()
+        ));
         image::GrayImage::from_pixel(w, h, image::Luma([255])).save(&file).unwrap();
         BackgroundSource::File(file)
     } else {

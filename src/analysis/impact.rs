@@ -70,8 +70,28 @@ pub fn fit_free_fall(t: &[f64], y: &[f64], g_px_s2: f64) -> Option<FreeFallFit> 
 /// through (t, y), with its standard error: the check that the scale and frame rate agree with
 /// gravity. Needs at least five points with distinct times.
 pub fn fitted_acceleration(t: &[f64], y: &[f64]) -> Option<(f64, f64)> {
+    if t.len() < 5 {
+        return None;
+    }
+    let p = fit_parabola(t, y)?;
+    Some((p.coefficients[2], p.covariance[(2, 2)].max(0.0).sqrt()))
+}
+
+/// A least-squares y = c₀ + c₁ t + ½ c₂ t², every coefficient free.
+pub struct Parabola {
+    /// (c₀, c₁, c₂).
+    pub coefficients: nalgebra::Vector3<f64>,
+    /// Their covariance, scaled by the residual variance rss/(n − 3).
+    pub covariance: nalgebra::Matrix3<f64>,
+    /// The residual sum of squares.
+    pub rss: f64,
+}
+
+/// [`Parabola`] through (t, y), by the normal equations; needs at least four points with
+/// distinct times.
+pub fn fit_parabola(t: &[f64], y: &[f64]) -> Option<Parabola> {
     let n = t.len();
-    if n < 5 || y.len() != n {
+    if n < 4 || y.len() != n {
         return None;
     }
     let mut m = nalgebra::Matrix3::<f64>::zeros();
@@ -84,8 +104,7 @@ pub fn fitted_acceleration(t: &[f64], y: &[f64]) -> Option<(f64, f64)> {
     let inv = m.try_inverse()?;
     let c = inv * r;
     let rss: f64 = t.iter().zip(y).map(|(&t, &y)| (y - c[0] - c[1] * t - 0.5 * c[2] * t * t).powi(2)).sum();
-    let s2 = rss / (n - 3) as f64;
-    Some((c[2], (s2 * inv[(2, 2)]).max(0.0).sqrt()))
+    Some(Parabola { coefficients: c, covariance: inv * (rss / (n - 3) as f64), rss })
 }
 
 /// Where the fitted fall meets the plate: the time in `[t_lo, t_hi]` at which the drop's lowest

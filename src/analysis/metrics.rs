@@ -47,23 +47,14 @@ impl Flight {
             cov[(1, 1)] = f.v_err_px_s * f.v_err_px_s;
             return Some(Flight { c: [f.a_px, f.v_px_s, g], cov, rms_px: f.rms_px, free: false });
         }
-        let n = t.len();
-        if n < 4 {
-            return None;
-        }
-        let mut m = nalgebra::Matrix3::<f64>::zeros();
-        let mut r = nalgebra::Vector3::<f64>::zeros();
-        for (&t, &y) in t.iter().zip(y) {
-            let v = nalgebra::Vector3::new(1.0, t, 0.5 * t * t);
-            m += v * v.transpose();
-            r += v * y;
-        }
-        let inv = m.try_inverse()?;
-        let c = inv * r;
-        let rss: f64 =
-            t.iter().zip(y).map(|(&t, &y)| (y - c[0] - c[1] * t - 0.5 * c[2] * t * t).powi(2)).sum();
-        let cov = inv * (rss / (n - 3) as f64);
-        Some(Flight { c: [c[0], c[1], c[2]], cov, rms_px: (rss / n as f64).sqrt(), free: true })
+        let p = super::impact::fit_parabola(t, y)?;
+        let c = p.coefficients;
+        Some(Flight {
+            c: [c[0], c[1], c[2]],
+            cov: p.covariance,
+            rms_px: (p.rss / t.len() as f64).sqrt(),
+            free: true,
+        })
     }
 
     fn y_px(&self, t: f64) -> f64 {

@@ -23,7 +23,8 @@ use crate::video::{Frame, FrameSource};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
-use super::segment;
+use super::segment::{self, PIXELS_PER_TASK};
+use rayon::prelude::*;
 
 /// Where the background comes from.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -227,10 +228,10 @@ fn compare_with_later(source: &mut dyn FrameSource, leading: &[f32], min_px: u64
     let mut darkest: Vec<f32> = leading.to_vec();
     for j in 0..k {
         let f = source.read_frame(j * (n - 1) / (k - 1).max(1))?;
-        for ((b, d), &v) in brightest.iter_mut().zip(darkest.iter_mut()).zip(f.as_raw()) {
+        brightest.par_iter_mut().zip(darkest.par_iter_mut()).zip(f.as_raw()).for_each(|((b, d), &v)| {
             *b = b.max(v as f32);
             *d = d.min(v as f32);
-        }
+        });
     }
     let floor = segment::lit_floor_of(&brightest);
     let count = |f: &dyn Fn(f32, f32, f32) -> bool| {
@@ -258,7 +259,7 @@ fn leading_empty_frames(first: &[Frame], min_changed_px: u64) -> usize {
     let floor = segment::lit_floor(&first[0]);
     let changed = |f: &Frame| -> u64 {
         f.as_raw()
-            .iter()
+            .par_iter()
             .zip(first[0].as_raw())
             .filter(|(&p, &q)| {
                 let (p, q) = (p as f32, q as f32);
@@ -277,14 +278,18 @@ fn uncovered_median(frames: &[Frame]) -> (Vec<f32>, f64, u64) {
     let npx = frames[0].as_raw().len();
     let raws: Vec<&[u16]> = frames.iter().map(|f| f.as_raw().as_slice()).collect();
     let rank = ((k - 1) as f64 * FIRST_ESTIMATE_QUANTILE).round() as usize;
-    let mut vals = Vec::with_capacity(k);
-    let mut first = Vec::with_capacity(npx);
-    for i in 0..npx {
-        vals.clear();
-        vals.extend(raws.iter().map(|r| r[i]));
-        vals.select_nth_unstable(rank);
-        first.push(vals[rank] as f32);
-    }
+    // Pixels are independent: chunks of them in parallel (the same values on any thread count).
+    let mut first = vec![0f32; npx];
+    first.par_chunks_mut(PIXELS_PER_TASK).enumerate().for_each(|(c, chunk)| {
+        let mut vals = Vec::with_capacity(k);
+        for (j, o) in chunk.iter_mut().enumerate() {
+            let i = c * PIXELS_PER_TASK + j;
+            vals.clear();
+            vals.extend(raws.iter().map(|r| r[i]));
+            vals.select_nth_unstable(rank);
+            *o = vals[rank] as f32;
+        }
+    });
     // The noise from consecutive samples: the drop covers few pixels, so the MAD of the
     // relative differences is the noise's.
     let noise0 = if k >= 2 {
@@ -301,31 +306,43 @@ fn uncovered_median(frames: &[Frame]) -> (Vec<f32>, f64, u64) {
         0.0
     };
     let cover = (COVER_SIGMAS * noise0).max(MIN_COVER_DARKNESS) as f32;
-    let mut image = Vec::with_capacity(npx);
-    let mut residuals: Vec<f32> = Vec::new();
     let stride = ((npx * k) / 2_000_000).max(1);
-    let mut moving = 0u64;
-    for i in 0..npx {
-        let b1 = first[i];
-        let cut = b1 * (1.0 - cover);
-        vals.clear();
-        vals.extend(raws.iter().map(|r| r[i]).filter(|&v| v as f32 >= cut));
-        let covered = k - vals.len();
-        let b = if vals.is_empty() {
-            b1
-        } else {
-            let m = vals.len() / 2;
-            vals.select_nth_unstable(m);
-            vals[m] as f32
-        };
-        if covered > 0 && !vals.is_empty() && b1 >= 1.0 {
-            moving += 1;
-        }
-        if i % stride == 0 && b > 0.0 {
-            residuals.extend(vals.iter().map(|&v| (v as f32 - b) / b));
-        }
-        image.push(b);
-    }
+    let mut image = vec![0f32; npx];
+    // Per chunk: the sampled residuals and the count of pixels covered in some frames only.
+    let parts: Vec<(Vec<f32>, u64)> = image
+        .par_chunks_mut(PIXELS_PER_TASK)
+        .enumerate()
+        .map(|(c, chunk)| {
+            let mut vals = Vec::with_capacity(k);
+            let mut residuals = Vec::new();
+            let mut moving = 0u64;
+            for (j, o) in chunk.iter_mut().enumerate() {
+                let i = c * PIXELS_PER_TASK + j;
+                let b1 = first[i];
+                let cut = b1 * (1.0 - cover);
+                vals.clear();
+                vals.extend(raws.iter().map(|r| r[i]).filter(|&v| v as f32 >= cut));
+                let covered = k - vals.len();
+                let b = if vals.is_empty() {
+                    b1
+                } else {
+                    let m = vals.len() / 2;
+                    vals.select_nth_unstable(m);
+                    vals[m] as f32
+                };
+                if covered > 0 && !vals.is_empty() && b1 >= 1.0 {
+                    moving += 1;
+                }
+                if i % stride == 0 && b > 0.0 {
+                    residuals.extend(vals.iter().map(|&v| (v as f32 - b) / b));
+                }
+                *o = b;
+            }
+            (residuals, moving)
+        })
+        .collect();
+    let moving = parts.iter().map(|p| p.1).sum();
+    let mut residuals: Vec<f32> = parts.into_iter().flat_map(|p| p.0).collect();
     (image, mad_sigma(&mut residuals), moving)
 }
 

@@ -455,13 +455,28 @@ pub fn analyze_with_progress(
         Some(t) => (t, "given"),
         None => {
             let probe = Segmenter::new(w, h, rows, bg.image.clone(), 0.5, 1).with_roi(roi);
-            let mut hist = vec![0u64; segment::DARKNESS_BINS];
             let start = bg.leading_empty_frames.min(n - 1);
             let samples = 24.min(n - start);
-            for k in 0..samples {
-                let i = start + k * (n - start) / samples;
-                probe.add_to_histogram(&source.read_frame(i)?, &mut hist);
-            }
+            let sampled: Vec<Frame> = (0..samples)
+                .map(|k| source.read_frame(start + k * (n - start) / samples))
+                .collect::<Result<_>>()?;
+            // Counts add exactly, so the frames' histograms may be summed in any grouping.
+            let hist = sampled
+                .par_iter()
+                .fold(
+                    || vec![0u64; segment::DARKNESS_BINS],
+                    |mut h, f| {
+                        probe.add_to_histogram(f, &mut h);
+                        h
+                    },
+                )
+                .reduce(
+                    || vec![0u64; segment::DARKNESS_BINS],
+                    |mut a, b| {
+                        a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
+                        a
+                    },
+                );
             let otsu = segment::otsu_level(&hist) as f64 / 65535.0;
             // Never inside the noise: at least 6 σ, and 5 % in any case.
             let floor = (6.0 * noise).max(0.05);

@@ -21,6 +21,7 @@
 
 use crate::union_find::UnionFind;
 use crate::video::Frame;
+use rayon::prelude::*;
 
 /// Number of bins of the darkness histogram: the full 16 bits.
 pub const DARKNESS_BINS: usize = 65536;
@@ -127,7 +128,7 @@ impl Segmenter {
         assert_eq!(background.len(), width as usize * height as usize);
         let floor = lit_floor_of(&background);
         let cutoff = background
-            .iter()
+            .par_iter()
             .map(|&b| {
                 // A pixel the backlight leaves (almost) unlit, such as an opaque plate's rough
                 // top edge, can never show a drop: its darkness is noise over nothing.
@@ -498,11 +499,46 @@ impl Segmenter {
     pub fn add_to_histogram(&self, frame: &Frame, hist: &mut [u64]) {
         let n = self.width as usize * self.rows as usize;
         assert_eq!(hist.len(), DARKNESS_BINS);
-        for ((&v, &b), &c) in frame.as_raw()[..n].iter().zip(&self.background[..n]).zip(&self.cutoff[..n]) {
-            if c > 0 {
-                let d = ((b - v as f32) / b).clamp(0.0, 1.0);
-                hist[(d * 65535.0).round() as usize] += 1;
+        // The bins first, a block at a time (a loop the compiler vectorises), then the counts
+        // into two tables taking alternate pixels: neighbouring pixels mostly share a bin (most
+        // are background, darkness 0), and one table would wait on its own last increment.
+        const BLOCK: usize = 1024;
+        let mut bins = [0u32; BLOCK];
+        // One slot past the bins counts the pixels outside the analysed region.
+        let mut even = vec![0u32; DARKNESS_BINS + 1];
+        let mut odd = vec![0u32; DARKNESS_BINS + 1];
+        let (px, bg, cut) = (&frame.as_raw()[..n], &self.background[..n], &self.cutoff[..n]);
+        for start in (0..n).step_by(BLOCK) {
+            let end = (start + BLOCK).min(n);
+            let len = end - start;
+            for (((o, &v), &b), &c) in
+                bins[..len].iter_mut().zip(&px[start..end]).zip(&bg[start..end]).zip(&cut[start..end])
+            {
+                // clamp(d, 0, 1) · 65535 written as a clamp of the product (the same values, NaN
+                // from an unlit pixel going to 0 as before), then rounded half away from zero as
+                // f32::round does, in float arithmetic the compiler vectorises (the saturating
+                // float-to-int cast and round's libm call keep it scalar): adding 2²³ rounds to
+                // an integer (ties to even), which gives ⌊x⌋ exactly, x − ⌊x⌋ is exact, and the
+                // integer is then read from the bits of 2²³ + bin.
+                let x = ((b - v as f32) / b * 65535.0).max(0.0).min(65535.0);
+                let r = (x + TWO_23) - TWO_23;
+                let floor = if r > x { r - 1.0 } else { r };
+                let bin = floor + if x - floor >= 0.5 { 1.0 } else { 0.0 };
+                let k = (bin + TWO_23).to_bits() - TWO_23.to_bits();
+                *o = if c > 0 { k } else { DARKNESS_BINS as u32 };
             }
+            let mut pairs = bins[..len].chunks_exact(2);
+            for p in &mut pairs {
+                even[p[0] as usize] += 1;
+                odd[p[1] as usize] += 1;
+            }
+            if let [k] = pairs.remainder() {
+                even[*k as usize] += 1;
+            }
+        }
+        // A frame holds fewer than 2³² pixels, so the u32 tables cannot overflow.
+        for ((h, &e), &o) in hist.iter_mut().zip(&even).zip(&odd) {
+            *h += (e + o) as u64;
         }
     }
 }
@@ -601,7 +637,14 @@ pub fn lit_floor_of(background: &[f32]) -> f32 {
         return 1.0;
     }
     let step = (background.len() / 100_000).max(1);
-    let mut v: Vec<f32> = background.iter().step_by(step).copied().collect();
+    lit_floor_of_sampled(background.iter().step_by(step).copied().collect())
+}
+
+/// [`lit_floor_of`] from its sample of the background.
+fn lit_floor_of_sampled(mut v: Vec<f32>) -> f32 {
+    if v.is_empty() {
+        return 1.0;
+    }
     let k = (v.len() - 1) * 9 / 10;
     let bright = *v.select_nth_unstable_by(k, |a, b| a.total_cmp(b)).1;
     (bright * UNLIT_FRACTION).max(1.0)
@@ -609,24 +652,89 @@ pub fn lit_floor_of(background: &[f32]) -> f32 {
 
 /// [`lit_floor_of`] a frame.
 pub fn lit_floor(frame: &Frame) -> f32 {
-    let v: Vec<f32> = frame.as_raw().iter().map(|&p| p as f32).collect();
-    lit_floor_of(&v)
+    // Only the pixels lit_floor_of samples, in the same order: the same value.
+    let raw = frame.as_raw();
+    let step = (raw.len() / 100_000).max(1);
+    let v: Vec<f32> = raw.iter().step_by(step).map(|&p| p as f32).collect();
+    lit_floor_of_sampled(v)
 }
 
 /// Per-pixel median of a few frames (the background). Needs at least one frame.
 pub fn median_background(frames: &[Frame]) -> Vec<f32> {
     assert!(!frames.is_empty());
-    let n = frames[0].as_raw().len();
-    let mut out = Vec::with_capacity(n);
-    let mut vals = Vec::with_capacity(frames.len());
-    for i in 0..n {
-        vals.clear();
-        vals.extend(frames.iter().map(|f| f.as_raw()[i]));
-        vals.sort_unstable();
-        let m = vals.len();
-        let med =
-            if m % 2 == 1 { vals[m / 2] as f32 } else { (vals[m / 2 - 1] as f32 + vals[m / 2] as f32) / 2.0 };
-        out.push(med);
+    let raws: Vec<&[u16]> = frames.iter().map(|f| f.as_raw().as_slice()).collect();
+    let m = raws.len();
+    let network = sorting_network(m);
+    let mut out = vec![0f32; raws[0].len()];
+    // Pixels are independent: chunks of them in parallel (same values on any thread count).
+    // Each chunk is sorted per pixel by a comparator network applied to whole rows of lanes,
+    // min and max over many pixels at once, with no data-dependent branch (a background is
+    // made of few frames, 9 by default, where a per-pixel sort spends its time mispredicting).
+    out.par_chunks_mut(PIXELS_PER_TASK).enumerate().for_each(|(c, chunk)| {
+        let mut rows = vec![0u16; m * LANES];
+        for (b, block) in chunk.chunks_mut(LANES).enumerate() {
+            let start = c * PIXELS_PER_TASK + b * LANES;
+            let len = block.len();
+            for (r, raw) in raws.iter().enumerate() {
+                rows[r * LANES..r * LANES + len].copy_from_slice(&raw[start..start + len]);
+            }
+            for &(i, j) in &network {
+                let (lo, hi) = rows.split_at_mut(j * LANES);
+                for (a, b) in lo[i * LANES..(i + 1) * LANES].iter_mut().zip(&mut hi[..LANES]) {
+                    let (x, y) = (*a, *b);
+                    *a = x.min(y);
+                    *b = x.max(y);
+                }
+            }
+            let mid = &rows[(m / 2) * LANES..];
+            if m % 2 == 1 {
+                block.iter_mut().zip(mid).for_each(|(o, &v)| *o = v as f32);
+            } else {
+                let below = &rows[(m / 2 - 1) * LANES..];
+                block
+                    .iter_mut()
+                    .zip(mid)
+                    .zip(below)
+                    .for_each(|((o, &v), &u)| *o = (u as f32 + v as f32) / 2.0);
+            }
+        }
+    });
+    out
+}
+
+/// Pixels per parallel task in the per-pixel passes over whole frames: large enough that
+/// dispatch costs nothing beside the work, small enough that two threads share a frame evenly.
+pub(crate) const PIXELS_PER_TASK: usize = 16_384;
+
+/// 2²³: every f32 from it up to 2²⁴ is an integer.
+const TWO_23: f32 = 8_388_608.0;
+
+/// Pixels sorted side by side by [`median_background`]'s network.
+const LANES: usize = 256;
+
+/// The comparators (i, j), i < j, of Batcher's odd–even merge sort for `m` values, as pairs of
+/// rows to put in order: the network for the next power of two with the comparators that touch
+/// a row ≥ m left out (those rows would hold +∞, which a comparator never moves).
+fn sorting_network(m: usize) -> Vec<(usize, usize)> {
+    let n = m.next_power_of_two();
+    let mut out = Vec::new();
+    let mut p = 1;
+    while p < n {
+        let mut k = p;
+        while k >= 1 {
+            let mut j = k % p;
+            while j + k < n {
+                for i in 0..k.min(n - j - k) {
+                    let (a, b) = (i + j, i + j + k);
+                    if (a / (2 * p)) == (b / (2 * p)) && b < m {
+                        out.push((a, b));
+                    }
+                }
+                j += 2 * k;
+            }
+            k /= 2;
+        }
+        p *= 2;
     }
     out
 }
@@ -659,7 +767,7 @@ pub fn relative_noise(a: &Frame, b: &Frame, background: &[f32]) -> f64 {
 pub fn shot_noise_scale(a: &Frame, b: &Frame) -> f32 {
     let mut z: Vec<f32> = a
         .as_raw()
-        .iter()
+        .par_iter()
         .zip(b.as_raw())
         .map(|(&p, &q)| (p as f32 - q as f32) / (q as f32).max(1.0).sqrt())
         .collect();
@@ -731,6 +839,83 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    /// Every network sorts: by the 0–1 principle, all 2^m inputs of zeros and ones for m ≤ 16,
+    /// and random values beyond.
+    #[test]
+    fn sorting_networks_sort() {
+        for m in 1..=16usize {
+            let net = sorting_network(m);
+            for bits in 0u32..(1 << m) {
+                let mut v: Vec<u8> = (0..m).map(|i| ((bits >> i) & 1) as u8).collect();
+                for &(i, j) in &net {
+                    if v[i] > v[j] {
+                        v.swap(i, j);
+                    }
+                }
+                assert!(v.windows(2).all(|w| w[0] <= w[1]), "m = {m}, input {bits:b}");
+            }
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for m in 17..=70usize {
+            let net = sorting_network(m);
+            for _ in 0..50 {
+                let mut v: Vec<u16> = (0..m).map(|_| rng.gen_range(0..40)).collect();
+                let mut want = v.clone();
+                want.sort();
+                for &(i, j) in &net {
+                    if v[i] > v[j] {
+                        v.swap(i, j);
+                    }
+                }
+                assert_eq!(v, want, "m = {m}");
+            }
+        }
+    }
+
+    /// The median background equals the per-pixel median of a full sort, for odd and even
+    /// counts and a frame size that is no multiple of the lanes or the tasks.
+    #[test]
+    fn median_background_is_the_sorted_median() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let (w, h) = (173u32, 131u32);
+        for m in [1usize, 2, 3, 8, 9, 10, 31, 40] {
+            let frames: Vec<Frame> = (0..m)
+                .map(|_| Frame::from_raw(w, h, (0..w * h).map(|_| rng.gen_range(0..4096)).collect()).unwrap())
+                .collect();
+            let got = median_background(&frames);
+            for (i, &g) in got.iter().enumerate() {
+                let mut v: Vec<u16> = frames.iter().map(|f| f.as_raw()[i]).collect();
+                v.sort();
+                let want =
+                    if m % 2 == 1 { v[m / 2] as f32 } else { (v[m / 2 - 1] as f32 + v[m / 2] as f32) / 2.0 };
+                assert_eq!(g, want, "m = {m}, pixel {i}");
+            }
+        }
+    }
+
+    /// The histogram equals the one a plain loop with f32::round gives, ROI and rows included.
+    #[test]
+    fn darkness_histogram_matches_the_plain_loop() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let (w, h, rows) = (97u32, 61u32, 50u32);
+        let bg: Vec<f32> = (0..w * h).map(|_| rng.gen_range(500.0..3000.0f32).round()).collect();
+        let s = Segmenter::new(w, h, rows, bg.clone(), 0.3, 1).with_roi(Roi { x0: 5, y0: 3, x1: 90, y1: 58 });
+        let frame = Frame::from_raw(w, h, (0..w * h).map(|_| rng.gen_range(0..4000)).collect()).unwrap();
+        let mut got = vec![0u64; DARKNESS_BINS];
+        s.add_to_histogram(&frame, &mut got);
+        let mut want = vec![0u64; DARKNESS_BINS];
+        let n = (w * rows) as usize;
+        for i in 0..n {
+            if s.cutoff[i] > 0 {
+                let b = bg[i];
+                let d = ((b - frame.as_raw()[i] as f32) / b).clamp(0.0, 1.0);
+                want[(d * 65535.0).round() as usize] += 1;
+            }
+        }
+        assert_eq!(got, want);
+        assert!(want.iter().sum::<u64>() > 1000, "the test covers many pixels");
+    }
 
     fn seg(w: u32, h: u32, rows: u32) -> Segmenter {
         Segmenter::new(w, h, rows, vec![1000.0; (w * h) as usize], 0.5, 1)

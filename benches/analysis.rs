@@ -1,9 +1,11 @@
-//! Analysis speed: frames/s for a 512×512 16-bit side view at 1 and 2 threads, beside the same
-//! frames through a scikit-image pipeline (threshold_otsu + label + regionprops, in
-//! `benches/skimage_pipeline.py`), run when `python3` with scikit-image is present.
+//! Analysis speed: frames/s for 512×512 16-bit side views of 84 and 200 frames at 1 and 2
+//! threads, beside the same frames through a scikit-image pipeline (threshold_otsu + label +
+//! regionprops, in `benches/skimage_pipeline.py`), run when `python3` with scikit-image is
+//! present. The table's configurations take turns over several rounds (the machine's speed
+//! drifts), and each figure is the best of its rounds.
 //!
-//! `cargo bench --bench analysis -- --quick`. The frames are saved as
-//! `target/tmp/analysis-bench-frames.npy` for the Python script.
+//! `cargo bench --bench analysis -- --quick`; the table alone: `cargo bench --bench analysis --
+//! nomatch`. The frames are saved as `target/tmp/analysis-bench-frames-N.npy` for the script.
 
 use criterion::{BatchSize, Criterion, Throughput};
 use splashlab::analysis::{analyze, AnalysisSettings};
@@ -14,13 +16,13 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// A drop of 60 px radius falling at 1 m/s onto the plate at 6200 frames/s and 20 µm/px, then
-/// splashing six particles: 60 frames before impact (the first ones empty), 24 after.
-fn scene() -> (VideoInfo, Vec<Frame>) {
+/// splashing six particles: `before` frames before impact (the first ones empty), 24 after.
+fn scene(before: usize) -> (VideoInfo, Vec<Frame>) {
     let cam = SynthCamera { bit_depth: 16, fps: 6200.0, seed: 3, ..SynthCamera::new(View::Side, 512, 512) };
     let drop = BallisticDrop {
         drop_radius_px: 60.0,
         impact_speed_m_s: 1.0,
-        frames_before_impact: 60,
+        frames_before_impact: before,
         frames_after_impact: 24,
         outcome: ImpactOutcome::Splash {
             final_height_fraction: 0.6,
@@ -65,18 +67,14 @@ fn bench(c: &mut Criterion, info: &VideoInfo, frames: &[Frame]) {
     g.finish();
 }
 
-/// Frames/s of the whole analysis (best of `repeats`), on a pool of `threads`.
-fn analyze_fps(info: &VideoInfo, frames: &[Frame], threads: usize, repeats: usize) -> f64 {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    let mut best = f64::INFINITY;
-    for _ in 0..repeats {
-        let mut s = source(info, frames);
-        let t0 = Instant::now();
-        let a = pool.install(|| analyze(&mut s, &settings()).unwrap());
-        best = best.min(t0.elapsed().as_secs_f64());
-        assert_eq!(a.summary().ejected_count, 6, "the bench scene's splash is found");
-    }
-    frames.len() as f64 / best
+/// Seconds of one whole analysis on a pool of `threads`.
+fn analyze_s(info: &VideoInfo, frames: &[Frame], pool: &rayon::ThreadPool) -> f64 {
+    let mut s = source(info, frames);
+    let t0 = Instant::now();
+    let a = pool.install(|| analyze(&mut s, &settings()).unwrap());
+    let t = t0.elapsed().as_secs_f64();
+    assert_eq!(a.summary().ejected_count, 6, "the bench scene's splash is found");
+    t
 }
 
 /// Frames/s of the segmentation alone (threshold, components, holes, statistics) on one thread.
@@ -114,12 +112,13 @@ fn save_npy(path: &Path, frames: &[Frame]) -> std::io::Result<()> {
     std::fs::write(path, bytes)
 }
 
-fn skimage_fps(npy: &Path) -> Result<f64, String> {
+/// scikit-image's frames/s over the frames in `npy`, best of `repeats` passes.
+fn skimage_fps(npy: &Path, repeats: usize) -> Result<f64, String> {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/skimage_pipeline.py");
     let out = std::process::Command::new("python3")
         .arg(&script)
         .arg(npy)
-        .arg("3")
+        .arg(repeats.to_string())
         .output()
         .map_err(|e| format!("python3 not runnable: {e}"))?;
     if !out.status.success() {
@@ -134,31 +133,51 @@ fn skimage_fps(npy: &Path) -> Result<f64, String> {
 }
 
 fn main() {
-    let (info, frames) = scene();
+    let scenes = [scene(60), scene(176)];
     let mut c = Criterion::default().configure_from_args();
-    bench(&mut c, &info, &frames);
+    bench(&mut c, &scenes[0].0, &scenes[0].1);
     c.final_summary();
 
-    // The comparison, measured in this one run.
-    let one = analyze_fps(&info, &frames, 1, 5);
-    let two = analyze_fps(&info, &frames, 2, 5);
-    let seg = segment_fps(&info, &frames, 5);
-    println!("\nsplashlab, {} frames of 512×512 16-bit side view:", frames.len());
-    println!("  analyze, 1 thread : {one:>9.0} frames/s");
-    println!("  analyze, 2 threads: {two:>9.0} frames/s  ({:.2}× one thread)", two / one);
-    println!("  segmentation only, 1 thread: {seg:>9.0} frames/s");
+    // The table: every configuration once per round, in turn, best of the rounds.
+    const ROUNDS: usize = 7;
+    let pools: Vec<rayon::ThreadPool> =
+        [1, 2].iter().map(|&t| rayon::ThreadPoolBuilder::new().num_threads(t).build().unwrap()).collect();
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
-    let npy = dir.join("analysis-bench-frames.npy");
-    if let Err(e) = std::fs::create_dir_all(&dir).and_then(|_| save_npy(&npy, &frames)) {
-        println!("  (could not save the frames for scikit-image: {e})");
-        return;
-    }
-    match skimage_fps(&npy) {
-        Ok(sk) => {
-            println!("  scikit-image threshold_otsu + label + regionprops: {sk:>9.0} frames/s");
-            println!("  ratio, splashlab analyze (1 thread) / scikit-image: {:.1}×", one / sk);
-            println!("  ratio, splashlab analyze (2 threads) / scikit-image: {:.1}×", two / sk);
+    let npys: Vec<Result<PathBuf, String>> = scenes
+        .iter()
+        .map(|(_, frames)| {
+            let npy = dir.join(format!("analysis-bench-frames-{}.npy", frames.len()));
+            std::fs::create_dir_all(&dir)
+                .and_then(|_| save_npy(&npy, frames))
+                .map(|_| npy)
+                .map_err(|e| format!("could not save the frames for scikit-image: {e}"))
+        })
+        .collect();
+    // Per scene: splashlab on 1 and 2 threads (s), scikit-image (frames/s, or why not).
+    let mut best = [[f64::INFINITY; 2]; 2];
+    let mut sk: Vec<Result<f64, String>> = vec![Ok(0.0); scenes.len()];
+    for _ in 0..ROUNDS {
+        for (k, (info, frames)) in scenes.iter().enumerate() {
+            for (t, pool) in pools.iter().enumerate() {
+                best[k][t] = best[k][t].min(analyze_s(info, frames, pool));
+            }
+            if let Ok(so_far) = sk[k] {
+                sk[k] = npys[k].clone().and_then(|npy| skimage_fps(&npy, 1)).map(|f| f.max(so_far));
+            }
         }
-        Err(e) => println!("  scikit-image comparison skipped: {e}"),
     }
+    let seg = segment_fps(&scenes[0].0, &scenes[0].1, 5);
+    println!("\nsplashlab analyze on 512×512 16-bit side views (best of {ROUNDS} rounds taking turns):");
+    println!("| frames | 1 thread (frames/s) | 2 threads (frames/s) | 2 threads / 1 | scikit-image (frames/s) | splashlab 1 thread / scikit-image |");
+    println!("|---|---|---|---|---|---|");
+    for (k, (_, frames)) in scenes.iter().enumerate() {
+        let n = frames.len() as f64;
+        let (one, two) = (n / best[k][0], n / best[k][1]);
+        let (sk_cell, ratio_cell) = match &sk[k] {
+            Ok(sk) => (format!("{sk:.0}"), format!("{:.1}×", one / sk)),
+            Err(e) => (format!("skipped: {e}"), "—".to_string()),
+        };
+        println!("| {} | {one:.0} | {two:.0} | {:.2}× | {sk_cell} | {ratio_cell} |", frames.len(), two / one);
+    }
+    println!("segmentation alone (84 frames, 1 thread): {seg:.0} frames/s");
 }

@@ -502,16 +502,14 @@ pub fn analyze_with_progress(
     let mut repeated = vec![false; n];
     let mut previous: Option<Frame> = None;
     let chunk = 4 * rayon::current_num_threads().max(1);
+    let read_chunk = |source: &mut dyn FrameSource, i0: usize| -> Result<Vec<Frame>> {
+        (i0..(i0 + chunk).min(n)).map(|i| source.read_frame(i)).collect()
+    };
+    let mut next = read_chunk(source, 0)?;
     let mut i0 = 0;
     while i0 < n {
-        let i1 = (i0 + chunk).min(n);
-        let frames: Vec<Frame> = (i0..i1).map(|i| source.read_frame(i)).collect::<Result<_>>()?;
-        for (k, f) in frames.iter().enumerate() {
-            let before = if k == 0 { previous.as_ref() } else { Some(&frames[k - 1]) };
-            repeated[i0 + k] = before.is_some_and(|p| p.as_raw() == f.as_raw());
-        }
-        // Only the chunk's last frame is kept for the next chunk's first.
-        previous = frames.last().cloned();
+        let frames = std::mem::take(&mut next);
+        let i1 = i0 + frames.len();
         for (k, f) in frames.iter().enumerate() {
             if (f.width(), f.height()) != (w, h) {
                 return Err(Error::input(
@@ -521,30 +519,43 @@ pub fn analyze_with_progress(
                 ));
             }
         }
+        for (k, f) in frames.iter().enumerate() {
+            let before = if k == 0 { previous.as_ref() } else { Some(&frames[k - 1]) };
+            repeated[i0 + k] = before.is_some_and(|p| p.as_raw() == f.as_raw());
+        }
         // Per large object, what only its pixels tell: the weighted centre and the footprint.
-        let segs: Vec<FrameObjects> = frames
-            .par_iter()
-            .map(|f| {
-                let c = segmenter.segment(f);
-                let big = |x: &Component| x.area_px >= settings.min_drop_area_px;
-                let wc = c
-                    .iter()
-                    .map(|x| {
-                        (big(x) && settings.centroid == CentroidMode::Intensity)
-                            .then(|| segmenter.weighted_centroid(f, x))
+        // The next chunk is read (decoded, for files) while this one is segmented.
+        let (segs, read) = rayon::join(
+            || -> Vec<FrameObjects> {
+                frames
+                    .par_iter()
+                    .map(|f| {
+                        let c = segmenter.segment(f);
+                        let big = |x: &Component| x.area_px >= settings.min_drop_area_px;
+                        let wc = c
+                            .iter()
+                            .map(|x| {
+                                (big(x) && settings.centroid == CentroidMode::Intensity)
+                                    .then(|| segmenter.weighted_centroid(f, x))
+                            })
+                            .collect();
+                        let fp = c
+                            .iter()
+                            .map(|x| {
+                                (big(x) && settings.view == View::Bottom)
+                                    .then(|| segmenter.count_darker(f, x, settings.footprint_darkness))
+                            })
+                            .collect();
+                        let outline = c.iter().map(|x| big(x).then(|| segmenter.silhouette(f, x))).collect();
+                        (c, wc, fp, outline)
                     })
-                    .collect();
-                let fp = c
-                    .iter()
-                    .map(|x| {
-                        (big(x) && settings.view == View::Bottom)
-                            .then(|| segmenter.count_darker(f, x, settings.footprint_darkness))
-                    })
-                    .collect();
-                let outline = c.iter().map(|x| big(x).then(|| segmenter.silhouette(f, x))).collect();
-                (c, wc, fp, outline)
-            })
-            .collect();
+                    .collect()
+            },
+            || if i1 < n { read_chunk(&mut *source, i1) } else { Ok(Vec::new()) },
+        );
+        next = read?;
+        // Only the chunk's last frame is kept for the next chunk's first.
+        previous = frames.into_iter().last();
         for (k, (mut c, wc, fp, outline)) in segs.into_iter().enumerate() {
             let i = i0 + k;
             if repeated[i] {

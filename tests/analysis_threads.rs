@@ -1,0 +1,67 @@
+//! The analysis gives the same bits on any thread count: its per-pixel passes run over pixel
+//! chunks, frames are segmented in parallel while the next ones are read, and every sum is exact
+//! or taken in a fixed order. Two films: one whose first frames are empty (the background from
+//! the leading frames) and one with the drop in view from frame 0 (the background from the
+//! film's own frames, as laboratory recordings start).
+
+use splashlab::analysis::{analyze, output, AnalysisSettings};
+use splashlab::video::synth::{BallisticDrop, Ejection, ImpactOutcome, SynthCamera};
+use splashlab::video::{Frame, FrameSource, MemorySource};
+use splashlab::view::View;
+
+fn film(frames_before_impact: usize) -> MemorySource {
+    let cam = SynthCamera { bit_depth: 16, fps: 6200.0, seed: 7, ..SynthCamera::new(View::Side, 320, 256) };
+    let drop = BallisticDrop {
+        drop_radius_px: 30.0,
+        impact_speed_m_s: 1.0,
+        frames_before_impact,
+        frames_after_impact: 30,
+        outcome: ImpactOutcome::Splash {
+            final_height_fraction: 0.6,
+            spreading_time_s: 2e-3,
+            ejections: (0..4)
+                .map(|k| Ejection {
+                    speed_m_s: 0.8 + 0.1 * k as f64,
+                    angle_deg: 25.0 + 35.0 * k as f64,
+                    radius_px: 2.0,
+                })
+                .collect(),
+        },
+        ..BallisticDrop::default()
+    };
+    let video = drop.video(&cam);
+    let frames: Vec<Frame> = (0..video.frames().len()).map(|i| video.render(i)).collect();
+    MemorySource::new(video.info().clone(), frames).unwrap()
+}
+
+/// summary.json, frames.csv and ejecta.csv of one analysis on `threads` threads.
+fn outputs(source: &MemorySource, threads: usize) -> (String, String, Vec<u8>, Vec<u8>) {
+    let settings = AnalysisSettings { view: View::Side, um_per_px: 20.0, ..AnalysisSettings::default() };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let mut s = source.clone();
+    let a = pool.install(|| analyze(&mut s, &settings)).unwrap();
+    let summary = a.summary();
+    (
+        serde_json::to_string(&summary).unwrap(),
+        summary.background_method.to_string(),
+        output::frames_csv(&a).unwrap(),
+        output::ejecta_csv(&a).unwrap(),
+    )
+}
+
+#[test]
+fn same_outputs_on_one_two_and_three_threads() {
+    for (before, method) in [(40, "leading_frames"), (10, "uncovered_median")] {
+        let source = film(before);
+        assert!(source.len() > 30);
+        let one = outputs(&source, 1);
+        assert_eq!(one.1, method, "the film exercises the {method} background");
+        assert!(one.0.contains("\"bounced\""), "an analysis with an impact: {}", one.0);
+        for threads in [2, 3] {
+            let other = outputs(&source, threads);
+            assert_eq!(one.0, other.0, "summary.json, {method}, {threads} threads");
+            assert!(one.2 == other.2, "frames.csv differs, {method}, {threads} threads");
+            assert!(one.3 == other.3, "ejecta.csv differs, {method}, {threads} threads");
+        }
+    }
+}

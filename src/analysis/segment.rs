@@ -135,7 +135,15 @@ impl Segmenter {
                 if b < floor {
                     0
                 } else {
-                    ((b as f64 * (1.0 - threshold)).floor() + 1.0).clamp(0.0, u16::MAX as f64) as u16
+                    // ⌊x⌋ + 1 clamped to u16, x = b (1 − T): for x ≥ 0 the integer cast
+                    // truncates, which is ⌊x⌋, without f64::floor's libm call; below (or NaN)
+                    // the clamp gives 0.
+                    let x = b as f64 * (1.0 - threshold);
+                    if x >= 0.0 {
+                        (x as u64 + 1).min(u16::MAX as u64) as u16
+                    } else {
+                        0
+                    }
                 }
             })
             .collect();

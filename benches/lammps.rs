@@ -37,25 +37,51 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-/// One code's round: particle-steps/s and the centre of mass (height, vertical velocity) at the end.
+/// Samples of the centre of mass along a time-to-solution run (and the step 0 one).
+const SAMPLES: u64 = 10;
+
+/// The accuracy a viscous run must reach against the converged trajectory: the largest
+/// difference of the centre of mass's vertical velocity over U₀ and of its height over the
+/// distance U₀ T it falls in the run.
+const ACCURACY: f64 = 0.01;
+
+/// Two halvings in a row whose trajectories differ by less than this end the search: the finer is
+/// converged (the next halving would move it by about a third of this, velocity Verlet being
+/// second order).
+const CONVERGED: f64 = 1e-3;
+
+/// At most this many halvings of the step in the search.
+const MAX_HALVINGS: u32 = 9;
+
+/// One code's round: particle-steps/s, the loop's wall time and the centre of mass (height,
+/// vertical velocity) at each sample, the last at the end.
 #[derive(Clone)]
 struct Round {
     rate: f64,
-    com_z_m: f64,
-    com_vz_m_s: f64,
+    loop_s: f64,
+    trajectory: Vec<(f64, f64)>,
 }
 
-/// `dry-3d`, with `diameter` (a `drop.diameter_m` value) for other particle counts.
-fn scene(diameter: Option<&str>) -> Result<ResolvedScene, String> {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/scenes/dry-3d.toml");
+impl Round {
+    fn end(&self) -> (f64, f64) {
+        *self.trajectory.last().expect("a round has its end sample")
+    }
+}
+
+/// A scene file of `data/scenes` with the bench's overrides (no snapshots) and `extra`.
+fn load_scene(file: &str, extra: &[String]) -> Result<ResolvedScene, String> {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/scenes").join(file);
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut overrides = vec!["run.snapshot_interval_t0=0".to_string()];
-    if let Some(d) = diameter {
-        overrides.push(format!("drop.diameter_m={d}"));
-    }
+    overrides.extend(extra.iter().cloned());
     let overrides = overrides.iter().map(|o| Override::parse(o)).collect::<Result<Vec<_>, _>>();
-    let overrides = overrides.map_err(|e| format!("--diameter-m: {e}"))?;
-    scene_from_toml(&text, &overrides).map_err(|e| format!("--diameter-m: {e}"))
+    let overrides = overrides.map_err(|e| format!("{file}: {e}"))?;
+    scene_from_toml(&text, &overrides).map_err(|e| format!("{file}: {e}"))
+}
+
+/// `drop.diameter_m` from `--diameter-m` (or the like), if given.
+fn diameter_override(value: Option<String>) -> Vec<String> {
+    value.map(|d| format!("drop.diameter_m={d}")).into_iter().collect()
 }
 
 /// A bad option: said on stderr, exit status 2 (nothing is written before the options are read).
@@ -80,7 +106,7 @@ fn data_file(sim: &Simulation) -> String {
         }
     }
     let mut s = String::new();
-    let _ = writeln!(s, "splashlab dry-3d packed drop (SI)\n\n{} atoms\n1 atom types\n", p.len());
+    let _ = writeln!(s, "splashlab packed drop (SI)\n\n{} atoms\n1 atom types\n", p.len());
     for (k, axis) in ["x", "y", "z"].iter().enumerate() {
         let _ = writeln!(s, "{:.17e} {:.17e} {axis}lo {axis}hi", lo[k].min(0.0), hi[k]);
     }
@@ -112,22 +138,36 @@ fn granular_law(scene: &ResolvedScene, sim: &Simulation) -> String {
     format!("hertz {kn:.17e} {e} tangential linear_nohistory 0.0 0.0 damping tsuji limit_damping")
 }
 
-/// The LAMMPS input: splashlab's dry limit in LAMMPS's granular package (module doc).
-fn input_file(scene: &ResolvedScene, sim: &Simulation, steps: u64) -> String {
-    let law = granular_law(scene, sim);
+/// Hertz alone as a `pair_style granular` model: the wet drop's contacts, whose dissipation is
+/// the liquid's (`damping velocity` with η₀ = 0: no dashpot).
+fn hertz_law(sim: &Simulation) -> String {
+    let kn = 4.0 / 3.0 * sim.model.youngs_modulus_pa;
+    format!("hertz {kn:.17e} 0.0 tangential linear_nohistory 0.0 0.0 damping velocity")
+}
+
+/// A LAMMPS input: the drop of drop.data under `pair` (the pair_style and pair_coeff lines),
+/// the wall `wall/gran granular {wall_law}` at z = 0, gravity, `steps` steps of `dt_s`, the
+/// centre of mass printed every `thermo_every` steps and at the end.
+fn deck(pair: &str, wall: &str, sim: &Simulation, steps: u64, thermo_every: u64, dt_s: f64) -> String {
     let g = sim.model.gravity_m_s2.unwrap_or(0.0);
     format!(
         "units si\natom_style sphere\natom_modify map array\nboundary m m m\ncomm_modify vel yes\n\
-         read_data drop.data\npair_style granular\npair_coeff * * {law}\n\
+         read_data drop.data\n{pair}\
          neighbor {skin:.17e} bin\nneigh_modify delay 0 every 1 check yes\n\
-         fix wall all wall/gran granular {law} zplane 0.0 NULL\n\
+         fix wall all wall/gran {wall} zplane 0.0 NULL\n\
          fix gravity all gravity {g} vector 0 0 -1\nfix integrate all nve/sphere\n\
          compute com all com\nvariable com_vz equal vcm(all,z)\n\
          thermo_style custom step atoms c_com[3] v_com_vz\nthermo_modify format float %.10e\n\
-         thermo {steps}\ntimestep {dt:.17e}\nrun {steps}\n",
+         thermo {thermo_every}\ntimestep {dt_s:.17e}\nrun {steps}\n",
         skin = sim.model.skin_m,
-        dt = sim.model.dt_s,
     )
+}
+
+/// The LAMMPS input: splashlab's dry limit in LAMMPS's granular package (module doc).
+fn input_file(scene: &ResolvedScene, sim: &Simulation, steps: u64) -> String {
+    let law = granular_law(scene, sim);
+    let pair = format!("pair_style granular\npair_coeff * * {law}\n");
+    deck(&pair, &format!("granular {law}"), sim, steps, steps, sim.model.dt_s)
 }
 
 /// The classic `gran/hertz/history` style with no friction (Kt = 0, xmu = 0): LAMMPS's older,
@@ -138,12 +178,35 @@ fn classic_input_file(scene: &ResolvedScene, sim: &Simulation, steps: u64) -> St
     let kn = 4.0 / 3.0 * sim.model.youngs_modulus_pa;
     let gamma_n = classic_damping(scene, sim, kn);
     let law = format!("hertz/history {kn:.17e} 0.0 {gamma_n:.17e} 0.0 0.0 0");
-    input_file(scene, sim, steps)
-        .replace(
-            &format!("pair_style granular\npair_coeff * * {}\n", granular_law(scene, sim)),
-            &format!("pair_style gran/{law} limit_damping\npair_coeff * *\n"),
-        )
-        .replace(&format!("wall/gran granular {}", granular_law(scene, sim)), &format!("wall/gran {law}"))
+    let pair = format!("pair_style gran/{law} limit_damping\npair_coeff * *\n");
+    deck(&pair, &law, sim, steps, steps, sim.model.dt_s)
+}
+
+/// The wet drop's input (module doc): Hertz without a dashpot overlaid with `lubricate`, squeeze
+/// term only, between centre distances 2r + R_l and 2r + h_c; the wall is Hertz alone (the
+/// scene's wall drag is off, β = 0). Refused for a drop of unequal radii: `lubricate` is for
+/// monodisperse particles.
+fn wet_input_file(sim: &Simulation, steps: u64, thermo_every: u64, dt_s: f64) -> Result<String, String> {
+    let lub = sim.model.lubrication.as_ref().ok_or("the wet scene has no lubrication")?;
+    if lub.wall_viscosity_pa_s != 0.0 {
+        return Err(format!(
+            "the wall's drag is on (β μ = {:e} Pa·s); LAMMPS has none",
+            lub.wall_viscosity_pa_s
+        ));
+    }
+    let r = sim.particles.radius_m[0];
+    if sim.particles.radius_m.iter().any(|&ri| ri != r) {
+        return Err("the drop's radii differ; `pair_style lubricate` needs equal radii".into());
+    }
+    let inner = 2.0 * r + lub.roughness_ratio * r;
+    let outer = 2.0 * r + lub.numerics.lubrication_cutoff_over_radius * r;
+    let hertz = hertz_law(sim);
+    let pair = format!(
+        "pair_style hybrid/overlay granular lubricate {mu:.17e} 0 0 {inner:.17e} {outer:.17e} 1 0\n\
+         pair_coeff * * granular {hertz}\npair_coeff * * lubricate\n",
+        mu = lub.viscosity_pa_s
+    );
+    Ok(deck(&pair, &format!("granular {hertz}"), sim, steps, thermo_every, dt_s))
 }
 
 /// γ_n of `gran/hertz/history` that gives the dry limit's restitution for a particle of the mean
@@ -168,25 +231,35 @@ fn classic_damping(scene: &ResolvedScene, sim: &Simulation, kn: f64) -> f64 {
     b / ((r * delta0).sqrt() * delta0 / v0)
 }
 
-fn splashlab_round(scene: &ResolvedScene, steps: u64) -> Round {
+/// `steps` steps of the packed drop on one thread, the centre of mass sampled at step 0, every
+/// `sample_every` steps and at the end; the clock runs over the steps alone.
+fn splashlab_round(scene: &ResolvedScene, steps: u64, sample_every: u64) -> Round {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
     pool.install(|| {
         let mut sim = packed(scene);
-        let t = Instant::now();
-        for _ in 0..steps {
-            sim.step();
+        let sample = |sim: &Simulation| {
+            (sim.particles.centre_of_mass_m().z, sim.particles.centre_of_mass_velocity_m_s().z)
+        };
+        let mut trajectory = vec![sample(&sim)];
+        let mut loop_s = 0.0;
+        let mut done = 0;
+        while done < steps {
+            let chunk = sample_every.min(steps - done);
+            let t = Instant::now();
+            for _ in 0..chunk {
+                sim.step();
+            }
+            loop_s += t.elapsed().as_secs_f64();
+            done += chunk;
+            trajectory.push(sample(&sim));
         }
-        let loop_s = t.elapsed().as_secs_f64();
-        Round {
-            rate: (sim.particles.len() as u64 * steps) as f64 / loop_s,
-            com_z_m: sim.particles.centre_of_mass_m().z,
-            com_vz_m_s: sim.particles.centre_of_mass_velocity_m_s().z,
-        }
+        Round { rate: (sim.particles.len() as u64 * steps) as f64 / loop_s, loop_s, trajectory }
     })
 }
 
 /// One LAMMPS run of `dir/in.NAME` (beside drop.data); its rate from the log's
-/// "Loop time of T on 1 procs for N steps with M atoms" and the last thermo line.
+/// "Loop time of T on 1 procs for N steps with M atoms" and the thermo lines between the header
+/// and "Loop time" (step atoms com_z com_vz).
 fn lammps_round(dir: &Path, name: &str) -> Result<Round, String> {
     let (input, log_name) = (format!("in.{name}"), format!("log.{name}"));
     let out = Command::new("lmp")
@@ -209,25 +282,59 @@ fn lammps_round(dir: &Path, name: &str) -> Result<Round, String> {
         words.get(k).and_then(|w| w.parse::<f64>().ok()).ok_or(format!("cannot read {loop_line:?}"))
     };
     let (loop_s, steps, atoms) = (num(3)?, num(8)?, num(11)?);
-    // The thermo line just before "Loop time": step atoms com_z com_vz.
-    let before: Vec<&str> = log.lines().take_while(|l| !l.starts_with("Loop time of")).collect();
-    let thermo: Vec<f64> = before
-        .last()
-        .map(|l| l.split_whitespace().filter_map(|w| w.parse().ok()).collect())
-        .unwrap_or_default();
-    if thermo.len() != 4 {
-        return Err(format!("cannot read the last thermo line {:?}", before.last()));
+    let run: Vec<&str> = log
+        .lines()
+        .skip_while(|l| !l.trim_start().starts_with("Step"))
+        .skip(1)
+        .take_while(|l| !l.starts_with("Loop time of"))
+        .collect();
+    let mut trajectory = Vec::new();
+    for line in run {
+        // A non-finite value ("nan", "inf") parses as a float too: a run that blew up is read.
+        let fields: Vec<f64> = line.split_whitespace().filter_map(|w| w.parse().ok()).collect();
+        if fields.len() != 4 {
+            return Err(format!("cannot read the thermo line {line:?} in {log_name}"));
+        }
+        trajectory.push((fields[2], fields[3]));
     }
-    Ok(Round { rate: atoms * steps / loop_s, com_z_m: thermo[2], com_vz_m_s: thermo[3] })
+    if trajectory.is_empty() {
+        return Err(format!("no thermo lines in {log_name}"));
+    }
+    Ok(Round { rate: atoms * steps / loop_s, loop_s, trajectory })
 }
 
-/// The fastest round's rate and the median (the mean of the middle two for an even count).
-fn fastest_and_median(rounds: &[Round]) -> (f64, f64) {
-    let mut r: Vec<f64> = rounds.iter().map(|r| r.rate).collect();
+/// The fastest round's value of `key` and the median (the mean of the middle two for an even
+/// count).
+fn fastest_and_median(rounds: &[Round], key: impl Fn(&Round) -> f64) -> (f64, f64) {
+    let mut r: Vec<f64> = rounds.iter().map(key).collect();
     r.sort_by(f64::total_cmp);
     let n = r.len();
     let median = if n % 2 == 1 { r[n / 2] } else { 0.5 * (r[n / 2 - 1] + r[n / 2]) };
     (r[n - 1], median)
+}
+
+/// The smallest round's value of `key` and the median.
+fn least_and_median(rounds: &[Round], key: impl Fn(&Round) -> f64) -> (f64, f64) {
+    let (neg_least, neg_median) = fastest_and_median(rounds, |r| -key(r));
+    (-neg_least, -neg_median)
+}
+
+/// How far trajectory `a` is from `b` (the same sample times): the largest difference of the
+/// centre of mass's vertical velocity over U₀ and of its height over the fall U₀ T; infinite
+/// for a run that blew up (a non-finite sample) or a different sample count.
+fn deviation(a: &[(f64, f64)], b: &[(f64, f64)], speed_m_s: f64, duration_s: f64) -> f64 {
+    if a.len() != b.len() {
+        return f64::INFINITY;
+    }
+    let fall_m = speed_m_s * duration_s;
+    a.iter().zip(b).fold(0.0, |worst: f64, (&(za, va), &(zb, vb))| {
+        let d = ((va - vb) / speed_m_s).abs().max(((za - zb) / fall_m).abs());
+        if d.is_finite() {
+            worst.max(d)
+        } else {
+            f64::INFINITY
+        }
+    })
 }
 
 /// The value after `name` on the command line.
@@ -242,47 +349,50 @@ fn arg(name: &str) -> Option<u64> {
         .map(|v| v.parse().unwrap_or_else(|_| bad_option(&format!("{name} {v:?}: expected a whole number"))))
 }
 
-fn main() {
-    // `cargo bench` passes `--bench`; `cargo test --benches` runs this too, and must stay short.
-    if std::env::args().all(|a| a != "--bench") {
-        println!("lammps: a benchmark; run it with `cargo bench --bench lammps`");
-        return;
-    }
-    let scene = scene(arg_text("--diameter-m").as_deref()).unwrap_or_else(|e| bad_option(&e));
-    let steps = arg("--steps").unwrap_or_else(|| scene.steps());
-    let rounds = arg("--rounds").unwrap_or(3);
-    if steps == 0 || rounds == 0 {
-        bad_option("--steps and --rounds: expected at least 1");
-    }
-    let sim = packed(&scene);
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("lammps-dry-3d");
-    let codes = [
-        ("granular", "LAMMPS `granular`", input_file(&scene, &sim, steps)),
-        ("classic", "LAMMPS `gran/hertz/history`", classic_input_file(&scene, &sim, steps)),
-    ];
+/// Write drop.data and the inputs `in.NAME` into `dir`.
+fn write_inputs(dir: &Path, sim: &Simulation, inputs: &[(String, String)]) -> Result<(), String> {
     let written =
-        std::fs::create_dir_all(&dir).and_then(|_| std::fs::write(dir.join("drop.data"), data_file(&sim)));
-    let written = codes.iter().fold(written, |w, (name, _, text)| {
+        std::fs::create_dir_all(dir).and_then(|_| std::fs::write(dir.join("drop.data"), data_file(sim)));
+    let written = inputs.iter().fold(written, |w, (name, text)| {
         w.and_then(|_| std::fs::write(dir.join(format!("in.{name}")), text))
     });
-    if let Err(e) = written {
-        println!("lammps comparison skipped: cannot write {}: {e}", dir.display());
+    written.map_err(|e| format!("cannot write {}: {e}", dir.display()))
+}
+
+/// Throughput rows: splashlab against each LAMMPS input over the same steps, rounds taking
+/// turns, with the centre of mass at the end of each round; `tolerance`, if given, is the
+/// largest end difference (vz over U₀, z over the fall U₀ T) at which the impacts count as the
+/// same, checked against the median LAMMPS round.
+fn throughput(
+    label: &str,
+    slug: &str,
+    scene: &ResolvedScene,
+    codes: &[(&str, &str, String)],
+    steps: u64,
+    rounds: u64,
+    tolerance: Option<f64>,
+) {
+    let sim = packed(scene);
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("lammps-{slug}"));
+    let inputs: Vec<(String, String)> = codes.iter().map(|c| (c.0.to_string(), c.2.clone())).collect();
+    if let Err(e) = write_inputs(&dir, &sim, &inputs) {
+        println!("{label}: lammps comparison skipped: {e}");
         return;
     }
     println!(
-        "dry-3d: {} particles, {steps} steps of {:.4e} s, 1 thread, {rounds} rounds taking turns (inputs in {})",
+        "\n{label}: {} particles, {steps} steps of {:.4e} s, 1 thread, {rounds} rounds taking turns (inputs in {})",
         sim.particles.len(),
         sim.model.dt_s,
         dir.display()
     );
     let mut results: Vec<Vec<Round>> = vec![Vec::new(); codes.len() + 1];
     for _ in 0..rounds {
-        results[0].push(splashlab_round(&scene, steps));
+        results[0].push(splashlab_round(scene, steps, steps));
         for (k, (name, _, _)) in codes.iter().enumerate() {
             match lammps_round(&dir, name) {
                 Ok(r) => results[k + 1].push(r),
                 Err(e) => {
-                    println!("lammps comparison skipped: {e}");
+                    println!("{label}: lammps comparison skipped: {e}");
                     return;
                 }
             }
@@ -291,16 +401,231 @@ fn main() {
     println!("\n| code | particle-steps/s (fastest) | (median) | splashlab's over this (fastest / median) | centre of mass at the end, z (m) / vz (m/s), each round |");
     println!("|---|---|---|---|---|");
     let names = std::iter::once("splashlab").chain(codes.iter().map(|c| c.1));
-    let (of, om) = fastest_and_median(&results[0]);
+    let (of, om) = fastest_and_median(&results[0], |r| r.rate);
     for (name, r) in names.zip(&results) {
-        let (fast, median) = fastest_and_median(r);
-        let ends: Vec<String> =
-            r.iter().map(|r| format!("{:.6e} / {:.4e}", r.com_z_m, r.com_vz_m_s)).collect();
+        let (fast, median) = fastest_and_median(r, |r| r.rate);
+        let ends: Vec<String> = r
+            .iter()
+            .map(|r| {
+                let (z, vz) = r.end();
+                format!("{z:.6e} / {vz:.4e}")
+            })
+            .collect();
         println!(
             "| {name} | {fast:.3e} | {median:.3e} | {:.2}× / {:.2}× | {} |",
             of / fast,
             om / median,
             ends.join("; ")
         );
+    }
+    if let Some(tolerance) = tolerance {
+        let duration_s = steps as f64 * sim.model.dt_s;
+        for (k, (_, title, _)) in codes.iter().enumerate() {
+            let d = deviation(
+                &[results[0][0].end()],
+                &[results[k + 1][0].end()],
+                scene.drop.speed_m_s,
+                duration_s,
+            );
+            let verdict = if d <= tolerance { "the same impact" } else { "NOT the same impact" };
+            println!(
+                "{label}: centre of mass at the end, splashlab against {title}: {:.2} % (vz over U₀, z over U₀ T; tolerance {:.0} %): {verdict}",
+                100.0 * d,
+                100.0 * tolerance
+            );
+        }
+    }
+}
+
+/// `wet-3d` as LAMMPS can run it (module doc): no wall drag (LAMMPS's `lubricate` has none) and
+/// equal radii (`lubricate` is for monodisperse particles).
+const WET_OVERRIDES: [&str; 2] = ["wall.beta=0", "particle.radius_spread_m=0"];
+
+/// The wet rows' tolerance on the end centre of mass (module doc: the two drag laws differ by
+/// up to 2× between gaps R_l and 2 R_l).
+const WET_TOLERANCE: f64 = 0.02;
+
+/// Time to solution at viscosity `mu_pa_s`: the wet drop over 2 t₀, splashlab at its default
+/// step, LAMMPS at the largest step 2⁻ᵏ dt within [`ACCURACY`] of its own converged run (module
+/// doc), then `rounds` rounds taking turns at those steps.
+fn viscous(extra: &[String], mu_pa_s: f64, rounds: u64) -> Result<String, String> {
+    let mut overrides = WET_OVERRIDES.iter().map(|o| o.to_string()).collect::<Vec<_>>();
+    overrides.push(format!("liquid.viscosity_pa_s={mu_pa_s}"));
+    overrides.push("run.duration_t0=2".into());
+    overrides.extend(extra.iter().cloned());
+    let scene = load_scene("wet-3d.toml", &overrides)?;
+    let sim = packed(&scene);
+    let dt = sim.model.dt_s;
+    let base_steps = scene.steps().div_ceil(SAMPLES) * SAMPLES;
+    let duration_s = base_steps as f64 * dt;
+    let speed = scene.drop.speed_m_s;
+    let label = format!("viscous μ = {mu_pa_s} Pa·s");
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("lammps-viscous-{mu_pa_s}"));
+    let inputs = (0..=MAX_HALVINGS)
+        .map(|k| {
+            let steps = base_steps << k;
+            wet_input_file(&sim, steps, steps / SAMPLES, dt / f64::from(1u32 << k))
+                .map(|t| (format!("k{k}"), t))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    write_inputs(&dir, &sim, &inputs)?;
+    println!(
+        "\n{label}: {} particles, {:.4e} s ({:.2} t₀ = {base_steps} steps of splashlab's {dt:.4e} s), 1 thread (inputs in {})",
+        sim.particles.len(),
+        duration_s,
+        duration_s / scene.t0_s,
+        dir.display()
+    );
+    // splashlab's own accuracy: its default step against a quarter of it.
+    let fine_scene = {
+        let spc = 4.0 * scene.numerics.steps_per_contact;
+        let mut o = overrides.clone();
+        o.push(format!("numerics.steps_per_contact={spc}"));
+        load_scene("wet-3d.toml", &o)?
+    };
+    let fine_steps = (duration_s / fine_scene.dt_s).round() as u64;
+    if fine_steps != 4 * base_steps {
+        return Err(format!("splashlab's quarter step gives {fine_steps} steps, not {}", 4 * base_steps));
+    }
+    let coarse = splashlab_round(&scene, base_steps, base_steps / SAMPLES);
+    let fine = splashlab_round(&fine_scene, fine_steps, fine_steps / SAMPLES);
+    let own = deviation(&coarse.trajectory, &fine.trajectory, speed, duration_s);
+    println!("{label}: splashlab at dt against dt/4: {:.3} %", 100.0 * own);
+    // LAMMPS: halve until two halvings in a row agree within CONVERGED (the finer is the
+    // reference) or MAX_HALVINGS; keep the largest step within ACCURACY of the reference.
+    let mut runs: Vec<Round> = Vec::new();
+    for k in 0..=MAX_HALVINGS {
+        let run = lammps_round(&dir, &format!("k{k}"));
+        let run = run.unwrap_or_else(|e| {
+            println!("{label}: dt/{}: {e}", 1u32 << k);
+            Round { rate: 0.0, loop_s: f64::INFINITY, trajectory: vec![(f64::NAN, f64::NAN)] }
+        });
+        let step_change = runs.last().map(|p| deviation(&p.trajectory, &run.trajectory, speed, duration_s));
+        runs.push(run);
+        if step_change.is_some_and(|d| d < CONVERGED) {
+            break;
+        }
+    }
+    let reference = runs.last().expect("at least one run").trajectory.clone();
+    let finest = runs.len() - 1;
+    let errors: Vec<f64> =
+        runs.iter().map(|r| deviation(&r.trajectory, &reference, speed, duration_s)).collect();
+    let search: Vec<String> = errors
+        .iter()
+        .enumerate()
+        .map(|(k, e)| {
+            if e.is_finite() {
+                format!("dt/{}: {:.3} %", 1u32 << k, 100.0 * e)
+            } else {
+                format!("dt/{}: unstable", 1u32 << k)
+            }
+        })
+        .collect();
+    println!("{label}: LAMMPS against its dt/{} run: {}", 1u32 << finest, search.join(", "));
+    let converged =
+        finest > 0 && deviation(&runs[finest - 1].trajectory, &reference, speed, duration_s) < CONVERGED;
+    if !converged {
+        println!("{label}: LAMMPS did not converge within {MAX_HALVINGS} halvings; its finest run is the reference");
+    }
+    let chosen = (0..finest).find(|&k| errors[k] <= ACCURACY).unwrap_or(finest);
+    let model_gap = deviation(&fine.trajectory, &reference, speed, duration_s);
+    println!(
+        "{label}: LAMMPS's step dt/{} = {:.4e} s; splashlab (dt/4) against LAMMPS (dt/{}): {:.2} % (the laws differ, module doc)",
+        1u32 << chosen,
+        dt / f64::from(1u32 << chosen),
+        1u32 << finest,
+        100.0 * model_gap
+    );
+    let name = format!("k{chosen}");
+    let (mut ours, mut theirs) = (Vec::new(), Vec::new());
+    for _ in 0..rounds {
+        ours.push(splashlab_round(&scene, base_steps, base_steps / SAMPLES));
+        theirs.push(lammps_round(&dir, &name)?);
+    }
+    let (o_least, o_median) = least_and_median(&ours, |r| r.loop_s);
+    let (t_least, t_median) = least_and_median(&theirs, |r| r.loop_s);
+    Ok(format!(
+        "| {mu_pa_s} | {dt:.3e} | {o_least:.3} / {o_median:.3} | {:.3e} | {t_least:.3} / {t_median:.3} | {:.2}× / {:.2}× | {rounds} |",
+        dt / f64::from(1u32 << chosen),
+        t_least / o_least,
+        t_median / o_median
+    ))
+}
+
+fn main() {
+    // `cargo bench` passes `--bench`; `cargo test --benches` runs this too, and must stay short.
+    if std::env::args().all(|a| a != "--bench") {
+        println!("lammps: a benchmark; run it with `cargo bench --bench lammps`");
+        return;
+    }
+    let parts = arg_text("--only").unwrap_or_else(|| "dry,wet,viscous".into());
+    let parts: Vec<&str> = parts.split(',').collect();
+    if let Some(p) = parts.iter().find(|p| !["dry", "wet", "viscous"].contains(p)) {
+        bad_option(&format!("--only {p:?}: expected dry, wet, viscous or a list of them"));
+    }
+    let diameter = diameter_override(arg_text("--diameter-m"));
+    let dry =
+        load_scene("dry-3d.toml", &diameter).unwrap_or_else(|e| bad_option(&format!("--diameter-m: {e}")));
+    let mut wet_overrides = WET_OVERRIDES.iter().map(|o| o.to_string()).collect::<Vec<_>>();
+    wet_overrides.extend(diameter.iter().cloned());
+    let wet = load_scene("wet-3d.toml", &wet_overrides)
+        .unwrap_or_else(|e| bad_option(&format!("--diameter-m: {e}")));
+    let steps = arg("--steps");
+    let rounds = arg("--rounds").unwrap_or(3);
+    let viscous_rounds = arg("--viscous-rounds").unwrap_or(3);
+    let viscosities: Vec<f64> = arg_text("--viscosities")
+        .unwrap_or_else(|| "0.109,1,10".into())
+        .split(',')
+        .map(|v| v.parse().unwrap_or_else(|_| bad_option(&format!("--viscosities {v:?}: expected numbers"))))
+        .collect();
+    let viscous_diameter = diameter_override(arg_text("--viscous-diameter-m"));
+    if steps == Some(0) || rounds == 0 || viscous_rounds == 0 || viscosities.iter().any(|&m| !(m > 0.0)) {
+        bad_option("--steps and the rounds: expected at least 1; --viscosities: above 0");
+    }
+    if Command::new("lmp").arg("-h").output().is_err() {
+        println!("lammps comparison skipped: no `lmp` on the PATH (apt-get install lammps)");
+        return;
+    }
+    if parts.contains(&"dry") {
+        let sim = packed(&dry);
+        let steps = steps.unwrap_or_else(|| dry.steps());
+        let codes = [
+            ("granular", "LAMMPS `granular`", input_file(&dry, &sim, steps)),
+            ("classic", "LAMMPS `gran/hertz/history`", classic_input_file(&dry, &sim, steps)),
+        ];
+        throughput("dry-3d", "dry-3d", &dry, &codes, steps, rounds, None);
+    }
+    if parts.contains(&"wet") {
+        let sim = packed(&wet);
+        let steps = steps.unwrap_or_else(|| wet.steps());
+        match wet_input_file(&sim, steps, steps, sim.model.dt_s) {
+            Ok(text) => {
+                let codes = [("lubricate", "LAMMPS `granular` + `lubricate`", text)];
+                throughput(
+                    "wet-3d (β = 0, equal radii)",
+                    "wet-3d",
+                    &wet,
+                    &codes,
+                    steps,
+                    rounds,
+                    Some(WET_TOLERANCE),
+                );
+            }
+            Err(e) => println!("wet-3d: lammps comparison skipped: {e}"),
+        }
+    }
+    if parts.contains(&"viscous") {
+        let mut rows = Vec::new();
+        for mu in viscosities {
+            match viscous(&viscous_diameter, mu, viscous_rounds) {
+                Ok(row) => rows.push(row),
+                Err(e) => println!("viscous μ = {mu} Pa·s: lammps comparison skipped: {e}"),
+            }
+        }
+        println!("\n| μ (Pa·s) | splashlab dt (s) | splashlab wall time, least / median (s) | LAMMPS dt (s) | LAMMPS wall time, least / median (s) | LAMMPS's over splashlab's (least / median) | rounds |");
+        println!("|---|---|---|---|---|---|---|");
+        for row in rows {
+            println!("{row}");
+        }
     }
 }

@@ -1,11 +1,13 @@
-//! The dry drop beside the simulator's reference, LAMMPS's granular package
-//! ("a dry Hertz drop of about 3,000 particles at about 1e7 particle-steps/s on one core of a
-//! machine like this one; aim for twice that"), measured on this machine in one run instead of
-//! taken from elsewhere: a shared machine's speed moves by tens of percent from day to day.
+//! splashlab beside the simulator's reference, LAMMPS, on the same work, measured on this
+//! machine in one run instead of taken from elsewhere: a shared machine's speed moves by tens of
+//! percent from day to day, so every ratio comes from rounds taking turns (splashlab, then each
+//! LAMMPS input, again) and only figures of one run are compared.
 //!
-//! Both codes step the same packed `dry-3d` drop (splashlab's packing, written as a LAMMPS data
-//! file: the same radii, masses, positions and velocities) for the same steps of the same dt from
-//! t = 0, on one thread, rounds taking turns. The model in LAMMPS terms is splashlab's dry limit:
+//! **Dry** (`--only dry`; "a dry Hertz drop of about 3,000 particles at about 1e7
+//! particle-steps/s on one core of a machine like this one; aim for twice that"). Both codes step
+//! the same packed `dry-3d` drop (splashlab's packing, written as a LAMMPS data file: the same
+//! radii, masses, positions and velocities) for the same steps of the same dt from t = 0, on one
+//! thread. The model in LAMMPS terms is splashlab's dry limit:
 //! - `pair_style granular`, `hertz` with k_N = (4/3) E, so F = k_N √R_eff δ^{3/2} is splashlab's
 //!   K δ^{3/2};
 //! - `damping tsuji` with e = 0.95 and `limit_damping`: η = α √(m* K) δ^{1/4}, splashlab's
@@ -18,14 +20,60 @@
 //! - and, as a second LAMMPS row, the classic `gran/hertz/history` kernel with no friction, whose
 //!   dashpot differs (`classic_input_file`).
 //!
-//! The table gives particle-steps/s (fastest and median of the rounds, the loop only: LAMMPS's
-//! "Loop time", splashlab's steps timed alone, without its timeseries) and each round's centre
-//! of mass at the end, which shows that the two simulated the same impact.
+//! **Wet** (`--only wet`). The packed `wet-3d` drop (μ = 0.109 Pa·s) with two overrides that
+//! both codes run, because LAMMPS cannot run the scene as it is (`WET_OVERRIDES`):
+//! - `particle.radius_spread_m=0`: `pair_style lubricate` refuses unequal radii, and
+//!   `lubricate/poly` takes its inner cut-off as one centre distance for every pair, which for
+//!   radii spread by ±2 × 11 µm falls inside the larger pairs' overlap, where its gap and so its
+//!   coefficient turn negative. The equal-radius drop packs to 2,914 particles (2,873 spread).
+//! - `wall.beta=0`: LAMMPS has no lubrication with a wall, so splashlab's wall drag is off too
+//!   and the wall is Hertz alone on both sides (`wall/gran` with the pairs' Hertz law).
 //!
-//! `cargo bench --bench lammps` (the whole 40 t₀ of the scene, 3 rounds; `-- --steps N
-//! --rounds R` for others, `--diameter-m D` for a drop of another size: 10.2e-3 holds about
-//! 30,000 particles). Needs `lmp` on the PATH (`apt-get install lammps`: Debian 12 has
-//! LAMMPS 29 Sep 2021, update 2, which this was written against); without it the comparison is
+//! Same dt (splashlab's), same steps, one thread. In LAMMPS terms:
+//! - `pair_style hybrid/overlay granular lubricate μ 0 0 (2r + R_l) (2r + h_c) 1 0`, i.e.
+//!   `flaglog 0` (no log terms, no shear or pumping: the squeeze term only), `flagfld 0` (no
+//!   isotropic Stokes drag on each particle), inner cut-off at centre distance 2r + R_l (the
+//!   paper's saturation, R_l = 0.01 r), outer at 2r + h_c (h_c = 0.5 r, splashlab's cut-off),
+//!   `flagHI 1` (the pair terms on), `flagVF 0` (no volume-fraction correction);
+//! - `granular` `hertz k_N 0 … damping velocity`: Hertz with no dashpot (the wet scene's effects
+//!   are hertz, lubrication and gravity: the liquid dissipates, not a restitution);
+//! - the lubrication law: LAMMPS's squeeze force at `flaglog 0` is 6π μ r (r/4h) ΔU_n =
+//!   (3π/2) μ r² ΔU_n / h, with h = max(s, R_l) (a gap below the inner cut-off counts as R_l),
+//!   s the surface gap; splashlab's pair law is (3π/2) μ r² ΔU_n / (max(s, 0) + R_l)
+//!   (`sim::effects::lubrication`, docs/model.md). No constant factor: the two are equal at
+//!   contact and in overlap, and LAMMPS's is the larger in between by (s + R_l)/max(s, R_l):
+//!   2× at s = R_l, 1.1× at 10 R_l, 1.02× at the cut-off. Both cut off at s = h_c.
+//! - the schemes: LAMMPS's velocity Verlet takes the drag explicitly from the half-step velocity;
+//!   splashlab its default (corrected explicit) scheme.
+//!
+//! The check that both simulated the same impact: the centre of mass at the end, its vertical
+//! velocity over U₀ and its height over the fall U₀ T, within `WET_TOLERANCE` (the laws differ
+//! between R_l and a few R_l, so the two do not agree to rounding).
+//!
+//! **Viscous drops at equal accuracy** (`--only viscous`): the time to simulate the same 2 t₀ of
+//! impact of the wet drop above at μ = 0.109, 1 and 10 Pa·s (`--viscosities`), 10 samples of the
+//! centre of mass along the run. splashlab runs at its default step (the Hertz step, the drag's
+//! scheme chosen by its load: solved where it is stiff), its accuracy shown against its own run at
+//! a quarter of the step. LAMMPS's drag is explicit, so its step must shrink with the load: it
+//! runs at dt, dt/2, dt/4, … (a run whose fastest particle passes 20 U₀ is halted, `fix halt`,
+//! and counts as unstable, as does a run LAMMPS stops) until two halvings in a row agree within
+//! 0.1 % (`CONVERGED`, at most `MAX_HALVINGS`); the finest run is the converged trajectory, and
+//! LAMMPS's step is the largest whose run is within 1 % of it (`ACCURACY`: the largest difference
+//! of the centre of mass's vertical velocity over U₀ and of its height over U₀ T). Converged
+//! means LAMMPS's own finest run, not splashlab's: the laws differ (above), and the bench prints
+//! how far splashlab's quarter-step run lies from it. The search is run once; the time rounds
+//! (`--viscous-rounds`, 3) then take turns at the two chosen steps. The viscous rows take
+//! `--viscous-diameter-m` (a smaller drop keeps the μ = 10 Pa·s search affordable on two cores).
+//!
+//! The tables give particle-steps/s or wall time (fastest or least, and median of the rounds, the
+//! loop only: LAMMPS's "Loop time", splashlab's steps timed alone, without its timeseries and
+//! sampling) and each round's centre of mass at the end.
+//!
+//! `cargo bench --bench lammps` (dry and wet over the whole 40 t₀ of their scenes, 3 rounds; the
+//! viscous rows; `-- --only dry,wet,viscous` for some, `--steps N --rounds R` for the dry and wet
+//! rows, `--diameter-m D` for a drop of another size: 10.2e-3 holds about 30,000 particles).
+//! Needs `lmp` on the PATH (`apt-get install lammps`: Debian 12 has LAMMPS 29 Sep 2021, update 2,
+//! with the COLLOID package, which this was written against); without it every LAMMPS row is
 //! skipped, saying so.
 
 use splashlab::config::Override;
@@ -182,11 +230,26 @@ fn classic_input_file(scene: &ResolvedScene, sim: &Simulation, steps: u64) -> St
     deck(&pair, &law, sim, steps, steps, sim.model.dt_s)
 }
 
+/// A LAMMPS run of the step search whose fastest particle exceeds this many U₀ (checked every
+/// `HALT_EVERY` steps) has blown up and stops there (`fix halt`): its trajectory is short, and
+/// the run counts as unstable. The timed runs have no such check.
+const HALT_SPEED_OVER_IMPACT_SPEED: f64 = 20.0;
+
+/// Steps between two checks of the fastest particle in the step search.
+const HALT_EVERY: u64 = 10;
+
 /// The wet drop's input (module doc): Hertz without a dashpot overlaid with `lubricate`, squeeze
 /// term only, between centre distances 2r + R_l and 2r + h_c; the wall is Hertz alone (the
-/// scene's wall drag is off, β = 0). Refused for a drop of unequal radii: `lubricate` is for
+/// scene's wall drag is off, β = 0); with `halt_speed_m_s`, the run stops when a particle is
+/// faster. Refused for a drop of unequal radii: `lubricate` is for
 /// monodisperse particles.
-fn wet_input_file(sim: &Simulation, steps: u64, thermo_every: u64, dt_s: f64) -> Result<String, String> {
+fn wet_input_file(
+    sim: &Simulation,
+    halt_speed_m_s: Option<f64>,
+    steps: u64,
+    thermo_every: u64,
+    dt_s: f64,
+) -> Result<String, String> {
     let lub = sim.model.lubrication.as_ref().ok_or("the wet scene has no lubrication")?;
     if lub.wall_viscosity_pa_s != 0.0 {
         return Err(format!(
@@ -201,10 +264,17 @@ fn wet_input_file(sim: &Simulation, steps: u64, thermo_every: u64, dt_s: f64) ->
     let inner = 2.0 * r + lub.roughness_ratio * r;
     let outer = 2.0 * r + lub.numerics.lubrication_cutoff_over_radius * r;
     let hertz = hertz_law(sim);
+    let halt = match halt_speed_m_s {
+        Some(v) => format!(
+            "variable speed atom sqrt(vx*vx+vy*vy+vz*vz)\ncompute fastest all reduce max v_speed\n\
+             variable fastest equal c_fastest\nfix halt all halt {HALT_EVERY} v_fastest > {v:.17e} error continue\n"
+        ),
+        None => String::new(),
+    };
     let pair = format!(
         "pair_style hybrid/overlay granular lubricate {mu:.17e} 0 0 {inner:.17e} {outer:.17e} 1 0\n\
-         pair_coeff * * granular {hertz}\npair_coeff * * lubricate\n",
-        mu = lub.viscosity_pa_s
+         pair_coeff * * granular {hertz}\npair_coeff * * lubricate\n{halt}",
+        mu = lub.viscosity_pa_s,
     );
     Ok(deck(&pair, &format!("granular {hertz}"), sim, steps, thermo_every, dt_s))
 }
@@ -290,6 +360,10 @@ fn lammps_round(dir: &Path, name: &str) -> Result<Round, String> {
         .collect();
     let mut trajectory = Vec::new();
     for line in run {
+        // A line from `fix halt` or a warning is no sample (a halted run is short: unstable).
+        if line.split_whitespace().next().is_none_or(|w| w.parse::<u64>().is_err()) {
+            continue;
+        }
         // A non-finite value ("nan", "inf") parses as a float too: a run that blew up is read.
         let fields: Vec<f64> = line.split_whitespace().filter_map(|w| w.parse().ok()).collect();
         if fields.len() != 4 {
@@ -461,11 +535,13 @@ fn viscous(extra: &[String], mu_pa_s: f64, rounds: u64) -> Result<String, String
     let speed = scene.drop.speed_m_s;
     let label = format!("viscous μ = {mu_pa_s} Pa·s");
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("lammps-viscous-{mu_pa_s}"));
+    // k{k}: the search's run at dt/2^k, halted if it blows up; t{k}: the same, timed, unchecked.
+    let halt = Some(HALT_SPEED_OVER_IMPACT_SPEED * speed);
     let inputs = (0..=MAX_HALVINGS)
-        .map(|k| {
+        .flat_map(|k| [(format!("k{k}"), halt), (format!("t{k}"), None)].map(|(name, h)| (k, name, h)))
+        .map(|(k, name, h)| {
             let steps = base_steps << k;
-            wet_input_file(&sim, steps, steps / SAMPLES, dt / f64::from(1u32 << k))
-                .map(|t| (format!("k{k}"), t))
+            wet_input_file(&sim, h, steps, steps / SAMPLES, dt / f64::from(1u32 << k)).map(|t| (name, t))
         })
         .collect::<Result<Vec<_>, _>>()?;
     write_inputs(&dir, &sim, &inputs)?;
@@ -536,7 +612,7 @@ fn viscous(extra: &[String], mu_pa_s: f64, rounds: u64) -> Result<String, String
         1u32 << finest,
         100.0 * model_gap
     );
-    let name = format!("k{chosen}");
+    let name = format!("t{chosen}");
     let (mut ours, mut theirs) = (Vec::new(), Vec::new());
     for _ in 0..rounds {
         ours.push(splashlab_round(&scene, base_steps, base_steps / SAMPLES));
@@ -598,7 +674,7 @@ fn main() {
     if parts.contains(&"wet") {
         let sim = packed(&wet);
         let steps = steps.unwrap_or_else(|| wet.steps());
-        match wet_input_file(&sim, steps, steps, sim.model.dt_s) {
+        match wet_input_file(&sim, None, steps, steps, sim.model.dt_s) {
             Ok(text) => {
                 let codes = [("lubricate", "LAMMPS `granular` + `lubricate`", text)];
                 throughput(

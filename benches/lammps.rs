@@ -572,10 +572,23 @@ fn viscous(extra: &[String], mu_pa_s: f64, rounds: u64) -> Result<String, String
     let mut runs: Vec<Round> = Vec::new();
     for k in 0..=MAX_HALVINGS {
         let run = lammps_round(&dir, &format!("k{k}"));
-        let run = run.unwrap_or_else(|e| {
-            println!("{label}: dt/{}: {e}", 1u32 << k);
-            Round { rate: 0.0, loop_s: f64::INFINITY, trajectory: vec![(f64::NAN, f64::NAN)] }
-        });
+        // A run LAMMPS stopped, or `fix halt` ended early, is unstable: no trajectory to compare.
+        let unstable = Round { rate: 0.0, loop_s: f64::INFINITY, trajectory: vec![(f64::NAN, f64::NAN)] };
+        let run = match run {
+            Ok(r) if r.trajectory.len() == SAMPLES as usize + 1 => r,
+            Ok(r) => {
+                println!(
+                    "{label}: dt/{}: halted after {} of {SAMPLES} samples",
+                    1u32 << k,
+                    r.trajectory.len() - 1
+                );
+                unstable
+            }
+            Err(e) => {
+                println!("{label}: dt/{}: {e}", 1u32 << k);
+                unstable
+            }
+        };
         let step_change = runs.last().map(|p| deviation(&p.trajectory, &run.trajectory, speed, duration_s));
         runs.push(run);
         if step_change.is_some_and(|d| d < CONVERGED) {
@@ -655,7 +668,11 @@ fn main() {
         .map(|v| v.parse().unwrap_or_else(|_| bad_option(&format!("--viscosities {v:?}: expected numbers"))))
         .collect();
     let viscous_diameter = diameter_override(arg_text("--viscous-diameter-m"));
-    if steps == Some(0) || rounds == 0 || viscous_rounds == 0 || viscosities.iter().any(|&m| !(m > 0.0)) {
+    if steps == Some(0)
+        || rounds == 0
+        || viscous_rounds == 0
+        || viscosities.iter().any(|&m| !m.is_finite() || m <= 0.0)
+    {
         bad_option("--steps and the rounds: expected at least 1; --viscosities: above 0");
     }
     if Command::new("lmp").arg("-h").output().is_err() {

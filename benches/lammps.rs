@@ -25,7 +25,7 @@
 //! - `particle.radius_spread_m=0`: `pair_style lubricate` refuses unequal radii, and
 //!   `lubricate/poly` takes its inner cut-off as one centre distance for every pair, which for
 //!   radii spread by ±2 × 11 µm falls inside the larger pairs' overlap, where its gap and so its
-//!   coefficient turn negative. The equal-radius drop packs to 2,914 particles (2,873 spread).
+//!   coefficient turn negative. The equal-radius drop packs to 2,914 particles (`dry-3d`, spread, to 2,873).
 //! - `wall.beta=0`: LAMMPS has no lubrication with a wall, so splashlab's wall drag is off too
 //!   and the wall is Hertz alone on both sides (`wall/gran` with the pairs' Hertz law).
 //!

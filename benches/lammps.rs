@@ -45,6 +45,9 @@
 //!   2× at s = R_l, 1.1× at 10 R_l, 1.02× at the cut-off. Both cut off at s = h_c.
 //! - the schemes: LAMMPS's velocity Verlet takes the drag explicitly from the half-step velocity;
 //!   splashlab its default (corrected explicit) scheme.
+//! - `lubricate`'s set-up takes any fix whose style contains "wall" for a `fix wall` (to find the
+//!   volume the particles may fill) and so reads `wall/gran` as one; that volume enters only the
+//!   isotropic and volume-fraction terms, both off here, and the runs are unaffected.
 //!
 //! The check that both simulated the same impact: the centre of mass at the end, its vertical
 //! velocity over U₀ and its height over the fall U₀ T, within `WET_TOLERANCE` (the laws differ
@@ -516,7 +519,7 @@ fn throughput(
 const WET_OVERRIDES: [&str; 2] = ["wall.beta=0", "particle.radius_spread_m=0"];
 
 /// The wet rows' tolerance on the end centre of mass (module doc: the two drag laws differ by
-/// up to 2× between gaps R_l and 2 R_l).
+/// up to 2×, at the gap s = R_l).
 const WET_TOLERANCE: f64 = 0.02;
 
 /// Time to solution at viscosity `mu_pa_s`: the wet drop over 2 t₀, splashlab at its default
@@ -617,6 +620,9 @@ fn viscous(extra: &[String], mu_pa_s: f64, rounds: u64) -> Result<String, String
         println!("{label}: LAMMPS did not converge within {MAX_HALVINGS} halvings; its finest run is the reference");
     }
     let chosen = (0..finest).find(|&k| errors[k] <= ACCURACY).unwrap_or(finest);
+    if !errors[chosen].is_finite() {
+        return Err(format!("no stable LAMMPS run down to dt/{}", 1u32 << finest));
+    }
     let model_gap = deviation(&fine.trajectory, &reference, speed, duration_s);
     println!(
         "{label}: LAMMPS's step dt/{} = {:.4e} s; splashlab (dt/4) against LAMMPS (dt/{}): {:.2} % (the laws differ, module doc)",

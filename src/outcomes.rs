@@ -103,6 +103,15 @@ pub struct Outcome {
     pub ejected_speed_q1_m_s: Option<f64>,
     pub ejected_speed_q3_m_s: Option<f64>,
     pub ejected_total_area_m2: Option<f64>,
+    // ---- the drop's Weber number We = ρ_susp U² D₀ / σ and what it is made of
+    pub liquid_density_kg_m3: Option<f64>,
+    /// φ, the particles' volume fraction in the drop.
+    pub packing_fraction: Option<f64>,
+    /// ρ_susp = φ ρ_p + (1 − φ) ρ_l.
+    pub suspension_density_kg_m3: Option<f64>,
+    pub drop_weber: Option<f64>,
+    /// From the errors of U and D₀ (unknown when either is).
+    pub drop_weber_err: Option<f64>,
     /// Line of the manifest (1 is the header).
     pub manifest_line: usize,
     // ---- what only a read table has
@@ -136,6 +145,33 @@ impl Outcome {
         )
     }
 
+    /// ρ_susp: the column, else φ ρ_p + (1 − φ) ρ_l from the row's numbers (unknown when one is).
+    pub fn suspension_density(&self) -> Option<f64> {
+        self.suspension_density_kg_m3.or_else(|| {
+            Some(crate::physics::suspension_density_kg_m3(
+                self.packing_fraction?,
+                self.particle_density_kg_m3?,
+                self.liquid_density_kg_m3?,
+            ))
+        })
+    }
+
+    /// The drop's Weber number and its error: the columns, else computed from the row's
+    /// ρ_susp, U, D₀ and σ ([`drop_weber`]); `None` when a number is unknown.
+    pub fn drop_weber_with_err(&self) -> Option<(f64, Option<f64>)> {
+        if let Some(we) = self.drop_weber {
+            return Some((we, self.drop_weber_err));
+        }
+        drop_weber(
+            self.suspension_density()?,
+            self.impact_speed_m_s?,
+            self.impact_speed_err_m_s,
+            self.d0_m?,
+            self.d0_err_m,
+            self.surface_tension_n_m?,
+        )
+    }
+
     /// The cell of column `name` as plain text (`Display` of the value, empty when unknown), for
     /// tables that write a chosen set of the columns.
     pub fn cell(&self, name: &str) -> Result<String> {
@@ -160,12 +196,53 @@ impl Outcome {
             "bounced" => text(&self.bounced),
             "ep_over_ek" => text(&self.ep_over_ek),
             "max_rise_m" => text(&self.max_rise_m),
+            "d0_m" => text(&self.d0_m),
+            "d0_err_m" => text(&self.d0_err_m),
+            "beta_max" => text(&self.beta_max),
+            "beta_max_err" => text(&self.beta_max_err),
+            "beta_max_time_s" => text(&self.beta_max_time_s),
+            "contact_time_s" => text(&self.contact_time_s),
+            "contact_time_err_s" => text(&self.contact_time_err_s),
+            "takeoff_speed_m_s" => text(&self.takeoff_speed_m_s),
+            "takeoff_speed_err_m_s" => text(&self.takeoff_speed_err_m_s),
+            "restitution" => text(&self.restitution),
+            "restitution_err" => text(&self.restitution_err),
+            "liquid_density_kg_m3" => text(&self.liquid_density_kg_m3),
+            "packing_fraction" => text(&self.packing_fraction),
+            "suspension_density_kg_m3" => text(&self.suspension_density_kg_m3),
+            "drop_weber" => text(&self.drop_weber),
+            "drop_weber_err" => text(&self.drop_weber_err),
             "origin" => text(&self.origin),
             "status" => self.status.clone(),
             "error" => text(&self.error),
             other => return Err(Error::Failed(format!("outcomes table: no column `{other}` to write"))),
         })
     }
+}
+
+/// The drop's Weber number We = ρ_susp U² D₀ / σ, with its error from those of U and D₀ in
+/// quadrature (δWe/We = √((2 δU/U)² + (δD₀/D₀)²); `None` when either error is unknown). `None`
+/// when σ is 0 or a number is not finite and positive.
+pub fn drop_weber(
+    suspension_density_kg_m3: f64,
+    impact_speed_m_s: f64,
+    impact_speed_err_m_s: Option<f64>,
+    d0_m: f64,
+    d0_err_m: Option<f64>,
+    surface_tension_n_m: f64,
+) -> Option<(f64, Option<f64>)> {
+    let positive = |v: f64| v > 0.0 && v.is_finite();
+    if ![suspension_density_kg_m3, impact_speed_m_s, d0_m, surface_tension_n_m].into_iter().all(positive) {
+        return None;
+    }
+    let we = suspension_density_kg_m3 * impact_speed_m_s * impact_speed_m_s * d0_m / surface_tension_n_m;
+    let err = match (impact_speed_err_m_s, d0_err_m) {
+        (Some(du), Some(dd)) if du >= 0.0 && dd >= 0.0 => {
+            Some(we * ((2.0 * du / impact_speed_m_s).powi(2) + (dd / d0_m).powi(2)).sqrt())
+        }
+        _ => None,
+    };
+    Some((we, err))
 }
 
 /// A number a row may lack, NaN when it does (a row as read always has the required ones).
@@ -319,7 +396,63 @@ pub fn parse_outcomes(path: &Path, text: &str) -> Result<OutcomeTable> {
                 format!("expected a number ≥ 0, found {surface_tension}"),
             ));
         }
+        let whole = |name: &str| -> Result<Option<usize>> {
+            match num(name)? {
+                Some(v) if v >= 0.0 && v.fract() == 0.0 => Ok(Some(v as usize)),
+                Some(v) => Err(Error::input(
+                    path,
+                    format!("line {line}, column {name}"),
+                    format!("expected a whole number ≥ 0, found {v}"),
+                )),
+                None => Ok(None),
+            }
+        };
+        let view = match cell("view").map(|s| s.to_ascii_lowercase()) {
+            None => None,
+            Some(s) => match s.as_str() {
+                "" => None,
+                "side" => Some(View::Side),
+                "bottom" => Some(View::Bottom),
+                _ => {
+                    return Err(Error::input(
+                        path,
+                        format!("line {line}, column view"),
+                        format!("expected `side` or `bottom`, found `{s}`"),
+                    ))
+                }
+            },
+        };
+        let text = |name: &str| cell(name).filter(|s| !s.is_empty()).map(String::from);
         table.rows.push(Outcome {
+            view,
+            impact_speed_source: text("impact_speed_source"),
+            detached: boolean("detached")?,
+            impact_frame: whole("impact_frame")?,
+            frames: whole("frames")?,
+            d0_m: num("d0_m")?,
+            d0_err_m: num("d0_err_m")?,
+            beta_max: num("beta_max")?,
+            beta_max_err: num("beta_max_err")?,
+            beta_max_time_s: num("beta_max_time_s")?,
+            contact_time_s: num("contact_time_s")?,
+            contact_time_err_s: num("contact_time_err_s")?,
+            takeoff_speed_m_s: num("takeoff_speed_m_s")?,
+            takeoff_speed_err_m_s: num("takeoff_speed_err_m_s")?,
+            restitution: num("restitution")?,
+            restitution_err: num("restitution_err")?,
+            ejected_diameter_median_um: num("ejected_diameter_median_um")?,
+            ejected_diameter_q1_um: num("ejected_diameter_q1_um")?,
+            ejected_diameter_q3_um: num("ejected_diameter_q3_um")?,
+            ejected_speed_median_m_s: num("ejected_speed_median_m_s")?,
+            ejected_speed_q1_m_s: num("ejected_speed_q1_m_s")?,
+            ejected_speed_q3_m_s: num("ejected_speed_q3_m_s")?,
+            ejected_total_area_m2: num("ejected_total_area_m2")?,
+            liquid_density_kg_m3: num("liquid_density_kg_m3")?,
+            packing_fraction: num("packing_fraction")?,
+            suspension_density_kg_m3: num("suspension_density_kg_m3")?,
+            drop_weber: num("drop_weber")?,
+            drop_weber_err: num("drop_weber_err")?,
+            manifest_line: whole("manifest_line")?.unwrap_or(0),
             line,
             video: cell("video").unwrap_or("").to_string(),
             particle: Some(req_str("particle")?),
@@ -502,6 +635,110 @@ radius_m,particle_density_kg_m3\n0,0.5,water,P1,x,0.072,0.001,76e-6,2520\n";
         assert_eq!(header[..OUTCOME_COLUMNS.len()], OUTCOME_COLUMNS[..]);
         assert_eq!(header.last(), Some(&"manifest_line"));
         assert!(!header.contains(&"origin") && !header.contains(&"line"), "{header:?}");
+    }
+
+    /// A row with every field `batch` writes set.
+    fn full_row() -> Outcome {
+        Outcome {
+            run_id: "r7".into(),
+            video: "films/r7.cine".into(),
+            particle: Some("P2".into()),
+            liquid: Some("water".into()),
+            radius_m: Some(138e-6),
+            particle_density_kg_m3: Some(3840.0),
+            viscosity_pa_s: Some(1e-3),
+            surface_tension_n_m: Some(0.072),
+            impact_speed_m_s: Some(1.234),
+            impact_speed_err_m_s: Some(0.011),
+            particle_weber: Some(11.2),
+            stokes: Some(145.3),
+            splashed: Some(false),
+            ejected_count: Some(2),
+            bounced: Some(true),
+            ep_over_ek: Some(0.081),
+            max_rise_m: Some(6.3e-3),
+            status: "ok".into(),
+            error: None,
+            view: Some(View::Side),
+            impact_speed_source: Some("measured".into()),
+            detached: Some(true),
+            impact_frame: Some(41),
+            frames: Some(300),
+            d0_m: Some(2.61e-3),
+            d0_err_m: Some(0.013e-3),
+            beta_max: Some(1.42),
+            beta_max_err: Some(0.011),
+            beta_max_time_s: Some(1.5e-3),
+            contact_time_s: Some(4.2e-3),
+            contact_time_err_s: Some(1.0 / 3000.0),
+            takeoff_speed_m_s: Some(0.37),
+            takeoff_speed_err_m_s: Some(0.004),
+            restitution: Some(0.2998),
+            restitution_err: Some(0.0041),
+            ejected_diameter_median_um: Some(310.0),
+            ejected_diameter_q1_um: Some(280.0),
+            ejected_diameter_q3_um: Some(330.0),
+            ejected_speed_median_m_s: Some(0.8),
+            ejected_speed_q1_m_s: Some(0.7),
+            ejected_speed_q3_m_s: Some(0.95),
+            ejected_total_area_m2: Some(1.6e-7),
+            liquid_density_kg_m3: Some(998.0),
+            packing_fraction: Some(0.59),
+            suspension_density_kg_m3: Some(0.59 * 3840.0 + 0.41 * 998.0),
+            drop_weber: Some(123.4),
+            drop_weber_err: Some(2.5),
+            manifest_line: 8,
+            origin: None,
+            line: 0,
+        }
+    }
+
+    #[test]
+    fn a_batch_table_reads_back_whole_with_the_drop_weber_columns() {
+        let row = full_row();
+        let text = String::from_utf8(outcomes_csv(std::slice::from_ref(&row)).unwrap()).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        for c in [
+            "liquid_density_kg_m3",
+            "packing_fraction",
+            "suspension_density_kg_m3",
+            "drop_weber",
+            "drop_weber_err",
+        ] {
+            assert!(header.contains(&c), "{c} not in {header:?}");
+        }
+        let back = parse_outcomes(Path::new("o.csv"), &text).unwrap();
+        assert_eq!(back.rows, vec![Outcome { line: 2, ..row.clone() }]);
+        // The written columns win over a recomputation; without them We comes from the row.
+        assert_eq!(row.drop_weber_with_err(), Some((123.4, Some(2.5))));
+        let bare = Outcome { drop_weber: None, drop_weber_err: None, suspension_density_kg_m3: None, ..row };
+        let rho = 0.59 * 3840.0 + (1.0 - 0.59) * 998.0;
+        let we = rho * 1.234 * 1.234 * 2.61e-3 / 0.072;
+        let err = we * ((2.0 * 0.011 / 1.234f64).powi(2) + (0.013f64 / 2.61).powi(2)).sqrt();
+        let (w, e) = bare.drop_weber_with_err().unwrap();
+        assert!((w - we).abs() < 1e-9 * we && (e.unwrap() - err).abs() < 1e-9 * err, "{w} ± {e:?}");
+        // No error of U (a speed from the manifest): We known, its error unknown.
+        let no_err = Outcome { impact_speed_err_m_s: None, ..bare.clone() };
+        assert_eq!(no_err.drop_weber_with_err().map(|w| w.1), Some(None));
+        // No liquid density: unknown.
+        assert_eq!(Outcome { liquid_density_kg_m3: None, ..bare }.drop_weber_with_err(), None);
+    }
+
+    #[test]
+    fn a_table_written_before_the_metrics_reads_them_as_unknown() {
+        let text =
+            format!("{HEADER}\nr1,a.cine,P2,water,138e-6,3840,1e-3,0.072,1.2,0.01,,,true,3,false,,,ok,\n");
+        let t = parse_outcomes(Path::new("o.csv"), &text).unwrap();
+        let r = &t.rows[0];
+        assert_eq!((r.d0_m, r.beta_max, r.restitution), (None, None, None));
+        assert_eq!(
+            (r.liquid_density_kg_m3, r.packing_fraction, r.suspension_density_kg_m3),
+            (None, None, None)
+        );
+        assert_eq!((r.drop_weber, r.drop_weber_err, r.drop_weber_with_err()), (None, None, None));
+        let bad = format!("{HEADER},drop_weber\nr1,a.cine,P2,water,138e-6,3840,1e-3,0.072,1.2,0.01,,,true,3,false,,,ok,,big\n");
+        let e = parse_outcomes(Path::new("o.csv"), &bad).unwrap_err().to_string();
+        assert!(e.contains("line 2, column drop_weber: expected a number, found `big`"), "{e}");
     }
 
     #[test]

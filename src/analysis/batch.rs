@@ -22,7 +22,9 @@
 //! `outcomes.csv` starts with exactly the columns of [`crate::outcomes::OUTCOME_COLUMNS`] (the `onset` command
 //! reads them) and then a few more, among them the impact metrics with their errors (D₀, β_max,
 //! contact time, take-off speed, restitution, the ejected objects' diameter and speed quartiles
-//! and total area: `docs/metrics.md`). A run that fails is reported with `status = failed` and its
+//! and total area: `docs/metrics.md`) and the drop's Weber number We = ρ_susp U² D₀ / σ with its
+//! error and what it is made of (`liquid_density_kg_m3`, `packing_fraction`,
+//! `suspension_density_kg_m3`, `drop_weber`, `drop_weber_err`). A run that fails is reported with `status = failed` and its
 //! error, and the others go on. Each run's own `summary.json`, `frames.csv`, `ejecta.csv` and
 //! `review.html` go to `runs/RUN_ID/`, and `index.html` links every run's page with its status
 //! and key numbers. A cache file in the output folder remembers each run's inputs (the video's
@@ -81,6 +83,8 @@ struct Resolved {
     particle_density_kg_m3: Option<f64>,
     viscosity_pa_s: Option<f64>,
     surface_tension_n_m: Option<f64>,
+    liquid_density_kg_m3: Option<f64>,
+    packing_fraction: f64,
     manifest_speed_m_s: Option<f64>,
 }
 
@@ -236,6 +240,9 @@ fn run_one(run: &Run, out: &Path) -> Outcome {
     o.particle_density_kg_m3 = r.particle_density_kg_m3;
     o.viscosity_pa_s = r.viscosity_pa_s;
     o.surface_tension_n_m = r.surface_tension_n_m;
+    o.liquid_density_kg_m3 = r.liquid_density_kg_m3;
+    o.packing_fraction = Some(r.packing_fraction);
+    o.suspension_density_kg_m3 = o.suspension_density();
     o.view = Some(r.settings.view);
     let result = (|| -> Result<super::Summary> {
         let mut source = crate::video::open(&run.video)?;
@@ -293,6 +300,9 @@ fn run_one(run: &Run, out: &Path) -> Outcome {
             o.ejected_speed_q1_m_s = m.ejected_speed_m_s.map(|q| q.q1);
             o.ejected_speed_q3_m_s = m.ejected_speed_m_s.map(|q| q.q3);
             o.ejected_total_area_m2 = m.ejected_total_area_m2;
+            let we = o.drop_weber_with_err();
+            o.drop_weber = we.map(|w| w.0);
+            o.drop_weber_err = we.and_then(|w| w.1);
         }
     }
     o
@@ -483,6 +493,8 @@ fn resolve<'a>(
         particle_density_kg_m3: rho_p,
         viscosity_pa_s: mu,
         surface_tension_n_m: sigma,
+        liquid_density_kg_m3: rho_l,
+        packing_fraction: phi,
         manifest_speed_m_s: num("impact_speed_m_s")?,
     })
 }

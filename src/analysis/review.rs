@@ -632,6 +632,7 @@ fn compose(
     }
     o.push_str("</div>");
     summary_table(&mut o, a);
+    metrics_table(&mut o, &s);
     let _ = write!(
         o,
         "<h2>Warnings ({})</h2><div id=\"warnings\" data-count=\"{}\">",
@@ -730,6 +731,115 @@ fn summary_table(o: &mut String, a: &Analysis) {
     for (key, label, value) in rows {
         let _ =
             write!(o, "<tr data-key=\"{}\"><th>{}</th><td>{}</td></tr>", esc(key), esc(label), esc(&value));
+    }
+    o.push_str("</table>");
+}
+
+/// The impact metrics (`docs/metrics.md`), each rounded to its uncertainty's two significant
+/// digits with the way that uncertainty was found, and "unknown" (or why) where there is none.
+fn metrics_table(o: &mut String, s: &super::Summary) {
+    use super::metrics::with_error;
+    use crate::readable::{sig, to_step};
+    let m = &s.metrics;
+    let unknown = |why: &Option<String>| match why {
+        Some(w) => format!("unknown: {w}"),
+        None => "unknown".to_string(),
+    };
+    let both = |v: Option<f64>, e: Option<f64>, scale: f64, unit: &str| match (v, e) {
+        (Some(v), Some(e)) if v.is_finite() && e.is_finite() => {
+            Some(format!("{} {unit}", with_error(v, e, scale)))
+        }
+        (Some(v), None) if v.is_finite() => Some(format!("{} {unit} (error unknown)", sig(v * scale, 3))),
+        _ => None,
+    };
+    let method = |key: &str| m.uncertainty_methods.get(key).copied().unwrap_or("").to_string();
+    let px_um = s.um_per_px;
+    let frame_ms = if s.fps > 0.0 { 1e3 / s.fps } else { f64::NAN };
+    let quartiles = |q: Option<super::metrics::Quartiles>, f: &dyn Fn(f64) -> String, unit: &str| {
+        q.map(|q| format!("median {} {unit} (quartiles {}–{})", f(q.median), f(q.q1), f(q.q3)))
+    };
+    let none_ejected = || {
+        if s.ejected_count == 0 {
+            "none ejected".to_string()
+        } else {
+            "unknown".to_string()
+        }
+    };
+    let rows: Vec<(&str, &str, String, String)> = vec![
+        (
+            "d0_m",
+            "pre-impact diameter D₀",
+            both(m.d0_m, m.d0_err_m, 1e3, "mm")
+                .map(|v| v + &m.d0_frames.map(|n| format!(" (over {n} frames)")).unwrap_or_default())
+                .unwrap_or_else(|| "unknown".into()),
+            method("d0_m"),
+        ),
+        (
+            "beta_max",
+            "maximum spreading β_max (time after contact)",
+            match both(m.beta_max, m.beta_max_err, 1.0, "") {
+                Some(b) => {
+                    b.trim_end().to_string()
+                        + &m.beta_max_time_s
+                            .map(|t| format!(" at {} ms", to_step(t * 1e3, frame_ms)))
+                            .unwrap_or_default()
+                }
+                None => "unknown".into(),
+            },
+            method("beta_max"),
+        ),
+        (
+            "contact_time_s",
+            "contact time",
+            both(m.contact_time_s, m.contact_time_err_s, 1e3, "ms")
+                .unwrap_or_else(|| unknown(&m.contact_time_missing)),
+            method("contact_time_s"),
+        ),
+        (
+            "restitution",
+            "restitution e = v_up/v_down",
+            both(m.restitution, m.restitution_err, 1.0, "")
+                .map(|e| e.trim_end().to_string())
+                .unwrap_or_else(|| unknown(&m.restitution_missing)),
+            method("restitution"),
+        ),
+        (
+            "max_rise_m",
+            "rise of the centre of mass h_max",
+            s.max_rise_m
+                .filter(|h| h.is_finite())
+                .map(|h| format!("{} mm", to_step(h * 1e3, px_um * 1e-3)))
+                .unwrap_or_else(|| "unknown".into()),
+            format!("not estimated; shown to the pixel ({} µm)", sig(px_um, 3)),
+        ),
+        (
+            "ejected_diameter_um",
+            "ejected objects' diameter",
+            quartiles(m.ejected_diameter_um, &|v| to_step(v, px_um), "µm")
+                .map(|q| format!("{q}, {} objects", s.ejected_count))
+                .unwrap_or_else(none_ejected),
+            method("ejected_diameter_um"),
+        ),
+        (
+            "ejected_speed_m_s",
+            "ejected objects' speed",
+            quartiles(m.ejected_speed_m_s, &|v| sig(v, 2), "m/s").unwrap_or_else(none_ejected),
+            method("ejected_speed_m_s"),
+        ),
+    ];
+    o.push_str(
+        "<h2>Impact metrics</h2><table id=\"metrics\"><tr><th>metric</th><th>value ± uncertainty</th>\
+         <th>uncertainty from</th></tr>",
+    );
+    for (key, label, value, how) in rows {
+        let _ = write!(
+            o,
+            "<tr data-key=\"{}\"><th>{}</th><td>{}</td><td class=\"note\">{}</td></tr>",
+            esc(key),
+            esc(label),
+            esc(&value),
+            esc(&how)
+        );
     }
     o.push_str("</table>");
 }
@@ -947,6 +1057,79 @@ mod tests {
             assert!(html.contains(&format!("<tr data-key=\"{key}\">")), "{key}");
         }
         println!("{} frames: {} bytes, {} embedded", n, html.len(), frames.len());
+    }
+
+    /// The text of the `<td>` cells of the metrics table's row `key`.
+    fn metrics_cells(html: &str, key: &str) -> Vec<String> {
+        let table = &html[html.find("<table id=\"metrics\">").expect("the metrics table")..];
+        let table = &table[..table.find("</table>").unwrap()];
+        let row =
+            &table[table.find(&format!("<tr data-key=\"{key}\">")).unwrap_or_else(|| panic!("{key}"))..];
+        let row = &row[..row.find("</tr>").unwrap()];
+        row.split("<td")
+            .skip(1)
+            .map(|c| c[c.find('>').unwrap() + 1..c.find("</td>").unwrap()].to_string())
+            .collect()
+    }
+
+    #[test]
+    fn page_shows_the_impact_metrics_rounded_to_their_errors_and_why_one_is_missing() {
+        // A side-view rebound (squash, spread, lift-off at e U) that gives every metric of a side view.
+        let cam = SynthCamera { fps: 2000.0, seed: 41, ..SynthCamera::new(View::Side, 160, 240) };
+        let drop = BallisticDrop {
+            drop_radius_px: 20.0,
+            impact_speed_m_s: 0.5,
+            frames_before_impact: 20,
+            frames_after_impact: 50,
+            impact_phase: 0.37,
+            outcome: ImpactOutcome::Rebound {
+                restitution: 0.3,
+                beta_max: 1.5,
+                contact_time_s: 12.0 / cam.fps,
+            },
+            ..BallisticDrop::default()
+        };
+        let mut video = drop.video(&cam);
+        let settings = AnalysisSettings { um_per_px: cam.um_per_px, ..AnalysisSettings::default() };
+        let mut a = analyze(&mut video, &settings).unwrap();
+        let s = a.summary();
+        let m = &s.metrics;
+        let html = page(&a, &mut video).unwrap();
+        assert_well_formed(&html);
+        let mm = |v: Option<f64>, e: Option<f64>, scale: f64| {
+            super::super::metrics::with_error(v.unwrap(), e.unwrap(), scale)
+        };
+        assert_eq!(
+            metrics_cells(&html, "d0_m")[0],
+            format!("{} mm (over {} frames)", mm(m.d0_m, m.d0_err_m, 1e3), m.d0_frames.unwrap())
+        );
+        assert!(metrics_cells(&html, "d0_m")[1].contains("standard deviation over the free-fall frames"));
+        assert!(metrics_cells(&html, "beta_max")[0]
+            .starts_with(&format!("{} at ", mm(m.beta_max, m.beta_max_err, 1.0))));
+        assert_eq!(
+            metrics_cells(&html, "contact_time_s")[0],
+            format!("{} ms", mm(m.contact_time_s, m.contact_time_err_s, 1e3))
+        );
+        let e = metrics_cells(&html, "restitution");
+        assert_eq!(e[0], mm(m.restitution, m.restitution_err, 1.0));
+        assert!((m.restitution.unwrap() - 0.3).abs() < 0.02, "{:?}", m.restitution);
+        assert!(e[1].contains("in quadrature"), "{e:?}");
+        let h = metrics_cells(&html, "max_rise_m");
+        assert!(h[0].ends_with(" mm") && h[1].contains("not estimated"), "{h:?}");
+        assert_eq!(metrics_cells(&html, "ejected_diameter_um")[0], "none ejected");
+        // No float noise where a person reads.
+        let table = &html[html.find("<table id=\"metrics\">").unwrap()..];
+        let table = &table[..table.find("</table>").unwrap()];
+        assert!(!table.contains("000000") && !table.contains("99999") && !table.contains("NaN"), "{table}");
+        println!("{}", table.replace("</tr>", "</tr>\n"));
+        // A metric the film does not give says so, with the reason.
+        a.metrics.restitution = None;
+        a.metrics.restitution_err = None;
+        a.metrics.restitution_missing = Some("the drop never lifts off".into());
+        a.metrics.d0_m = None;
+        let html = page(&a, &mut video).unwrap();
+        assert_eq!(metrics_cells(&html, "restitution")[0], "unknown: the drop never lifts off");
+        assert_eq!(metrics_cells(&html, "d0_m")[0], "unknown");
     }
 
     #[test]

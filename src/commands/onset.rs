@@ -4,6 +4,7 @@ use crate::cli::OnsetArgs;
 use splashlab::fit::onset::{compute_onsets, onsets_csv, probabilities_csv, OnsetSettings};
 use splashlab::fsutil::{write_atomic, StagedDir};
 use splashlab::outcomes::read_outcomes;
+use splashlab::report::metric_plots::{labelled_rows, metric_plots};
 use splashlab::report::origin_label;
 use splashlab::report::plots::onset_probability_plot;
 use splashlab::Error;
@@ -31,6 +32,11 @@ pub fn run(a: OnsetArgs, quiet: bool) -> anyhow::Result<()> {
         let origin =
             splashlab::report::group_origin(&table.rows, &g.onset.particle, &g.onset.liquid, &default_origin);
         let plot = onset_probability_plot(g, &origin);
+        write_atomic(&staged.path().join(format!("{}.svg", plot.id)), plot.to_svg().as_bytes())?;
+        write_atomic(&staged.path().join(format!("{}.csv", plot.id)), plot.to_csv().as_bytes())?;
+    }
+    let rows = labelled_rows(&table.rows, &default_origin);
+    for (plot, _) in metric_plots(&rows, &[]) {
         write_atomic(&staged.path().join(format!("{}.svg", plot.id)), plot.to_svg().as_bytes())?;
         write_atomic(&staged.path().join(format!("{}.csv", plot.id)), plot.to_csv().as_bytes())?;
     }

@@ -9,6 +9,7 @@
 //! browser can check the page.
 
 pub mod html;
+pub mod metric_plots;
 pub mod plots;
 pub mod runs;
 
@@ -215,6 +216,8 @@ pub fn write(inputs: &Inputs, dir: &Path) -> Result<Drawn> {
             main_plots.push((p, html::ENERGY_BUDGET_CAPTION.to_string()));
         }
     }
+    let sim_metrics = metric_plots::read_sim_metrics(&figures.sim)?;
+    main_plots.extend(metric_plots::metric_plots(&figures.outcomes, &sim_metrics));
     let mut images = vec![];
     // A combination without splash verdicts (side views only) has nothing to plot.
     for g in inputs.onset_groups.iter().filter(|g| !g.levels.is_empty()) {

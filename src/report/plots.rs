@@ -71,10 +71,19 @@ pub fn onset_probability_plot(g: &GroupOnset, origin: &str) -> Plot {
         );
     }
     if let (Some(u), Some(lo), Some(hi)) = (o.u_star_m_s, o.u_low_m_s, o.u_high_m_s) {
+        // A dashed vertical line through U* with the bracket as a bar at N_S/N = ½, drawn first
+        // and without a marker so that the N_S/N points lie on top of it, never under it.
         let mut pt =
             Point::xy(u, 0.5).labelled("bracket: highest never-splashed to lowest always-splashed speed");
         pt.x_err = Some((lo, hi));
-        p.series.push(Series::new("U* bracket", origin, PALETTE[2]).marker(Marker::Square).points(vec![pt]));
+        let end = |y: f64| Point::xy(u, y).labelled("U* line end");
+        let f = |v: f64| crate::readable::short(v, 4);
+        let line =
+            Series::new(format!("U* = {} m/s, bracket {}–{} m/s", f(u), f(lo), f(hi)), origin, PALETTE[2])
+                .marker(Marker::None)
+                .line(true)
+                .points(vec![end(-0.05), pt, end(1.05)]);
+        p.series.insert(0, line);
     }
     p
 }

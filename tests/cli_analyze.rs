@@ -237,6 +237,17 @@ fn batch_keeps_the_good_runs_reports_the_bad_and_skips_unchanged_runs_on_rerun()
     // We_p = ρ r U² / σ for P2 in water at the measured U ≈ 0.5 m/s.
     let we_p: f64 = rows[1][we].parse().unwrap();
     assert!((we_p / (3840.0 * 138e-6 * 0.25 / 0.072) - 1.0).abs() < 0.03, "{we_p}");
+    // The drop's We = ρ_susp U² D₀ / σ, ρ_susp = φ ρ_p + (1 − φ) ρ_l with water's 998 kg/m³ and
+    // the default φ = 0.59; its error from U's and D₀'s.
+    let f = |name: &str| -> f64 { rows[1][col(name)].parse().unwrap_or_else(|_| panic!("{name}")) };
+    assert_eq!((f("liquid_density_kg_m3"), f("packing_fraction")), (998.0, 0.59));
+    let rho = 0.59 * 3840.0 + 0.41 * 998.0;
+    assert!((f("suspension_density_kg_m3") - rho).abs() < 1e-9);
+    let (u, du, d0, dd) = (f("impact_speed_m_s"), f("impact_speed_err_m_s"), f("d0_m"), f("d0_err_m"));
+    let we_d = rho * u * u * d0 / 0.072;
+    assert!((f("drop_weber") / we_d - 1.0).abs() < 1e-12, "{} against {we_d}", f("drop_weber"));
+    let err = we_d * ((2.0 * du / u).powi(2) + (dd / d0).powi(2)).sqrt();
+    assert!((f("drop_weber_err") / err - 1.0).abs() < 1e-9);
     assert_eq!(&rows[2][status], "failed");
     assert!(rows[2][error].contains("missing.tif"));
     assert_eq!(&rows[3][status], "failed");

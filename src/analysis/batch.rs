@@ -143,8 +143,13 @@ pub fn run_batch(
                     && out.join("runs").join(&run.run_id).join("summary.json").exists()
                     && out.join("runs").join(&run.run_id).join("review.html").exists()
                 {
-                    on_done(&e.outcome);
-                    return (e.outcome.clone(), key, true);
+                    // An entry cached before the drop's Weber number was written gets it here.
+                    let mut o = e.outcome.clone();
+                    if let (None, Ok(r)) = (o.packing_fraction, &run.resolved) {
+                        add_drop_weber(&mut o, r);
+                    }
+                    on_done(&o);
+                    return (o, key, true);
                 }
             }
             let o = run_one(run, out);
@@ -240,9 +245,6 @@ fn run_one(run: &Run, out: &Path) -> Outcome {
     o.particle_density_kg_m3 = r.particle_density_kg_m3;
     o.viscosity_pa_s = r.viscosity_pa_s;
     o.surface_tension_n_m = r.surface_tension_n_m;
-    o.liquid_density_kg_m3 = r.liquid_density_kg_m3;
-    o.packing_fraction = Some(r.packing_fraction);
-    o.suspension_density_kg_m3 = o.suspension_density();
     o.view = Some(r.settings.view);
     let result = (|| -> Result<super::Summary> {
         let mut source = crate::video::open(&run.video)?;
@@ -300,12 +302,22 @@ fn run_one(run: &Run, out: &Path) -> Outcome {
             o.ejected_speed_q1_m_s = m.ejected_speed_m_s.map(|q| q.q1);
             o.ejected_speed_q3_m_s = m.ejected_speed_m_s.map(|q| q.q3);
             o.ejected_total_area_m2 = m.ejected_total_area_m2;
-            let we = o.drop_weber_with_err();
-            o.drop_weber = we.map(|w| w.0);
-            o.drop_weber_err = we.and_then(|w| w.1);
         }
     }
+    add_drop_weber(&mut o, r);
     o
+}
+
+/// ρ_l, φ, ρ_susp and the drop's Weber number with its error, from the row and the run's U and D₀.
+fn add_drop_weber(o: &mut Outcome, r: &Resolved) {
+    o.liquid_density_kg_m3 = r.liquid_density_kg_m3;
+    o.packing_fraction = Some(r.packing_fraction);
+    o.suspension_density_kg_m3 = None;
+    o.suspension_density_kg_m3 = o.suspension_density();
+    (o.drop_weber, o.drop_weber_err) = (None, None);
+    let we = o.drop_weber_with_err();
+    o.drop_weber = we.map(|w| w.0);
+    o.drop_weber_err = we.and_then(|w| w.1);
 }
 
 /// Read and check a manifest: the header must be right (else an error); each row is resolved,

@@ -164,15 +164,18 @@ pub fn restitution_stokes_plot(outcomes: &[(&Outcome, String)], sim: &[SimMetric
             .iter()
             .filter_map(|o| Some(Point::xy(o.st(), o.ep_over_ek?).labelled(run_name(o))))
             .collect();
-        if !e.is_empty() {
-            p.series.push(
-                Series::new(format!("restitution e, {name}"), origin.clone(), color).marker(marker).points(e),
-            );
-        }
+        // Hollow (white-filled) markers first, so that a filled one at the same place stays seen.
         if !ek.is_empty() {
             p.series.push(
-                Series::new(format!("E_p/E_k, {name}"), origin, color).marker(marker).hollow().points(ek),
+                Series::new(format!("E_p/E_k, {name}"), origin.clone(), color)
+                    .marker(marker)
+                    .hollow()
+                    .points(ek),
             );
+        }
+        if !e.is_empty() {
+            p.series
+                .push(Series::new(format!("restitution e, {name}"), origin, color).marker(marker).points(e));
         }
     }
     let mut by_beta: BTreeMap<String, (Vec<Point>, Vec<Point>)> = BTreeMap::new();
@@ -191,6 +194,14 @@ pub fn restitution_stokes_plot(outcomes: &[(&Outcome, String)], sim: &[SimMetric
             v.sort_by(|a, b| a.x.total_cmp(&b.x));
             v
         };
+        if !ek.is_empty() {
+            p.series.push(
+                Series::new(format!("E_p/E_k, simulation, {beta}"), "simulated", color)
+                    .marker(Marker::Diamond)
+                    .hollow()
+                    .points(sort(ek)),
+            );
+        }
         if !e.is_empty() {
             p.series.push(
                 Series::new(
@@ -200,14 +211,6 @@ pub fn restitution_stokes_plot(outcomes: &[(&Outcome, String)], sim: &[SimMetric
                 )
                 .marker(Marker::Square)
                 .points(sort(e)),
-            );
-        }
-        if !ek.is_empty() {
-            p.series.push(
-                Series::new(format!("E_p/E_k, simulation, {beta}"), "simulated", color)
-                    .marker(Marker::Square)
-                    .hollow()
-                    .points(sort(ek)),
             );
         }
     }

@@ -22,7 +22,9 @@
 //! `outcomes.csv` starts with exactly the columns of [`crate::outcomes::OUTCOME_COLUMNS`] (the `onset` command
 //! reads them) and then a few more, among them the impact metrics with their errors (D₀, β_max,
 //! contact time, take-off speed, restitution, the ejected objects' diameter and speed quartiles
-//! and total area: `docs/metrics.md`). A run that fails is reported with `status = failed` and its
+//! and total area: `docs/metrics.md`) and the drop's Weber number We = ρ_susp U² D₀ / σ with its
+//! error and what it is made of (`liquid_density_kg_m3`, `packing_fraction`,
+//! `suspension_density_kg_m3`, `drop_weber`, `drop_weber_err`). A run that fails is reported with `status = failed` and its
 //! error, and the others go on. Each run's own `summary.json`, `frames.csv`, `ejecta.csv` and
 //! `review.html` go to `runs/RUN_ID/`, and `index.html` links every run's page with its status
 //! and key numbers. A cache file in the output folder remembers each run's inputs (the video's
@@ -81,6 +83,8 @@ struct Resolved {
     particle_density_kg_m3: Option<f64>,
     viscosity_pa_s: Option<f64>,
     surface_tension_n_m: Option<f64>,
+    liquid_density_kg_m3: Option<f64>,
+    packing_fraction: f64,
     manifest_speed_m_s: Option<f64>,
 }
 
@@ -139,8 +143,13 @@ pub fn run_batch(
                     && out.join("runs").join(&run.run_id).join("summary.json").exists()
                     && out.join("runs").join(&run.run_id).join("review.html").exists()
                 {
-                    on_done(&e.outcome);
-                    return (e.outcome.clone(), key, true);
+                    // An entry cached before the drop's Weber number was written gets it here.
+                    let mut o = e.outcome.clone();
+                    if let (None, Ok(r)) = (o.packing_fraction, &run.resolved) {
+                        add_drop_weber(&mut o, r);
+                    }
+                    on_done(&o);
+                    return (o, key, true);
                 }
             }
             let o = run_one(run, out);
@@ -295,7 +304,20 @@ fn run_one(run: &Run, out: &Path) -> Outcome {
             o.ejected_total_area_m2 = m.ejected_total_area_m2;
         }
     }
+    add_drop_weber(&mut o, r);
     o
+}
+
+/// ρ_l, φ, ρ_susp and the drop's Weber number with its error, from the row and the run's U and D₀.
+fn add_drop_weber(o: &mut Outcome, r: &Resolved) {
+    o.liquid_density_kg_m3 = r.liquid_density_kg_m3;
+    o.packing_fraction = Some(r.packing_fraction);
+    o.suspension_density_kg_m3 = None;
+    o.suspension_density_kg_m3 = o.suspension_density();
+    (o.drop_weber, o.drop_weber_err) = (None, None);
+    let we = o.drop_weber_with_err();
+    o.drop_weber = we.map(|w| w.0);
+    o.drop_weber_err = we.and_then(|w| w.1);
 }
 
 /// Read and check a manifest: the header must be right (else an error); each row is resolved,
@@ -483,6 +505,8 @@ fn resolve<'a>(
         particle_density_kg_m3: rho_p,
         viscosity_pa_s: mu,
         surface_tension_n_m: sigma,
+        liquid_density_kg_m3: rho_l,
+        packing_fraction: phi,
         manifest_speed_m_s: num("impact_speed_m_s")?,
     })
 }

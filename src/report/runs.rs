@@ -1,14 +1,21 @@
 //! Reading simulation run folders (`summary.json`, `timeseries.csv`) and analysis run folders
 //! (`frames.csv`) for the report.
 //!
-//! A simulation run folder has `summary.json` with at least `particles, dimensions, effects,
-//! steps, dt_s, limiting_effect, wall_time_s, particle_steps_per_s, restored_energy_ratio,
-//! ejected_count, splashed, bounced`. To place a run in the (St, We_p) plane the report also
-//! needs `stokes` and `particle_weber`, and `wall_drag_beta` to tell the restored-energy curves
-//! apart; `impact_speed_m_s`, `particle` and `liquid` label it. When `stokes` or
-//! `particle_weber` is absent but `particle`, `liquid` and `impact_speed_m_s` are present, they
-//! are computed from the shipped materials. A sweep folder holds run folders one or two levels
-//! down.
+//! A simulation run folder has `summary.json` (what `splashlab simulate` or a sweep case
+//! writes) with `restored_energy_ratio, ejected_count, splashed, bounced`. To place a run in the
+//! (St, We_p) plane the report also needs `stokes` and `particle_weber`, and `wall_drag_beta` to
+//! tell the restored-energy curves apart; `impact_speed_m_s`, `particle` and `liquid` label it.
+//! Where to find each:
+//!
+//! - `stokes` / `particle_weber` given as `null` mean St = ∞ / We_p = ∞ (no viscosity / no
+//!   surface tension: the simulator writes them so); such a run is kept but left out of the
+//!   plots on St or We_p axes.
+//! - When one is absent but `particle`, `liquid` and `impact_speed_m_s` are present, it is
+//!   computed from the shipped materials.
+//! - `scene.json` beside the summary (the resolved scene `simulate` writes) gives what the
+//!   summary does not: `wall.beta` as `wall_drag_beta`, `particle.name`, `liquid.name`.
+//!
+//! A sweep folder holds run folders one or two levels down.
 
 use crate::error::{Error, Result};
 use crate::materials::{Materials, Origin};
@@ -182,8 +189,18 @@ pub fn read_sim_run(dir: &Path, materials: &Materials) -> Result<SimRun> {
             )),
         }
     };
-    let string = |key: &str| obj.get(key).and_then(|v| v.as_str()).map(|s| s.to_string());
+    let scene = read_resolved_scene(dir)?;
+    let in_scene =
+        |table: &str, key: &str| scene.as_ref().and_then(|s| s.get(table)).and_then(|t| t.get(key));
+    let string = |key: &str| {
+        obj.get(key)
+            .and_then(|v| v.as_str())
+            .or_else(|| in_scene(key, "name").and_then(|v| v.as_str()))
+            .map(|s| s.to_string())
+    };
     let (particle, liquid, speed) = (string("particle"), string("liquid"), num("impact_speed_m_s")?);
+    // `null` is how the simulator writes an infinite St or We_p (μ = 0 or σ = 0).
+    let infinite_if_null = |key: &str| matches!(obj.get(key), Some(Value::Null)).then_some(f64::INFINITY);
     let from_materials = |which: &str| -> Result<Option<f64>> {
         let (Some(p), Some(l), Some(u)) = (&particle, &liquid, speed) else { return Ok(None) };
         let origin = Origin::Field { file: path.clone(), field: "particle".into() };
@@ -195,7 +212,7 @@ pub fn read_sim_run(dir: &Path, materials: &Materials) -> Result<SimRun> {
         }))
     };
     let need = |key: &str| -> Result<f64> {
-        match num(key)? {
+        match num(key)?.or_else(|| infinite_if_null(key)) {
             Some(v) => Ok(v),
             None => from_materials(key)?.ok_or_else(|| {
                 Error::input(
@@ -210,9 +227,13 @@ pub fn read_sim_run(dir: &Path, materials: &Materials) -> Result<SimRun> {
         }
     };
     let stokes = need("stokes")?;
-    let particle_weber = match num("particle_weber")? {
+    let particle_weber = match num("particle_weber")?.or_else(|| infinite_if_null("particle_weber")) {
         Some(v) => v,
         None => from_materials("particle_weber")?.unwrap_or(f64::NAN),
+    };
+    let wall_drag_beta = match num("wall_drag_beta")? {
+        Some(b) => Some(b),
+        None => in_scene("wall", "beta").and_then(|v| v.as_f64()),
     };
     let ts_path = dir.join("timeseries.csv");
     let timeseries = if ts_path.is_file() { Some(read_table(&ts_path, &["time_s"])?) } else { None };
@@ -223,7 +244,7 @@ pub fn read_sim_run(dir: &Path, materials: &Materials) -> Result<SimRun> {
         liquid,
         stokes,
         particle_weber,
-        wall_drag_beta: num("wall_drag_beta")?,
+        wall_drag_beta,
         impact_speed_m_s: speed,
         restored_energy_ratio: num("restored_energy_ratio")?,
         splashed: boolean("splashed")?,
@@ -232,6 +253,24 @@ pub fn read_sim_run(dir: &Path, materials: &Materials) -> Result<SimRun> {
         dimensions: num("dimensions")?.map(|v| v as u64),
         timeseries,
     })
+}
+
+/// `scene.json` beside a run's summary, if there is one: the resolved scene `simulate` writes.
+fn read_resolved_scene(dir: &Path) -> Result<Option<serde_json::Map<String, Value>>> {
+    let path = dir.join("scene.json");
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::read(&path, e))?;
+    match serde_json::from_str::<Value>(&text) {
+        Ok(Value::Object(o)) => Ok(Some(o)),
+        Ok(_) => Err(Error::input(&path, "top level", "expected a JSON object")),
+        Err(e) => Err(Error::input(
+            &path,
+            format!("line {}, column {}", e.line(), e.column()),
+            format!("not valid JSON: {e}"),
+        )),
+    }
 }
 
 /// An analysis run folder (from `splashlab analyze`): its `frames.csv` and name.
@@ -294,6 +333,21 @@ mod tests {
         assert!(e.contains("summary.json: field stokes: missing"), "{e}");
         std::fs::write(d.join("summary.json"), r#"{"particle_weber":"inf","stokes":1}"#).unwrap();
         assert!(read_sim_run(&d, &m).unwrap().particle_weber.is_infinite());
+        // The simulator's dry drop: St and We_p written as null (infinite), β in scene.json.
+        std::fs::write(d.join("summary.json"), r#"{"stokes":null,"particle_weber":null,"splashed":false}"#)
+            .unwrap();
+        std::fs::write(
+            d.join("scene.json"),
+            r#"{"wall":{"beta":0.25},"particle":{"name":"P2"},"liquid":{"name":null}}"#,
+        )
+        .unwrap();
+        let r = read_sim_run(&d, &m).unwrap();
+        assert!(r.stokes.is_infinite() && r.particle_weber.is_infinite(), "{r:?}");
+        assert_eq!(
+            (r.wall_drag_beta, r.particle.as_deref(), r.liquid.as_deref()),
+            (Some(0.25), Some("P2"), None)
+        );
+        std::fs::remove_file(d.join("scene.json")).unwrap();
         std::fs::write(d.join("summary.json"), r#"{"stokes":"x"}"#).unwrap();
         let e = read_sim_run(&d, &m).unwrap_err().to_string();
         assert!(e.contains("field stokes: expected a number"), "{e}");

@@ -155,7 +155,7 @@ fn classic_damping(scene: &ResolvedScene, sim: &Simulation, kn: f64) -> f64 {
     let p = &sim.particles;
     let r = p.radius_m.iter().sum::<f64>() / p.len() as f64;
     let m = p.mass_kg.iter().sum::<f64>() / p.len() as f64;
-    let v0 = scene.drop.speed_m_s;
+    let v0 = scene.drop.impact_speed_m_s;
     let delta0 = (m * v0 * v0 / (kn * r.sqrt())).powf(0.4);
     let restitution = |b: f64| {
         let accel = |x: f64, v: f64| {

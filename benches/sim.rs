@@ -120,7 +120,7 @@ fn bench_capillary(c: &mut Criterion) {
     ] {
         let text = format!(
             "dimensions = 3\neffects = {effects}\n[particle]\nname = \"P2\"\n[liquid]\nname = \"water\"\n\
-             [drop]\nshape = \"sphere\"\nparticle_count = 1000\nspeed_m_s = 1.0\n"
+             [drop]\nshape = \"sphere\"\nparticle_count = 1000\nimpact_speed_m_s = 1.0\n"
         );
         let scene = scene_from_toml(&text, &[]).unwrap();
         let mut sim = splashlab::sim::run::start(&scene).unwrap().0;

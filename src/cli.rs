@@ -238,6 +238,14 @@ Manifest columns (a header row, any order; empty cells mean not given):
   plate_row, threshold, roi, background, background_frames
                     as analyze's --plate-row, --threshold, --roi, --background, --background-frames
 
+Run ids: a row's `run_id` cell, else its video's file stem (films/p2_1.cine is p2_1). Two rows
+with the same id are refused, naming both lines.
+
+Checked before any run: a row whose recording (or background image) does not exist or whose
+value is not valid is refused (exit 2, every such row named, nothing run). A row that lacks what
+onset and compare need (a particle and a liquid with their numbers, an impact speed for a bottom
+view) is analysed, with a warning first.
+
 Example:
   run_id,video,view,scale_um_per_px,particle,liquid
   p2-w-1,films/p2_water_1.cine,side,20,P2,water";
@@ -284,7 +292,7 @@ pub struct SynthArgs {
 pub struct CheckArgs {
     /// The scene file (TOML).
     pub scene: PathBuf,
-    /// Override a scene field by its dotted path, e.g. --set drop.speed_m_s=2 (repeatable).
+    /// Override a scene field by its dotted path, e.g. --set drop.impact_speed_m_s=2 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Extra materials file laid over the shipped one.

@@ -88,13 +88,79 @@ pub fn load<T: DeserializeOwned>(path: &Path, overrides: &[Override]) -> Result<
 /// As [`load`], from text already read. An error names the dotted field it is about and says
 /// what the field expects (`drop.diameter_m: expected a number, got the string "big"`).
 pub fn from_text<T: DeserializeOwned>(path: &Path, text: &str, overrides: &[Override]) -> Result<T> {
+    from_text_renamed(path, text, overrides, &[]).map(|(t, _)| t)
+}
+
+/// A field's old name and the name it has now (dotted paths). A file or an override that uses
+/// the old name still loads, read under the new name, with a note that names the new one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Renamed {
+    /// The old dotted path, such as `drop.speed_m_s`.
+    pub old: &'static str,
+    /// The dotted path now, such as `drop.impact_speed_m_s`.
+    pub new: &'static str,
+}
+
+/// As [`load`], reading fields under their old names too: returns the value and one note per old
+/// name met (`scene.toml: drop.speed_m_s is an old name: read as drop.impact_speed_m_s ...`).
+/// A file that gives a field under both names is refused, naming both.
+pub fn load_renamed<T: DeserializeOwned>(
+    path: &Path,
+    overrides: &[Override],
+    renames: &[Renamed],
+) -> Result<(T, Vec<String>)> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
+    from_text_renamed(path, &text, overrides, renames)
+}
+
+/// As [`load_renamed`], from text already read.
+pub fn from_text_renamed<T: DeserializeOwned>(
+    path: &Path,
+    text: &str,
+    overrides: &[Override],
+    renames: &[Renamed],
+) -> Result<(T, Vec<String>)> {
     let mut table = parse_table(path, text)?;
-    for o in overrides {
+    let mut notes = vec![];
+    for r in renames {
+        if let Some(value) = take_path(&mut table, r.old) {
+            if get_path(&table, r.new).is_some() {
+                return Err(Error::input(
+                    path,
+                    r.old,
+                    format!("is the old name of {}, which the file also gives: keep only {}", r.new, r.new),
+                ));
+            }
+            insert_path(&mut table, r.new, value);
+            notes.push(format!(
+                "{}: {} is an old name: read as {} (rename it in the file)",
+                path.display(),
+                r.old,
+                r.new
+            ));
+        }
+    }
+    let renamed_in_file = !notes.is_empty();
+    let overrides: Vec<Override> = overrides
+        .iter()
+        .map(|o| {
+            let mut o = o.clone();
+            for r in renames {
+                let rest = o.path.strip_prefix(r.old).filter(|rest| rest.is_empty() || rest.starts_with('.'));
+                if let Some(rest) = rest {
+                    notes.push(format!("the override {} is an old name: read as {}{rest}", o.path, r.new));
+                    o.path = format!("{}{rest}", r.new);
+                }
+            }
+            o
+        })
+        .collect();
+    for o in &overrides {
         o.apply(&mut table)?;
     }
     // Re-serialising puts the overridden document through the same typed reader; spans then
     // refer to the re-serialised text, so locate errors by field rather than line when overridden.
-    if overrides.is_empty() {
+    let value = if overrides.is_empty() && !renamed_in_file {
         typed(text).map_err(|(field, e)| {
             Error::input(path, with_field(locate(text, e.span()), &field), plain_message(e.message()))
         })
@@ -103,12 +169,58 @@ pub fn from_text<T: DeserializeOwned>(path: &Path, text: &str, overrides: &[Over
         typed(&merged).map_err(|(field, e)| {
             let message = plain_message(e.message());
             if overrides.iter().any(|o| !field.is_empty() && field.starts_with(&o.path)) {
-                return Error::input(path, field, format!("{message} (given with --set)"));
+                return Error::input(path, field, format!("{message} (given as an override)"));
+            }
+            if overrides.is_empty() {
+                return Error::input(path, with_field("document".into(), &field), message);
             }
             let names: Vec<&str> = overrides.iter().map(|o| o.path.as_str()).collect();
-            let place = format!("with --set {}", names.join(", "));
+            let place = format!("with the overrides {}", names.join(", "));
             Error::input(path, with_field(place, &field), message)
         })
+    }?;
+    Ok((value, notes))
+}
+
+fn get_path<'t>(table: &'t toml::Table, dotted: &str) -> Option<&'t toml::Value> {
+    let (head, last) = match dotted.rsplit_once('.') {
+        Some((h, l)) => (Some(h), l),
+        None => (None, dotted),
+    };
+    let mut t = table;
+    for part in head.into_iter().flat_map(|h| h.split('.')) {
+        t = t.get(part)?.as_table()?;
+    }
+    t.get(last)
+}
+
+/// Remove a dotted path, and the tables it leaves empty.
+fn take_path(table: &mut toml::Table, dotted: &str) -> Option<toml::Value> {
+    match dotted.split_once('.') {
+        None => table.remove(dotted),
+        Some((head, rest)) => {
+            let inner = table.get_mut(head)?.as_table_mut()?;
+            let v = take_path(inner, rest)?;
+            if inner.is_empty() {
+                table.remove(head);
+            }
+            Some(v)
+        }
+    }
+}
+
+fn insert_path(table: &mut toml::Table, dotted: &str, value: toml::Value) {
+    match dotted.split_once('.') {
+        None => {
+            table.insert(dotted.to_string(), value);
+        }
+        Some((head, rest)) => {
+            let entry =
+                table.entry(head.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            if let Some(inner) = entry.as_table_mut() {
+                insert_path(inner, rest, value);
+            }
+        }
     }
 }
 
@@ -349,11 +461,55 @@ mod tests {
         let e = from_text::<Doc>(Path::new("s.toml"), "name = \"a\"\n[drop]\nspeed_m_s = 1.0\n", &[o])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("s.toml: drop.speed_m_s: expected a number, got true (given with --set)"), "{e}");
+        assert!(
+            e.contains("s.toml: drop.speed_m_s: expected a number, got true (given as an override)"),
+            "{e}"
+        );
         let e = from_text::<Doc>(Path::new("s.toml"), "name = 3\n[drop]\nspeed_m_s = 1.0\n", &[])
             .unwrap_err()
             .to_string();
         assert!(e.contains("name: expected a string, got the whole number 3"), "{e}");
+    }
+
+    #[test]
+    fn old_names_load_with_a_note_naming_the_new_one() {
+        const RENAMES: &[Renamed] =
+            &[Renamed { old: "drop.sped_m_s", new: "drop.speed_m_s" }, Renamed { old: "title", new: "name" }];
+        let p = Path::new("s.toml");
+        let (d, notes): (Doc, _) =
+            from_text_renamed(p, "title = \"a\"\n[drop]\nsped_m_s = 1.5\n", &[], RENAMES).unwrap();
+        assert_eq!((d.name.as_str(), d.drop.speed_m_s), ("a", 1.5));
+        assert_eq!(notes.len(), 2, "{notes:?}");
+        assert!(
+            notes[0].contains("s.toml: drop.sped_m_s is an old name: read as drop.speed_m_s"),
+            "{notes:?}"
+        );
+        // An override under the old name reaches the new field.
+        let o = Override::parse("drop.sped_m_s=3").unwrap();
+        let (d, notes): (Doc, _) =
+            from_text_renamed(p, "name = \"a\"\n[drop]\nspeed_m_s = 1.0\n", &[o], RENAMES).unwrap();
+        assert_eq!(d.drop.speed_m_s, 3.0);
+        assert!(
+            notes[0].contains("the override drop.sped_m_s is an old name: read as drop.speed_m_s"),
+            "{notes:?}"
+        );
+        // Both names in one file: refused, naming both.
+        let e = from_text_renamed::<Doc>(
+            p,
+            "name = \"a\"\n[drop]\nspeed_m_s = 1.0\nsped_m_s = 2.0\n",
+            &[],
+            RENAMES,
+        )
+        .unwrap_err();
+        assert!(
+            e.is_bad_input() && e.to_string().contains("drop.sped_m_s: is the old name of drop.speed_m_s"),
+            "{e}"
+        );
+        // Without old names, errors keep their line.
+        let e = from_text_renamed::<Doc>(p, "name = \"a\"\n[drop]\nspeed_m_s = \"x\"\n", &[], RENAMES)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 3"), "{e}");
     }
 
     #[test]

@@ -349,7 +349,7 @@ fn refuse_holding(dest: &Path, inputs: &[&Path]) -> Result<()> {
             return Err(Error::usage(
                 "out",
                 format!(
-                    "{} holds the input {}, which replacing the folder would delete: give another --out \
+                    "{} holds the input {}, which replacing the folder would delete: choose another output folder (out) \
                      or move the input out of it",
                     dest.display(),
                     input.display()

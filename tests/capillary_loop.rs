@@ -69,7 +69,7 @@ name = "water"
 shape = "sphere"
 particle_count = 150
 packing_fraction = 0.58
-speed_m_s = 0.7
+impact_speed_m_s = 0.7
 [run]
 duration_t0 = 15
 snapshot_interval_t0 = 0
@@ -114,7 +114,7 @@ name = "water"
 shape = "sphere"
 particle_count = 150
 packing_fraction = 0.58
-speed_m_s = 2.0
+impact_speed_m_s = 2.0
 [run]
 duration_t0 = 12
 snapshot_interval_t0 = 0
@@ -188,7 +188,7 @@ density_kg_m3 = 1000.0
 shape = "disc"
 diameter_m = 2.0e-3
 packing_fraction = 0.8
-speed_m_s = 1.0
+impact_speed_m_s = 1.0
 [wall]
 beta = 0.0
 [run]
@@ -264,7 +264,7 @@ name = "water"
 shape = "sphere"
 diameter_m = 2.0e-3
 packing_fraction = 0.59
-speed_m_s = 2.5
+impact_speed_m_s = 2.5
 [wall]
 beta = 0.5
 [capillary]

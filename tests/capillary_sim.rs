@@ -19,7 +19,7 @@ name = "water"
 shape = "sphere"
 particle_count = 200
 packing_fraction = 0.58
-speed_m_s = 1.0
+impact_speed_m_s = 1.0
 [run]
 duration_t0 = 4
 seed = 3

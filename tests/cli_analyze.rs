@@ -201,22 +201,33 @@ fn batch_keeps_the_good_runs_reports_the_bad_and_skips_unchanged_runs_on_rerun()
     };
     write(&stick.video(&camera(View::Side, 7)), &vids.join("stick.tif"));
     let manifest = dir.path().join("manifest.csv");
+    let good = "run_id,video,view,scale_um_per_px,particle,liquid\n\
+         b1,videos/bounce.tif,side,20,P3,silicone-oil-1055\n\
+         s1,videos/stick.tif,side,20,P2,water\n";
+    // A missing recording and an unknown liquid: refused whole before any run, both named.
     std::fs::write(
         &manifest,
-        "run_id,video,view,scale_um_per_px,particle,liquid\n\
-         b1,videos/bounce.tif,side,20,P3,silicone-oil-1055\n\
-         s1,videos/stick.tif,side,20,P2,water\n\
-         gone,videos/missing.tif,side,20,P2,water\n\
-         honey,videos/bounce.tif,side,20,P2,honey\n",
+        format!("{good}gone,videos/missing.tif,side,20,P2,water\nhoney,videos/bounce.tif,side,20,P2,honey\n"),
     )
     .unwrap();
     let out = dir.path().join("out");
+    bin().args(["batch", manifest.to_str().unwrap(), "--quiet", "--out"]).arg(&out).assert().code(2).stderr(
+        contains("2 of 4 rows cannot be analysed, so nothing was run")
+            .and(contains("line 4, column video: no such file"))
+            .and(contains("missing.tif"))
+            .and(contains("line 5, column liquid"))
+            .and(contains("unknown liquid `honey`")),
+    );
+    assert!(!out.exists(), "a refused batch writes nothing");
+    // A recording that exists but cannot be read fails its run; the others go on.
+    std::fs::write(vids.join("broken.tif"), b"not a tiff").unwrap();
+    std::fs::write(&manifest, format!("{good}broken,videos/broken.tif,side,20,P2,water\n")).unwrap();
     bin()
         .args(["batch", manifest.to_str().unwrap(), "--quiet", "--out"])
         .arg(&out)
         .assert()
         .code(2)
-        .stderr(contains("2 of 4 runs failed"));
+        .stderr(contains("1 of 3 runs failed"));
     let text = std::fs::read_to_string(out.join("outcomes.csv")).unwrap();
     let header = text.lines().next().unwrap();
     assert!(header.starts_with(
@@ -227,7 +238,7 @@ fn batch_keeps_the_good_runs_reports_the_bad_and_skips_unchanged_runs_on_rerun()
     let mut rdr = csv::Reader::from_reader(text.as_bytes());
     let headers = rdr.headers().unwrap().clone();
     let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
-    assert_eq!(rows.len(), 4);
+    assert_eq!(rows.len(), 3);
     let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
     let (status, error, bounced, we) = (col("status"), col("error"), col("bounced"), col("particle_weber"));
     assert_eq!(&rows[0][status], "ok");
@@ -238,9 +249,7 @@ fn batch_keeps_the_good_runs_reports_the_bad_and_skips_unchanged_runs_on_rerun()
     let we_p: f64 = rows[1][we].parse().unwrap();
     assert!((we_p / (3840.0 * 138e-6 * 0.25 / 0.072) - 1.0).abs() < 0.03, "{we_p}");
     assert_eq!(&rows[2][status], "failed");
-    assert!(rows[2][error].contains("missing.tif"));
-    assert_eq!(&rows[3][status], "failed");
-    assert!(rows[3][error].contains("unknown liquid `honey`") && rows[3][error].contains("line 5"));
+    assert!(rows[2][error].contains("broken.tif"), "{}", &rows[2][error]);
     assert!(out.join("runs/b1/summary.json").exists());
     // index.html: every run with its status, the good ones linked to their review pages.
     let index = std::fs::read_to_string(out.join("index.html")).unwrap();
@@ -249,11 +258,8 @@ fn batch_keeps_the_good_runs_reports_the_bad_and_skips_unchanged_runs_on_rerun()
         assert!(out.join("runs").join(id).join("review.html").is_file(), "{id}: no review.html");
         assert!(index.contains(&format!("<tr data-run=\"{id}\" data-status=\"ok\">")));
     }
-    for id in ["gone", "honey"] {
-        assert!(index.contains(&format!("<tr data-run=\"{id}\" data-status=\"failed\">")), "{id}");
-        assert!(!index.contains(&format!("runs/{id}/")), "{id} has no page to link");
-    }
-    assert!(index.contains("unknown liquid `honey`"));
+    assert!(index.contains("<tr data-run=\"broken\" data-status=\"failed\">"));
+    assert!(!index.contains("runs/broken/"), "broken has no page to link");
 
     // Rerun: both good runs come from the cache; touching one video reanalyses it.
     bin()

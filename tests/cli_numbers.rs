@@ -195,7 +195,7 @@ fn an_overlap_beyond_the_hertz_range_is_warned_of_in_numbers_and_check() {
     let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes/dry-3d.toml");
     let check = |speed: &str| {
         let o = splashlab(dir.path())
-            .args(["check", scene.to_str().unwrap(), "--set", &format!("drop.speed_m_s={speed}")])
+            .args(["check", scene.to_str().unwrap(), "--set", &format!("drop.impact_speed_m_s={speed}")])
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

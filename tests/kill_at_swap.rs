@@ -216,8 +216,8 @@ fn plan_sweep(tmp: &Path, cases: usize, delay_s: f64, log: &Path) -> PathBuf {
     std::fs::write(
         &scene,
         format!(
-            "seed = 1\n[impact]\ndensity_kg_m3 = 3840.0\nradius_m = 138e-6\nspeed_m_s = 1.0\n\
-             surface_tension_n_m = 0.072\nviscosity_pa_s = 0.0\n[capillary]\nalpha = 2.9\ns_c_over_r = 0.3\n\
+            "[run]\nseed = 1\n[particle]\ndensity_kg_m3 = 3840.0\nradius_m = 138e-6\n[drop]\nimpact_speed_m_s = 1.0\n\
+             [liquid]\nsurface_tension_n_m = 0.072\nviscosity_pa_s = 0.0\n[capillary]\nalpha = 2.9\ns_c_over_r = 0.3\n\
              [model]\ndelay_s = {delay_s}\nrun_log = {log:?}\n"
         ),
     )
@@ -227,7 +227,7 @@ fn plan_sweep(tmp: &Path, cases: usize, delay_s: f64, log: &Path) -> PathBuf {
         &sweep,
         format!(
             "scene = \"scene.toml\"\nmodel = \"synthetic\"\nseeds = {{ first = 1, count = {cases} }}\n\
-             [grid]\n\"impact.speed_m_s\" = [1.5]\n"
+             [grid]\n\"drop.impact_speed_m_s\" = [1.5]\n"
         ),
     )
     .unwrap();

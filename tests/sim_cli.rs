@@ -84,11 +84,11 @@ fn bad_override_exits_2_and_writes_nothing() {
             "--out",
             out.to_str().unwrap(),
             "--set",
-            "drop.speed_m_s=-1",
+            "drop.impact_speed_m_s=-1",
         ])
         .assert()
         .code(2)
-        .stderr(predicate::str::contains("drop.speed_m_s"));
+        .stderr(predicate::str::contains("drop.impact_speed_m_s"));
     assert!(!out.exists());
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "only the scene file remains");
 }

@@ -15,7 +15,7 @@ name = "P2"
 shape = "sphere"
 particle_count = 60
 packing_fraction = 0.55
-speed_m_s = 1.0
+impact_speed_m_s = 1.0
 [run]
 duration_t0 = 3
 snapshot_interval_t0 = 0.5

@@ -19,7 +19,7 @@ name = "glycerol-85wt"
 shape = "sphere"
 diameter_m = 2e-3
 packing_fraction = 0.59
-speed_m_s = 1.0
+impact_speed_m_s = 1.0
 
 [wall]
 beta = 0.5
@@ -94,7 +94,7 @@ fn set_overrides_a_field_and_is_checked_too() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(&dir, "ok.toml", BASE);
     splashlab()
-        .args(["check", p.to_str().unwrap(), "--set", "drop.speed_m_s=2.5"])
+        .args(["check", p.to_str().unwrap(), "--set", "drop.impact_speed_m_s=2.5"])
         .assert()
         .success()
         .stdout(predicate::str::contains("U₀ = 2.5 m/s"));
@@ -154,10 +154,10 @@ const RULES: &[(&str, &str, &str)] = &[
     ("diameter_m = 2e-3", "diameter_m = 2e-3\ntip_height_m = 1e-3", "drop.tip_height_m"),
     ("packing_fraction = 0.59", "packing_fraction = 0.7", "drop.packing_fraction"),
     ("packing_fraction = 0.59", "packing_fraction = 0", "drop.packing_fraction"),
-    ("speed_m_s = 1.0", "speed_m_s = 0.0", "drop.speed_m_s"),
-    ("speed_m_s = 1.0", "speed_m_s = nan", "drop.speed_m_s"),
-    ("speed_m_s = 1.0", "speed_m_s = inf", "drop.speed_m_s"),
-    ("speed_m_s = 1.0", "speed_m_s = 1.0\ninitial_gap_over_radius = -1", "drop.initial_gap_over_radius"),
+    ("impact_speed_m_s = 1.0", "impact_speed_m_s = 0.0", "drop.impact_speed_m_s"),
+    ("impact_speed_m_s = 1.0", "impact_speed_m_s = nan", "drop.impact_speed_m_s"),
+    ("impact_speed_m_s = 1.0", "impact_speed_m_s = inf", "drop.impact_speed_m_s"),
+    ("impact_speed_m_s = 1.0", "impact_speed_m_s = 1.0\ninitial_gap_over_radius = -1", "drop.initial_gap_over_radius"),
     ("beta = 0.5", "beta = 1.5", "wall.beta"),
     ("beta = 0.5", "beta = -0.1", "wall.beta"),
     ("[run]", "gravity_m_s2 = -9.8\n[run]", "gravity_m_s2"),
@@ -196,7 +196,7 @@ const RULES: &[(&str, &str, &str)] = &[
         "diameter_m = \"big\"",
         "line 13, column 14: drop.diameter_m: expected a number, got the string \"big\"",
     ),
-    ("speed_m_s = 1.0", "speed_m_s = true", "drop.speed_m_s: expected a number, got true"),
+    ("impact_speed_m_s = 1.0", "impact_speed_m_s = true", "drop.impact_speed_m_s: expected a number, got true"),
     ("diameter_m = 2e-3", "particle_count = 2.5", "drop.particle_count: expected a whole number ≥ 0, got the number 2.5"),
     ("shape = \"sphere\"", "shape = 5", "drop.shape: expected one of its names, as a string"),
     ("beta = 0.5", "beta = [0.5]", "wall.beta: expected a number, got a list"),
@@ -248,7 +248,7 @@ const REFUSED: &[(&str, &str, bool)] = &[
     // A drag the solve cannot converge in double precision.
     ("liquid.viscosity_pa_s=1e30", "liquid.viscosity_pa_s", false),
     // Contacts overlapping far beyond the Hertz law (and a step 725 times the run).
-    ("drop.speed_m_s=1e9", "drop.speed_m_s", false),
+    ("drop.impact_speed_m_s=1e9", "drop.impact_speed_m_s", false),
     // Denser than any solid (and a step of hours).
     ("particle.density_kg_m3=1e30", "particle.density_kg_m3", false),
     // A run shorter than one step.

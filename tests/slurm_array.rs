@@ -74,7 +74,7 @@ fn sweep_files(dir: &Path) -> PathBuf {
     let sweep = dir.join("sweep.toml");
     fs::write(
         &sweep,
-        "scene = \"scene.toml\"\nmodel = \"synthetic\"\nseeds = [1, 2, 3]\n[grid]\n\"impact.speed_m_s\" = [0.9, 1.2, 1.5]\n",
+        "scene = \"scene.toml\"\nmodel = \"synthetic\"\nseeds = [1, 2, 3]\n[grid]\n\"drop.impact_speed_m_s\" = [0.9, 1.2, 1.5]\n",
     )
     .unwrap();
     sweep

@@ -81,7 +81,7 @@ fn alpha_and_s_c_together_reduce_the_misfit_of_two_targets() {
         tmp.path(),
         "we_p = { from = 8.0, to = 32.0, count = 9 }\nseeds = { count = 6 }\nalpha_range = [1.0, 6.0]\n\
          s_c_over_r = 0.2\ns_c_range = [0.05, 0.8]\nalpha_start = 2.0\nmax_evaluations = 8\n\
-         [[target]]\nwe_p = 14.0\n[[target]]\nwe_p = 22.4\nset = { \"impact.viscosity_pa_s\" = 0.02355 }\n",
+         [[target]]\nwe_p = 14.0\n[[target]]\nwe_p = 22.4\nset = { \"liquid.viscosity_pa_s\" = 0.02355 }\n",
     );
     let out = tmp.path().join("cal");
     splashlab()

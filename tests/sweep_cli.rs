@@ -25,7 +25,7 @@ fn manifest_ids(dir: &Path) -> Vec<String> {
 }
 
 const GRID: &str =
-    "seeds = [1, 2]\n[grid]\n\"impact.speed_m_s\" = [0.8, 1.2, 1.6]\n\"capillary.alpha\" = [2.0, 3.0]\n";
+    "seeds = [1, 2]\n[grid]\n\"drop.impact_speed_m_s\" = [0.8, 1.2, 1.6]\n\"capillary.alpha\" = [2.0, 3.0]\n";
 
 #[test]
 fn plan_run_collect_gives_one_row_per_case_with_the_swept_columns() {
@@ -40,7 +40,7 @@ fn plan_run_collect_gives_one_row_per_case_with_the_swept_columns() {
     splashlab().args(["sweep", "collect"]).arg(&out).assert().success();
     let mut r = csv::Reader::from_path(out.join("results.csv")).unwrap();
     let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
-    for col in ["case_id", "seed", "impact.speed_m_s", "capillary.alpha", "splashed", "we_p"] {
+    for col in ["case_id", "seed", "drop.impact_speed_m_s", "capillary.alpha", "splashed", "particle_weber"] {
         assert!(header.contains(&col.to_string()), "{col} not in {header:?}");
     }
     let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
@@ -50,8 +50,8 @@ fn plan_run_collect_gives_one_row_per_case_with_the_swept_columns() {
     want.sort();
     assert_eq!(got, want, "every planned case exactly once");
     // The swept speed is the scene's: We_p = ρ r U² / σ.
-    let speed_col = header.iter().position(|h| h == "impact.speed_m_s").unwrap();
-    let we_col = header.iter().position(|h| h == "we_p").unwrap();
+    let speed_col = header.iter().position(|h| h == "drop.impact_speed_m_s").unwrap();
+    let we_col = header.iter().position(|h| h == "particle_weber").unwrap();
     for row in &rows {
         let u: f64 = row[speed_col].parse().unwrap();
         let we: f64 = row[we_col].parse().unwrap();
@@ -72,7 +72,7 @@ fn plan_run_collect_gives_one_row_per_case_with_the_swept_columns() {
 #[test]
 fn adding_seeds_keeps_finished_cases() {
     let tmp = tempfile::tempdir().unwrap();
-    let sweep = setup(tmp.path(), "seeds = [1]\n[grid]\n\"impact.speed_m_s\" = [1.0, 2.0]\n");
+    let sweep = setup(tmp.path(), "seeds = [1]\n[grid]\n\"drop.impact_speed_m_s\" = [1.0, 2.0]\n");
     let out = tmp.path().join("run");
     splashlab().args(["sweep", "plan"]).arg(&sweep).arg("--out").arg(&out).assert().success();
     splashlab().args(["sweep", "run"]).arg(&out).assert().success();
@@ -96,7 +96,7 @@ fn adding_seeds_keeps_finished_cases() {
 #[test]
 fn a_failed_case_is_recorded_and_the_others_finish() {
     let tmp = tempfile::tempdir().unwrap();
-    let body = "seeds = [1]\n[[points]]\n\"impact.speed_m_s\" = 1.0\n[[points]]\n\"impact.speed_m_s\" = 2.0\n\"model.fail\" = true\n[[points]]\n\"impact.speed_m_s\" = 3.0\n";
+    let body = "seeds = [1]\n[[points]]\n\"drop.impact_speed_m_s\" = 1.0\n[[points]]\n\"drop.impact_speed_m_s\" = 2.0\n\"model.fail\" = true\n[[points]]\n\"drop.impact_speed_m_s\" = 3.0\n";
     let sweep = setup(tmp.path(), body);
     let out = tmp.path().join("run");
     splashlab().args(["sweep", "plan"]).arg(&sweep).arg("--out").arg(&out).assert().success();
@@ -154,13 +154,13 @@ fn a_path_that_is_not_in_the_scene_fails_before_anything_is_written() {
 fn empty_grids_seeds_and_scenes_are_bad_input() {
     let tmp = tempfile::tempdir().unwrap();
     let cases = [
-        ("seeds = [1]\n[grid]\n\"impact.speed_m_s\" = []\n", "empty list of values"),
+        ("seeds = [1]\n[grid]\n\"drop.impact_speed_m_s\" = []\n", "empty list of values"),
         ("seeds = [1]\n", "nothing to sweep"),
-        ("seeds = []\n[grid]\n\"impact.speed_m_s\" = [1.0]\n", "no seeds"),
-        ("seeds = [1]\n[grid]\n\"impact.speed_m_s\" = { from = 1.0, to = 2.0, count = 0 }\n", "count"),
-        ("seeds = [1]\n[grid]\n\"impact.speed_m_s\" = [-1.0]\n", "impact.speed_m_s"),
-        ("seeds = [1, 1]\n[grid]\n\"impact.speed_m_s\" = [1.0]\n", "are the same"),
-        ("seeds = [1]\ncolour = 3\n[grid]\n\"impact.speed_m_s\" = [1.0]\n", "colour"),
+        ("seeds = []\n[grid]\n\"drop.impact_speed_m_s\" = [1.0]\n", "no seeds"),
+        ("seeds = [1]\n[grid]\n\"drop.impact_speed_m_s\" = { from = 1.0, to = 2.0, count = 0 }\n", "count"),
+        ("seeds = [1]\n[grid]\n\"drop.impact_speed_m_s\" = [-1.0]\n", "drop.impact_speed_m_s"),
+        ("seeds = [1, 1]\n[grid]\n\"drop.impact_speed_m_s\" = [1.0]\n", "are the same"),
+        ("seeds = [1]\ncolour = 3\n[grid]\n\"drop.impact_speed_m_s\" = [1.0]\n", "colour"),
     ];
     for (body, expect) in cases {
         let sweep = setup(tmp.path(), body);

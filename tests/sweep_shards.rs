@@ -19,7 +19,7 @@ fn plan(dir: &Path, out: &Path) {
     fs::write(
         dir.join("sweep.toml"),
         "scene = \"scene.toml\"\nmodel = \"synthetic\"\nseeds = [1, 2, 3]\n[fixed]\n\"model.delay_s\" = 0.15\n\
-         [grid]\n\"impact.speed_m_s\" = [0.9, 1.1, 1.3, 1.5]\n",
+         [grid]\n\"drop.impact_speed_m_s\" = [0.9, 1.1, 1.3, 1.5]\n",
     )
     .unwrap();
     let s = splashlab()

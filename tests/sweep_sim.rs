@@ -9,14 +9,14 @@ fn a_sweep_of_the_simulator_collects_its_summaries() {
     fs::write(
         tmp.path().join("scene.toml"),
         "dimensions = 3\neffects = \"auto\"\n[particle]\nname = \"P2\"\n[liquid]\nname = \"water\"\n\
-         [drop]\nshape = \"sphere\"\nparticle_count = 30\npacking_fraction = 0.55\nspeed_m_s = 1.0\n\
+         [drop]\nshape = \"sphere\"\nparticle_count = 30\npacking_fraction = 0.55\nimpact_speed_m_s = 1.0\n\
          [run]\nduration_t0 = 10\nsnapshot_interval_t0 = 0\nseed = 1\n",
     )
     .unwrap();
     // No model named: the simulator, with its seed at run.seed.
     fs::write(
         tmp.path().join("sweep.toml"),
-        "scene = \"scene.toml\"\nseeds = [1, 2]\n[grid]\n\"drop.speed_m_s\" = [0.5, 2.0]\n",
+        "scene = \"scene.toml\"\nseeds = [1, 2]\n[grid]\n\"drop.impact_speed_m_s\" = [0.5, 2.0]\n",
     )
     .unwrap();
     let out = tmp.path().join("out");
@@ -35,7 +35,8 @@ fn a_sweep_of_the_simulator_collects_its_summaries() {
     assert_eq!(header.iter().filter(|h| *h == "seed").count(), 1, "{header:?}");
     let col =
         |name: &str| header.iter().position(|h| h == name).unwrap_or_else(|| panic!("{name} in {header:?}"));
-    let (speed, impact, particles) = (col("drop.speed_m_s"), col("impact_speed_m_s"), col("particles"));
+    let (speed, impact, particles) =
+        (col("drop.impact_speed_m_s"), col("impact_speed_m_s"), col("particles"));
     col("splashed");
     let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
     assert_eq!(rows.len(), 4);

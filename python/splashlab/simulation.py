@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
@@ -81,7 +82,15 @@ def check(
         materials=None if materials is None else os.fspath(materials),
         allow_huge=allow_huge,
     )
-    return json.loads(out)
+    resolved = json.loads(out)
+    _warn_old_names(resolved.get("notes", []))
+    return resolved
+
+
+def _warn_old_names(notes: Sequence[str]) -> None:
+    """Fields given under an old name still load; say so, naming the new name."""
+    for note in notes:
+        warnings.warn(note, DeprecationWarning, stacklevel=3)
 
 
 @dataclass
@@ -89,7 +98,8 @@ class SimulationResult:
     """A finished run.
 
     - ``summary``: ``summary.json`` as a dict (restored energy ratio, ejected count, splashed,
-      bounced, the energy budget, steps, timings, seed, warnings);
+      bounced, the energy budget, steps, timings, seed, warnings; ``old_names``: fields the
+      scene gave under an old name, also raised as ``DeprecationWarning``);
     - ``timeseries``: ``timeseries.csv`` as columns (``time_s``, ``com_z_m``, ``com_vz_m_s``,
       energies, ...);
     - ``positions_m``, ``velocities_m_s``: the particles at the end, N × 3 (x, y, z; the wall is
@@ -153,8 +163,10 @@ def simulate(
         render_um_per_px=render_um_per_px,
         render_file=render_file,
     )
+    summary = json.loads(summary)
+    _warn_old_names(summary.get("old_names", []))
     return SimulationResult(
-        summary=json.loads(summary),
+        summary=summary,
         timeseries=columns_from_csv(series),
         positions_m=positions,
         velocities_m_s=velocities,

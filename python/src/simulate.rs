@@ -5,11 +5,11 @@ use crate::errors::to_py;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
-use splashlab::config::{self, Override};
+use splashlab::config::Override;
 use splashlab::fsutil::StagedDir;
 use splashlab::materials::Materials;
 use splashlab::sim::run::write_outputs;
-use splashlab::sim::scene::{self, SceneFile};
+use splashlab::sim::scene;
 use splashlab::sim::{RenderOptions, ResolvedScene, RunOptions};
 use splashlab::Error;
 use std::ops::ControlFlow;
@@ -43,11 +43,7 @@ fn load(
     let m = Materials::with_user_file(materials)?;
     match (path, text) {
         (Some(p), _) => scene::load_scene(p, &overrides, &m),
-        (None, Some(t)) => {
-            let p = Path::new(SCENE_TEXT);
-            let file: SceneFile = config::from_text(p, t, &overrides)?;
-            scene::resolve(p, file, &m)
-        }
+        (None, Some(t)) => scene::scene_from_text(Path::new(SCENE_TEXT), t, &overrides, &m),
         (None, None) => Err(Error::usage("scene", "give a scene file or its TOML text")),
     }
 }

@@ -93,3 +93,14 @@ def test_ctrl_c_stops_a_run_and_leaves_no_output(tmp_path):
     assert raised - sent[0] < 1.0, f"KeyboardInterrupt came {raised - sent[0]:.2f} s after SIGINT"
     assert not out.exists()
     assert os.listdir(tmp_path) == [], f"left behind: {os.listdir(tmp_path)}"
+
+
+def test_an_old_field_name_loads_with_a_deprecation_warning_naming_the_new_one():
+    text = SCENE.read_text().replace("impact_speed_m_s", "speed_m_s")
+    assert "impact_speed_m_s" not in text
+    with pytest.warns(DeprecationWarning, match="drop.speed_m_s is an old name: read as drop.impact_speed_m_s"):
+        old = splashlab.check(text)
+    assert old["drop"]["impact_speed_m_s"] == splashlab.check(SCENE)["drop"]["impact_speed_m_s"]
+    with pytest.warns(DeprecationWarning, match="the override drop.speed_m_s is an old name"):
+        r = splashlab.simulate(SCENE, set={**SHORT, "drop.speed_m_s": 0.5})
+    assert r.summary["impact_speed_m_s"] == 0.5

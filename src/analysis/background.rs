@@ -198,7 +198,7 @@ fn nothing_moves(path: &std::path::Path, frames: usize) -> Error {
         format!(
             "nothing in the recording moves (no pixel is covered in some of {frames} frames and clear in others): no \
              drop is in view, or one that never moves is part of every frame, so that no background can be made \
-             from the recording itself; give --background FILE (an image of the empty scene) or --background-frames A..B"
+             from the recording itself; give an image of the empty scene (background) or frames without the drop, A..B (background_frames)"
         ),
     )
 }
@@ -361,7 +361,7 @@ fn read_background_file(file: &std::path::Path, size: (u32, u32)) -> Result<Vec<
     let ext = file.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let frames = if matches!(ext.as_str(), "png" | "bmp" | "jpg" | "jpeg") {
         if !file.exists() {
-            return Err(Error::input(file, "file", "no such file (--background)"));
+            return Err(Error::input(file, "file", "no such file (background)"));
         }
         vec![crate::video::sequence::read_image_file(file, "background image")?.0]
     } else {

@@ -19,6 +19,21 @@
 //! | `background` | no | as `--background`: an image of the empty scene, relative to the manifest's folder |
 //! | `background_frames` | no | as `--background-frames`: `A..B`, 0-based, B excluded |
 //!
+//! The whole manifest is checked before the first run ([`check_manifest`]):
+//!
+//! - refused (bad input, nothing run): a wrong header; a row whose recording or background
+//!   image does not exist, whose value is not valid (a view other than side or bottom, a number
+//!   that is not positive, an unknown material, a bad region); two rows with the same run id
+//!   (both lines named). Each would only give a failed row, found an analysis later.
+//! - warned (the batch runs): what a later stage will not be able to do with the batch's
+//!   output. `onset` (and `compare`, which reads the same table) needs every row's particle and
+//!   liquid and their numbers (`radius_m`, `particle_density_kg_m3`, `viscosity_pa_s`,
+//!   `surface_tension_n_m`: from the names or given), and an impact speed, which a bottom view
+//!   cannot measure (give `impact_speed_m_s`).
+//!
+//! A run's id is its `run_id` cell, else the recording's file stem (`films/p2_1.cine` is
+//! `p2_1`); ids must be unique.
+//!
 //! `outcomes.csv` starts with exactly the columns of [`crate::outcomes::OUTCOME_COLUMNS`] (the `onset` command
 //! reads them) and then a few more, among them the impact metrics with their errors (D₀, β_max,
 //! contact time, take-off speed, restitution, the ejected objects' diameter and speed quartiles
@@ -36,7 +51,7 @@ use crate::materials::{Materials, Origin};
 use crate::outcomes::{outcomes_csv, Outcome};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::collections::{BTreeMap, HashSet};
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 const MANIFEST_COLUMNS: &[&str] = &[
@@ -111,19 +126,122 @@ struct CacheEntry {
     outcome: Outcome,
 }
 
+/// What [`check_manifest`] found in a manifest that can run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ManifestCheck {
+    /// Rows (runs).
+    pub runs: usize,
+    /// What later stages will not be able to do with the batch's output, one sentence each.
+    pub warnings: Vec<String>,
+}
+
+/// The most rows a refusal lists one by one.
+const LISTED_PROBLEMS: usize = 20;
+
+/// Check a whole manifest before any run (see the module's docs): an error (bad input) for
+/// what would make runs fail, warnings for what only a later stage needs.
+pub fn check_manifest(path: &Path, materials: &Materials) -> Result<ManifestCheck> {
+    let runs = read_manifest(path, materials)?;
+    let mut problems = vec![];
+    let mut without_materials = vec![];
+    let mut bottom_without_speed = vec![];
+    for run in &runs {
+        let r = match &run.resolved {
+            Err(e) => {
+                problems.push(e.clone());
+                continue;
+            }
+            Ok(r) => r,
+        };
+        if !run.video.exists() {
+            problems.push(format!(
+                "{}: line {}, column video: no such file or folder `{}`",
+                path.display(),
+                run.line,
+                run.video.display()
+            ));
+        }
+        if let BackgroundSource::File(f) = &r.settings.background {
+            if !f.is_file() {
+                problems.push(format!(
+                    "{}: line {}, column background: no such file `{}`",
+                    path.display(),
+                    run.line,
+                    f.display()
+                ));
+            }
+        }
+        let numbers = [r.radius_m, r.particle_density_kg_m3, r.viscosity_pa_s, r.surface_tension_n_m];
+        if r.particle.is_none() || r.liquid.is_none() || numbers.iter().any(Option::is_none) {
+            without_materials.push(run.line);
+        }
+        if r.settings.view == View::Bottom && r.manifest_speed_m_s.is_none() {
+            bottom_without_speed.push(run.line);
+        }
+    }
+    if !problems.is_empty() {
+        let n = problems.len();
+        let mut listed: Vec<String> = problems.into_iter().take(LISTED_PROBLEMS).collect();
+        if n > LISTED_PROBLEMS {
+            listed.push(format!("... and {} more", n - LISTED_PROBLEMS));
+        }
+        return Err(Error::input(
+            path,
+            "rows",
+            format!(
+                "{n} of {} rows cannot be analysed, so nothing was run; fix them and run again:\n  {}",
+                runs.len(),
+                listed.join("\n  ")
+            ),
+        ));
+    }
+    let lines = |v: &[usize]| {
+        let shown: Vec<String> = v.iter().take(LISTED_PROBLEMS).map(|l| l.to_string()).collect();
+        let more = if v.len() > LISTED_PROBLEMS {
+            format!(" and {} more", v.len() - LISTED_PROBLEMS)
+        } else {
+            String::new()
+        };
+        format!("{}{more}", shown.join(", "))
+    };
+    let mut warnings = vec![];
+    if !without_materials.is_empty() {
+        warnings.push(format!(
+            "{}: {} of {} rows (lines {}) lack a particle or liquid name or one of their numbers (radius_m, \
+             particle_density_kg_m3, viscosity_pa_s, surface_tension_n_m): the batch analyses them, but onset and \
+             compare will refuse outcomes.csv until those cells are filled",
+            path.display(),
+            without_materials.len(),
+            runs.len(),
+            lines(&without_materials)
+        ));
+    }
+    if !bottom_without_speed.is_empty() {
+        warnings.push(format!(
+            "{}: {} bottom-view rows (lines {}) have no impact_speed_m_s, which a bottom view cannot measure: \
+             their outcomes will have no impact speed, We_p or St, and onset will refuse outcomes.csv",
+            path.display(),
+            bottom_without_speed.len(),
+            lines(&bottom_without_speed)
+        ));
+    }
+    Ok(ManifestCheck { runs: runs.len(), warnings })
+}
+
 /// Name of the cache file in the output folder.
 pub const CACHE_FILE: &str = ".splashlab-batch-cache.json";
 
-/// Run a batch: read `manifest`, analyse every run (in parallel) into `out`, write
-/// `out/outcomes.csv` and `out/index.html`. `on_done` is called after each run (for a progress
-/// bar). A manifest that cannot be read or whose header is wrong is an error; a bad row only
-/// fails its run.
+/// Run a batch: check `manifest` whole ([`check_manifest`]: bad input is refused before any
+/// run), analyse every run (in parallel) into `out`, write `out/outcomes.csv` and
+/// `out/index.html`. `on_done` is called after each run (for a progress bar). A run that fails
+/// all the same (a recording that cannot be analysed) is a `failed` row and the others go on.
 pub fn run_batch(
     manifest: &Path,
     out: &Path,
     materials: &Materials,
     on_done: &(dyn Fn(&Outcome) + Sync),
 ) -> Result<BatchReport> {
+    check_manifest(manifest, materials)?;
     let runs = read_manifest(manifest, materials)?;
     std::fs::create_dir_all(out.join("runs")).map_err(|e| Error::write(out, e))?;
     let cache_path = out.join(CACHE_FILE);
@@ -326,7 +444,7 @@ fn read_manifest(path: &Path, materials: &Materials) -> Result<Vec<Run>> {
         }
     }
     let mut runs = Vec::new();
-    let mut ids = HashSet::new();
+    let mut ids: HashMap<String, usize> = HashMap::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| {
             let line = e.position().map(|p| p.line()).unwrap_or(0);
@@ -352,11 +470,15 @@ fn read_manifest(path: &Path, materials: &Materials) -> Result<Vec<Run>> {
                 format!("bad run id `{run_id}`: give a `run_id` (a plain name)"),
             ));
         }
-        if !ids.insert(run_id.clone()) {
+        if let Some(first) = ids.insert(run_id.clone(), line) {
+            let from = if get("run_id").is_some() { "its run_id" } else { "the file stem of its video" };
             return Err(Error::input(
                 path,
-                format!("line {line}"),
-                format!("run id `{run_id}` appears twice: give each run its own `run_id`"),
+                format!("lines {first} and {line}"),
+                format!(
+                    "both rows get the run id `{run_id}` (line {line} from {from}; without a run_id cell a \
+                     run's id is its video's file stem): give each row its own `run_id`"
+                ),
             ));
         }
         let raw = rec.iter().collect::<Vec<_>>().join(",");
@@ -516,7 +638,56 @@ mod tests {
         let c = runs[2].resolved.as_ref().unwrap_err();
         assert!(c.contains("column view"), "{c}");
         std::fs::write(&m, "video,view,scale_um_per_px\nx/a.tif,side,20\ny/a.tif,side,20\n").unwrap();
-        assert!(read_manifest(&m, &mats).unwrap_err().to_string().contains("appears twice"));
+        let e = read_manifest(&m, &mats).unwrap_err();
+        assert!(
+            e.is_bad_input() && e.to_string().contains("lines 2 and 3: both rows get the run id `a`"),
+            "{e}"
+        );
+        assert!(e.to_string().contains("file stem"), "{e}");
+    }
+
+    #[test]
+    fn the_whole_manifest_is_checked_before_any_run_and_later_stages_warned_of() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = dir.path().join("m.csv");
+        let mats = Materials::builtin();
+        std::fs::write(dir.path().join("a.tif"), b"").unwrap();
+        // Row 3: no such file; row 4: a bad number; both named, nothing run.
+        std::fs::write(
+            &m,
+            "run_id,video,view,scale_um_per_px,particle,liquid\na,a.tif,side,20,P2,water\nb,b.tif,side,20,P2,water\n\
+             c,a.tif,side,-3,P2,water\n",
+        )
+        .unwrap();
+        let e = check_manifest(&m, &mats).unwrap_err();
+        let text = e.to_string();
+        assert!(e.is_bad_input() && text.contains("2 of 3 rows cannot be analysed"), "{text}");
+        assert!(text.contains("line 3, column video: no such file") && text.contains("b.tif"), "{text}");
+        assert!(text.contains("line 4, column scale_um_per_px"), "{text}");
+        let out = dir.path().join("out");
+        assert!(run_batch(&m, &out, &mats, &|_| {}).is_err());
+        assert!(!out.exists(), "a refused batch writes nothing");
+        // Runnable, but onset will lack the materials of line 3 and the speed of line 4.
+        std::fs::write(
+            &m,
+            "run_id,video,view,scale_um_per_px,particle,liquid\na,a.tif,side,20,P2,water\nb,a.tif,side,20,,\n\
+             c,a.tif,bottom,20,P2,water\n",
+        )
+        .unwrap();
+        let c = check_manifest(&m, &mats).unwrap();
+        assert_eq!((c.runs, c.warnings.len()), (3, 2), "{:?}", c.warnings);
+        assert!(
+            c.warnings[0].contains("1 of 3 rows (lines 3)") && c.warnings[0].contains("onset"),
+            "{:?}",
+            c.warnings
+        );
+        assert!(
+            c.warnings[1].contains("bottom-view rows (lines 4)")
+                && c.warnings[1].contains("impact_speed_m_s")
+        );
+        std::fs::write(&m, "run_id,video,view,scale_um_per_px,particle,liquid\na,a.tif,side,20,P2,water\n")
+            .unwrap();
+        assert!(check_manifest(&m, &mats).unwrap().warnings.is_empty());
     }
 
     #[test]

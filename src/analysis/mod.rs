@@ -439,7 +439,7 @@ pub fn analyze_with_progress(
                     &path,
                     "background",
                     "no plate line found in the side view (no row where the picture turns clearly darker \
-                         going down, as a reflecting or transparent substrate may show): give --plate-row",
+                         going down, as a reflecting or transparent substrate may show): give the plate row (plate_row)",
                 )),
             },
         },
@@ -562,7 +562,7 @@ pub fn analyze_with_progress(
     let Some(choice) = choice else {
         let hint = if bg.method == background::BackgroundMethod::UncoveredMedian {
             " (the background was made from the recording's own frames: a drop that does not move is part of it; \
-             give --background or --background-frames)"
+             give an image of the empty scene (background) or frames without the drop (background_frames))"
         } else {
             ""
         };
@@ -761,7 +761,7 @@ fn choose_drop(
         let xs: Vec<String> = others.iter().map(|&k| format!("{:.0}", x_of(k))).collect();
         warnings.push(format!(
             "{} other drop{} in view (at x ≈ {} px); the analysis follows the one at x ≈ {:.0} px{}: give \
-             --roi X0,Y0,X1,Y1 to analyse another",
+             a region of interest X0,Y0,X1,Y1 (roi) to analyse another",
             others.len(),
             if others.len() == 1 { "" } else { "s" },
             xs.join(", "),
@@ -843,7 +843,7 @@ fn side_impact(a: &mut Analysis) -> Result<()> {
             "frames",
             format!(
                 "the drop never reaches the plate: its lowest point is at row {lowest}, the plate surface at y = {plate_y:.1} \
-                 (if the plate line is wrong, give --plate-row)"
+                 (if the plate line is wrong, give the plate row (plate_row))"
             ),
         ));
     };
@@ -931,7 +931,7 @@ fn side_impact(a: &mut Analysis) -> Result<()> {
             };
             a.warnings.push(format!(
                 "the fall before contact accelerates at {acc:.3} ± {err:.3} m/s², not g = {g:.2} m/s²: the scale \
-                 (--scale-um-per-px) or the frame rate (--fps) is likely wrong; {scale_hint}"
+                 (scale_um_per_px) or the frame rate (fps) is likely wrong; {scale_hint}"
             ));
         }
     }
@@ -1030,7 +1030,7 @@ fn side_impact(a: &mut Analysis) -> Result<()> {
             "frames",
             format!(
                 "the drop rises after impact higher than its impact speed allows (E_p/E_k = {:.2}, U = {:.3} m/s): \
-                 the film may be played backwards, or the scale (--scale-um-per-px) or frame rate (--fps) be wrong",
+                 the film may be played backwards, or the scale (scale_um_per_px) or frame rate (fps) be wrong",
                 b.ep_over_ek,
                 v * s
             ),

@@ -109,7 +109,7 @@ pub fn run(a: AnalyzeArgs, quiet: bool) -> anyhow::Result<()> {
     }
     println!("  background: {} ({} frames)", s.background_method.replace('_', " "), s.background_frames);
     for w in &s.warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", super::naming_flags_in(w));
     }
     if !quiet {
         eprintln!("wrote {}", dest.display());

@@ -1,7 +1,7 @@
 //! `splashlab batch`: many recordings, in parallel, into outcomes.csv and index.html.
 
 use crate::cli::BatchArgs;
-use splashlab::analysis::batch::run_batch;
+use splashlab::analysis::batch::{check_manifest, run_batch};
 use splashlab::materials::Materials;
 use splashlab::Error;
 
@@ -14,9 +14,13 @@ pub fn run(a: BatchArgs, quiet: bool) -> anyhow::Result<()> {
         .num_threads(a.threads.unwrap_or(0))
         .build()
         .map_err(|e| Error::Failed(format!("thread pool: {e}")))?;
-    // The bar's length is known once the manifest is read; count rows cheaply first.
-    let rows = std::fs::read_to_string(&a.manifest).map(|t| t.lines().count().saturating_sub(1)).unwrap_or(0);
-    let pb = super::analyze::progress_bar(rows, quiet, "runs");
+    // The whole manifest before any run: bad rows are refused, and what later stages will lack
+    // is said now rather than at `onset`.
+    let checked = check_manifest(&a.manifest, &materials)?;
+    for w in &checked.warnings {
+        eprintln!("warning: {w}");
+    }
+    let pb = super::analyze::progress_bar(checked.runs, quiet, "runs");
     let report = pool.install(|| {
         run_batch(&a.manifest, &a.out, &materials, &|o| {
             pb.inc(1);

@@ -21,6 +21,9 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     } else {
         print!("{}", scene.describe());
     }
+    for note in &scene.notes {
+        eprintln!("warning: {}", super::naming_flags_in(note));
+    }
     let overlap = Estimate::of(&scene).peak_overlap_over_radius;
     if overlap > HERTZ_RANGE_OVERLAP_OVER_RADIUS {
         eprintln!(

@@ -38,12 +38,42 @@ const FLAGS: &[(&str, &str)] = &[
     ("threshold", "--threshold"),
 ];
 
+/// How the library names a setting in a message (the name Python and the batch manifest use,
+/// in parentheses), and how the command line says it.
+const SETTINGS_IN_TEXT: &[(&str, &str)] = &[
+    ("(scale_um_per_px)", "(--scale-um-per-px)"),
+    ("(fps)", "(--fps)"),
+    ("(roi)", "(--roi)"),
+    ("(plate_row)", "(--plate-row)"),
+    ("(background)", "(--background)"),
+    ("(background_frames)", "(--background-frames)"),
+    ("(out)", "(--out)"),
+    ("(format)", "(--format)"),
+    ("(given as an override)", "(given with --set)"),
+    ("with the overrides ", "with --set "),
+    ("the override ", "--set "),
+];
+
+/// A library message (an error, a warning) with the settings it names given as this command's
+/// flags: `the scale (scale_um_per_px)` becomes `the scale (--scale-um-per-px)`.
+pub fn naming_flags_in(text: &str) -> String {
+    SETTINGS_IN_TEXT.iter().fold(text.to_string(), |t, (setting, flag)| t.replace(setting, flag))
+}
+
 /// Run the parsed command; a bad setting is named by its flag.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     run_command(cli).map_err(|mut e| {
         if let Some(inner) = e.downcast_mut::<splashlab::Error>() {
             let taken = std::mem::replace(inner, splashlab::Error::Failed(String::new()));
-            *inner = taken.naming_flags(FLAGS);
+            *inner = match taken.naming_flags(FLAGS) {
+                splashlab::Error::Usage { option, message } => {
+                    splashlab::Error::Usage { option, message: naming_flags_in(&message) }
+                }
+                splashlab::Error::Input { file, location, message } => {
+                    splashlab::Error::Input { file, location, message: naming_flags_in(&message) }
+                }
+                other => other,
+            };
         }
         e
     })

@@ -128,8 +128,11 @@ pub fn run(a: SimulateArgs, quiet: bool) -> anyhow::Result<()> {
         }
         eprint!("{}", end_of_run_block(&summary));
     }
-    // Shown even with --quiet: the run finished, but not quite as the scene asked.
-    for w in &summary.warnings {
+    // Shown even with --quiet: the run finished, but not quite as the scene asked, or the
+    // scene is written with names that may not be read in later versions.
+    for w in
+        summary.old_names.iter().map(|n| super::naming_flags_in(n)).chain(summary.warnings.iter().cloned())
+    {
         eprintln!("warning: {w}");
     }
     println!(

@@ -59,7 +59,7 @@ impl Estimate {
         let p = &scene.particle;
         let r = p.min_radius_m();
         let m = physics::sphere_mass_kg(r, p.density_kg_m3);
-        let v = scene.drop.speed_m_s * scene.numerics.closing_speed_over_impact_speed;
+        let v = scene.drop.impact_speed_m_s * scene.numerics.closing_speed_over_impact_speed;
         let overlap = |reduced_mass: f64, r_eff: f64| {
             physics::hertz_peak_overlap_m(
                 reduced_mass,
@@ -118,12 +118,12 @@ pub fn check(c: &Checker, scene: &ResolvedScene, run: &RunSpec, viscosity_field:
     }
     if e.peak_overlap_over_radius > LARGEST_OVERLAP_OVER_RADIUS {
         return Err(c.fail(
-            "drop.speed_m_s",
+            "drop.impact_speed_m_s",
             format!(
                 "at a closing speed of {:.4e} m/s two particles with E = {:.4e} Pa overlap {:.3} radii at the \
                  deepest, beyond the {LARGEST_OVERLAP_OVER_RADIUS} the Hertz contact law can describe: lower \
                  the speed or raise particle.youngs_modulus_pa",
-                scene.drop.speed_m_s * scene.numerics.closing_speed_over_impact_speed,
+                scene.drop.impact_speed_m_s * scene.numerics.closing_speed_over_impact_speed,
                 scene.particle.youngs_modulus_pa,
                 e.peak_overlap_over_radius
             ),

@@ -328,7 +328,7 @@ pub fn pack(scene: &ResolvedScene) -> Result<(Particles, PackingReport)> {
     let bottom = pos.iter().zip(&radii).map(|(x, r)| x.z - r).fold(f64::INFINITY, f64::min);
     let lift = scene.drop.initial_gap_over_radius * p.radius_m - bottom;
     let mut particles = Particles::default();
-    let v0 = Vector3::new(0.0, 0.0, -scene.drop.speed_m_s);
+    let v0 = Vector3::new(0.0, 0.0, -scene.drop.impact_speed_m_s);
     for (x, &r) in pos.iter().zip(&radii) {
         particles.push(x + Vector3::new(0.0, 0.0, lift), v0, r, crate::physics::sphere_mass_kg(r, density));
     }

@@ -13,7 +13,7 @@
 //! shape = "sphere"               # sphere | syringe | disc | single
 //! diameter_m = 4.7e-3            # or particle_count
 //! packing_fraction = 0.59
-//! speed_m_s = 1.0
+//! impact_speed_m_s = 1.0
 //! [run]
 //! duration_t0 = 60               # in t0 = r_p / U0, or duration_s
 //! [numerics]                     # optional: every field has a default
@@ -178,7 +178,7 @@ pub struct DropSpec {
     #[serde(default = "default_phi")]
     pub packing_fraction: f64,
     /// Impact speed U₀ (m/s); every particle starts moving down at it.
-    pub speed_m_s: f64,
+    pub impact_speed_m_s: f64,
     /// Syringe only: height of the cylinder above the round bottom (m); default the radius.
     pub cylinder_height_m: Option<f64>,
     /// Syringe only: height of the pinch-off cone (m); default the radius.
@@ -484,6 +484,10 @@ pub struct ResolvedScene {
     pub limiting_effect: String,
     /// Every limit considered (implicit ones are listed with what they would have asked).
     pub dt_limits: Vec<TimeStepLimit>,
+    /// What the reading noticed without refusing, one sentence each: fields given under an old
+    /// name ([`RENAMED_FIELDS`]).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 impl ResolvedScene {
@@ -503,10 +507,28 @@ impl ResolvedScene {
     }
 }
 
+/// Fields of the scene file that had another name: files and overrides that use the old name
+/// still load, with a note in [`ResolvedScene::notes`].
+pub const RENAMED_FIELDS: &[config::Renamed] =
+    &[config::Renamed { old: "drop.speed_m_s", new: "drop.impact_speed_m_s" }];
+
 /// Read, override, check and resolve a scene file.
 pub fn load_scene(path: &Path, overrides: &[Override], materials: &Materials) -> Result<ResolvedScene> {
-    let file: SceneFile = config::load(path, overrides)?;
-    resolve(path, file, materials)
+    let text = std::fs::read_to_string(path).map_err(|e| crate::Error::read(path, e))?;
+    scene_from_text(path, &text, overrides, materials)
+}
+
+/// As [`load_scene`], from text already read from `path`.
+pub fn scene_from_text(
+    path: &Path,
+    text: &str,
+    overrides: &[Override],
+    materials: &Materials,
+) -> Result<ResolvedScene> {
+    let (file, notes): (SceneFile, _) = config::from_text_renamed(path, text, overrides, RENAMED_FIELDS)?;
+    let mut scene = resolve(path, file, materials)?;
+    scene.notes = notes;
+    Ok(scene)
 }
 
 /// Resolve a parsed scene (exposed so that tests and sweeps can build scenes in memory).
@@ -578,7 +600,7 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
 
     // Drop (needed before the liquid for a Stokes-number viscosity).
     let d = &s.drop;
-    c.positive("drop.speed_m_s", d.speed_m_s)?;
+    c.positive("drop.impact_speed_m_s", d.impact_speed_m_s)?;
     let close = if s.dimensions == 2 { physics::CLOSE_PACKING_2D } else { physics::CLOSE_PACKING_3D };
     c.strictly_within("drop.packing_fraction", d.packing_fraction, 0.0, close)?;
     c.non_negative("drop.initial_gap_over_radius", d.initial_gap_over_radius)?;
@@ -661,7 +683,7 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
                 (Some(v), None) => c.non_negative("liquid.viscosity_pa_s", v)?,
                 (None, Some(st)) => {
                     c.positive("liquid.stokes", st)?;
-                    2.0 / 9.0 * density * radius_m * d.speed_m_s / st
+                    2.0 / 9.0 * density * radius_m * d.impact_speed_m_s / st
                 }
                 (None, None) => base.as_ref().map(|b| b.viscosity_pa_s).ok_or_else(|| {
                     c.fail("liquid.viscosity_pa_s", "missing: give liquid.name, viscosity_pa_s or stokes")
@@ -714,7 +736,7 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
     let numerics = s.numerics.resolve();
     numerics.check(&c)?;
 
-    let t0_s = radius_m / d.speed_m_s;
+    let t0_s = radius_m / d.impact_speed_m_s;
     let duration_s = match (s.run.duration_t0, s.run.duration_s) {
         (Some(_), Some(_)) => {
             return Err(c.fail("run.duration_s", "give either run.duration_t0 or run.duration_s, not both"))
@@ -733,7 +755,7 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
         density,
         liquid.viscosity_pa_s,
         liquid.surface_tension_n_m,
-        d.speed_m_s,
+        d.impact_speed_m_s,
         s.wall.beta,
         d.packing_fraction,
         youngs,
@@ -761,6 +783,7 @@ pub fn resolve(path: &Path, s: SceneFile, materials: &Materials) -> Result<Resol
         dt_s: 0.0,
         limiting_effect: String::new(),
         dt_limits: vec![],
+        notes: vec![],
     };
     let (dt, limiting, limits) = effects::time_step(&scene);
     scene.dt_s = dt;
@@ -911,7 +934,7 @@ impl ResolvedScene {
             "  drop       {}, {size}, φ = {}, U₀ = {} m/s, about {} particles",
             d.shape.describe(),
             d.packing_fraction,
-            d.speed_m_s,
+            d.impact_speed_m_s,
             crate::sim::packing::expected_count(self)
         );
         let _ = writeln!(o, "  wall       β = {}", self.wall.beta);
@@ -985,7 +1008,5 @@ impl ResolvedScene {
 
 /// Wrap the resolution in a context-free error if a caller has no file (tests).
 pub fn scene_from_toml(text: &str, overrides: &[Override]) -> Result<ResolvedScene> {
-    let path = Path::new("(in memory)");
-    let file: SceneFile = config::from_text(path, text, overrides)?;
-    resolve(path, file, &Materials::builtin())
+    scene_from_text(Path::new("(in memory)"), text, overrides, &Materials::builtin())
 }

@@ -79,7 +79,7 @@ pub const SWEEP_SPEEDS_M_S: [f64; 4] = [0.5, 1.0, 2.0, 3.0];
 pub fn cases() -> Vec<SimCase> {
     let splash = vec![
         format!("capillary.alpha={SPLASH_ALPHA:?}"),
-        format!("drop.speed_m_s={SPLASH_SPEED_M_S:?}"),
+        format!("drop.impact_speed_m_s={SPLASH_SPEED_M_S:?}"),
         format!("run.duration_t0={SPLASH_DURATION_T0:?}"),
         "run.snapshot_interval_t0=0".into(),
         format!("run.seed={SPLASH_SEED}"),
@@ -221,7 +221,7 @@ pub fn sweep_file() -> String {
     format!(
         "# The demo's sweep: the small wet drop (wet-3d, {} mm) over impact speed, one seed.\n\
          scene = \"scene.toml\"\nseeds = [1]\n\n[fixed]\n\"drop.diameter_m\" = {:e}\n\"run.duration_t0\" = 10.0\n\
-         \"run.snapshot_interval_t0\" = 0.0\n\n[grid]\n\"drop.speed_m_s\" = [{}]\n",
+         \"run.snapshot_interval_t0\" = 0.0\n\n[grid]\n\"drop.impact_speed_m_s\" = [{}]\n",
         DROP_3D_DIAMETER_M * 1e3,
         DROP_3D_DIAMETER_M,
         speeds.join(", ")

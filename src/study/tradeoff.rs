@@ -403,7 +403,7 @@ fn particle_count_overrides(base: &ResolvedScene, file: &SceneFile, factor: f64)
     let d = base.dimensions as f64;
     let k = factor.powf(1.0 / d);
     let r = base.particle.radius_m / k;
-    let t0 = r / base.drop.speed_m_s;
+    let t0 = r / base.drop.impact_speed_m_s;
     let mut o = vec![
         format!("particle.radius_m={r:e}"),
         format!("particle.radius_spread_m={:e}", base.particle.radius_spread_m / k),

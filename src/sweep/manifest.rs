@@ -136,8 +136,8 @@ mod tests {
     #[test]
     fn ids_depend_on_values_and_seed_only() {
         let fixed = values(&[("duration_s", toml::Value::Float(1e-4))]);
-        let a = values(&[("drop.speed_m_s", toml::Value::Float(1.0))]);
-        let b = values(&[("drop.speed_m_s", toml::Value::Float(2.0))]);
+        let a = values(&[("drop.impact_speed_m_s", toml::Value::Float(1.0))]);
+        let b = values(&[("drop.impact_speed_m_s", toml::Value::Float(2.0))]);
         assert_eq!(case_id(&fixed, &a, 1), case_id(&fixed, &a.clone(), 1));
         assert_ne!(case_id(&fixed, &a, 1), case_id(&fixed, &b, 1));
         assert_ne!(case_id(&fixed, &a, 1), case_id(&fixed, &a, 2));

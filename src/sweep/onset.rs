@@ -130,7 +130,7 @@ pub fn knob_value(knob: WeberKnob, scales: &ImpactScales, we_p: f64) -> f64 {
     }
 }
 
-/// Plan the onset's sweep (validated), with each case tagged by its `we_p` and `stokes`.
+/// Plan the onset's sweep (validated), with each case tagged by its `particle_weber` and `stokes`.
 pub fn plan_onset(request: &OnsetRequest, runner: &dyn CaseRunner, origin: &Path) -> Result<Manifest> {
     let fixed: Vec<_> = request
         .fixed
@@ -147,7 +147,7 @@ pub fn plan_onset(request: &OnsetRequest, runner: &dyn CaseRunner, origin: &Path
             WeberKnob::SurfaceTension => s.surface_tension_n_m = value,
         }
         let values = BTreeMap::from([(request.knob_path.clone(), toml::Value::Float(value))]);
-        let mut tags = BTreeMap::from([("we_p".to_string(), we)]);
+        let mut tags = BTreeMap::from([("particle_weber".to_string(), we)]);
         // JSON has no infinity: an inviscid scene's St is left out (and read back as infinite).
         if s.stokes().is_finite() {
             tags.insert("stokes".to_string(), s.stokes());
@@ -231,9 +231,11 @@ pub fn measure(
         let we = row
             .case
             .tags
-            .get("we_p")
+            .get("particle_weber")
+            // The tag's old name, in sweeps planned before it was named as in the summaries.
+            .or_else(|| row.case.tags.get("we_p"))
             .copied()
-            .ok_or_else(|| Error::Failed("case without a we_p tag".into()))?;
+            .ok_or_else(|| Error::Failed("case without a particle_weber tag".into()))?;
         let s = row.splashed().ok_or_else(|| {
             Error::Failed(format!("case {}: summary.json has no boolean `splashed`", row.case.id))
         })?;
@@ -360,10 +362,10 @@ mod tests {
         let request = OnsetRequest {
             model: Model::Synthetic,
             scene: scene.clone(),
-            seed_path: "seed".into(),
+            seed_path: "run.seed".into(),
             fixed: BTreeMap::new(),
             knob: WeberKnob::SurfaceTension,
-            knob_path: "impact.surface_tension_n_m".into(),
+            knob_path: "liquid.surface_tension_n_m".into(),
             we_p: crate::sweep::plan::spaced(8.0, 20.0, 13, crate::sweep::plan::Spacing::Linear),
             seeds: (1..=12).collect(),
         };

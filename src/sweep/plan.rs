@@ -12,11 +12,11 @@
 //! "run.duration_s" = 2e-4
 //!
 //! [grid]                             # every combination (a Cartesian product) ...
-//! "drop.speed_m_s" = [0.5, 1.0, 2.0]
+//! "drop.impact_speed_m_s" = [0.5, 1.0, 2.0]
 //! "liquid.viscosity_pa_s" = { from = 1e-3, to = 1.0, count = 4, spacing = "log" }
 //!
 //! [[points]]                         # ... and/or explicit points, each a set of overrides
-//! "drop.speed_m_s" = 3.0
+//! "drop.impact_speed_m_s" = 3.0
 //! "liquid.viscosity_pa_s" = 0.5
 //! ```
 //!

@@ -32,7 +32,7 @@ impl CaseRunner for SimRunner {
         Ok(ImpactScales {
             density_kg_m3: s.particle.density_kg_m3,
             radius_m: s.particle.radius_m,
-            speed_m_s: s.drop.speed_m_s,
+            speed_m_s: s.drop.impact_speed_m_s,
             surface_tension_n_m: s.liquid.surface_tension_n_m,
             viscosity_pa_s: s.liquid.viscosity_pa_s,
         })
@@ -44,7 +44,7 @@ impl CaseRunner for SimRunner {
 
     fn knob_path(&self, knob: WeberKnob) -> Option<String> {
         Some(match knob {
-            WeberKnob::Speed => "drop.speed_m_s".into(),
+            WeberKnob::Speed => "drop.impact_speed_m_s".into(),
             WeberKnob::SurfaceTension => "liquid.surface_tension_n_m".into(),
         })
     }

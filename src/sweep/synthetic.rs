@@ -16,8 +16,8 @@
 //! a calibration that lands on the right α (14 / 5 = 2.8 at s_c = 0.3, St → ∞) shows the loop
 //! works rather than that it was tuned.
 //!
-//! A scene for it is a small TOML file ([`SyntheticScene`]) with the same field names the
-//! simulator's scenes use for the capillary parameters and the seed.
+//! A scene for it is a small TOML file ([`SyntheticScene`]) with the tables and field names of the
+//! simulator's scenes (`particle.radius_m`, `drop.impact_speed_m_s`, `run.seed`, ...).
 
 use crate::config::{self, Checker, Override};
 use crate::error::{Error, Result};
@@ -28,36 +28,75 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// A scene of the synthetic model.
+/// A scene of the synthetic model, in the simulator's tables and field names (`particle`,
+/// `liquid`, `drop`, `capillary`, `run`), so that one sweep file's paths mean the same for both.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SyntheticScene {
-    /// Seed of the outcome draw.
-    pub seed: u64,
-    /// Impact conditions.
-    pub impact: SyntheticImpact,
+    /// The particles.
+    pub particle: SyntheticParticle,
+    /// The liquid.
+    pub liquid: SyntheticLiquid,
+    /// The impact.
+    pub drop: SyntheticDrop,
     /// Capillary parameters, named as in the simulator's scenes.
     pub capillary: SyntheticCapillary,
+    /// The seed.
+    pub run: SyntheticRun,
     /// The model's own constants.
     #[serde(default)]
     pub model: SyntheticConstants,
+    /// Fields read under an old name ([`RENAMED_FIELDS`]), one sentence each.
+    #[serde(skip)]
+    pub notes: Vec<String>,
 }
 
-/// Impact conditions of a synthetic scene.
+/// Particles of a synthetic scene.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
-pub struct SyntheticImpact {
+pub struct SyntheticParticle {
     /// Particle density (kg/m³).
     pub density_kg_m3: f64,
     /// Particle radius (m).
     pub radius_m: f64,
-    /// Impact speed (m/s).
-    pub speed_m_s: f64,
+}
+
+/// Liquid of a synthetic scene.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SyntheticLiquid {
     /// Surface tension (N/m).
     pub surface_tension_n_m: f64,
     /// Viscosity (Pa·s); 0 for the inviscid limit.
     pub viscosity_pa_s: f64,
 }
+
+/// The impact of a synthetic scene.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SyntheticDrop {
+    /// Impact speed (m/s).
+    pub impact_speed_m_s: f64,
+}
+
+/// The run of a synthetic scene.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SyntheticRun {
+    /// Seed of the outcome draw.
+    pub seed: u64,
+}
+
+/// Fields of the synthetic scene that had another name (an `[impact]` table and a top-level
+/// seed): files and overrides with the old names still load, with a note.
+pub const RENAMED_FIELDS: &[config::Renamed] = &[
+    config::Renamed { old: "impact.density_kg_m3", new: "particle.density_kg_m3" },
+    config::Renamed { old: "impact.radius_m", new: "particle.radius_m" },
+    config::Renamed { old: "impact.speed_m_s", new: "drop.impact_speed_m_s" },
+    config::Renamed { old: "impact.surface_tension_n_m", new: "liquid.surface_tension_n_m" },
+    config::Renamed { old: "impact.viscosity_pa_s", new: "liquid.viscosity_pa_s" },
+    config::Renamed { old: "seed", new: "run.seed" },
+];
 
 /// Capillary parameters of a synthetic scene.
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -83,7 +122,7 @@ pub struct SyntheticConstants {
     pub delay_s: f64,
     /// Make every case fail (testing failure records).
     pub fail: bool,
-    /// Append a line `seed speed_m_s alpha` to this file at every run of a case (tests count
+    /// Append a line `seed impact_speed_m_s alpha` to this file at every run of a case (tests count
     /// how often each case ran).
     pub run_log: Option<std::path::PathBuf>,
 }
@@ -104,13 +143,14 @@ impl Default for SyntheticConstants {
 impl SyntheticScene {
     /// Read and check a scene with overrides.
     pub fn load(path: &Path, overrides: &[Override]) -> Result<Self> {
-        let s: SyntheticScene = config::load(path, overrides)?;
+        let (mut s, notes): (SyntheticScene, _) = config::load_renamed(path, overrides, RENAMED_FIELDS)?;
+        s.notes = notes;
         let c = Checker::new(path);
-        c.positive("impact.density_kg_m3", s.impact.density_kg_m3)?;
-        c.positive("impact.radius_m", s.impact.radius_m)?;
-        c.positive("impact.speed_m_s", s.impact.speed_m_s)?;
-        c.positive("impact.surface_tension_n_m", s.impact.surface_tension_n_m)?;
-        c.non_negative("impact.viscosity_pa_s", s.impact.viscosity_pa_s)?;
+        c.positive("particle.density_kg_m3", s.particle.density_kg_m3)?;
+        c.positive("particle.radius_m", s.particle.radius_m)?;
+        c.positive("drop.impact_speed_m_s", s.drop.impact_speed_m_s)?;
+        c.positive("liquid.surface_tension_n_m", s.liquid.surface_tension_n_m)?;
+        c.non_negative("liquid.viscosity_pa_s", s.liquid.viscosity_pa_s)?;
         c.positive("capillary.alpha", s.capillary.alpha)?;
         c.positive("capillary.s_c_over_r", s.capillary.s_c_over_r)?;
         c.positive("model.onset_coefficient", s.model.onset_coefficient)?;
@@ -123,11 +163,11 @@ impl SyntheticScene {
     /// The scene's impact scales.
     pub fn scales(&self) -> ImpactScales {
         ImpactScales {
-            density_kg_m3: self.impact.density_kg_m3,
-            radius_m: self.impact.radius_m,
-            speed_m_s: self.impact.speed_m_s,
-            surface_tension_n_m: self.impact.surface_tension_n_m,
-            viscosity_pa_s: self.impact.viscosity_pa_s,
+            density_kg_m3: self.particle.density_kg_m3,
+            radius_m: self.particle.radius_m,
+            speed_m_s: self.drop.impact_speed_m_s,
+            surface_tension_n_m: self.liquid.surface_tension_n_m,
+            viscosity_pa_s: self.liquid.viscosity_pa_s,
         }
     }
 
@@ -156,7 +196,7 @@ impl CaseRunner for SyntheticRunner {
         let s = SyntheticScene::load(scene, overrides)?;
         if let Some(log) = &s.model.run_log {
             use std::io::Write;
-            let line = format!("{} {} {}\n", s.seed, s.impact.speed_m_s, s.capillary.alpha);
+            let line = format!("{} {} {}\n", s.run.seed, s.drop.impact_speed_m_s, s.capillary.alpha);
             std::fs::OpenOptions::new()
                 .create(true)
                 .append(true)
@@ -168,7 +208,7 @@ impl CaseRunner for SyntheticRunner {
             std::thread::sleep(std::time::Duration::from_secs_f64(s.model.delay_s));
         }
         if s.model.fail {
-            return Err(Error::Failed(format!("synthetic case with seed {} asked to fail", s.seed)));
+            return Err(Error::Failed(format!("synthetic case with seed {} asked to fail", s.run.seed)));
         }
         let scales = s.scales();
         let we = scales.we_p();
@@ -176,11 +216,11 @@ impl CaseRunner for SyntheticRunner {
         let p = 1.0 / (1.0 + (-(we - onset) / s.model.width).exp());
         // The draw depends on the seed and We_p only, not on α or s_c: moving α moves the
         // probability past a fixed draw, so the calibration's objective is monotone in α.
-        let u: f64 = ChaCha8Rng::seed_from_u64(s.seed ^ we.to_bits().rotate_left(17)).random();
+        let u: f64 = ChaCha8Rng::seed_from_u64(s.run.seed ^ we.to_bits().rotate_left(17)).random();
         let splashed = u < p;
         let summary = serde_json::json!({
             "model": "synthetic",
-            "we_p": we,
+            "particle_weber": we,
             "stokes": scales.stokes(),
             "onset_we_p_true": onset,
             "splash_probability": p,
@@ -200,13 +240,13 @@ impl CaseRunner for SyntheticRunner {
     }
 
     fn seed_path(&self) -> &'static str {
-        "seed"
+        "run.seed"
     }
 
     fn knob_path(&self, knob: WeberKnob) -> Option<String> {
         Some(match knob {
-            WeberKnob::Speed => "impact.speed_m_s".into(),
-            WeberKnob::SurfaceTension => "impact.surface_tension_n_m".into(),
+            WeberKnob::Speed => "drop.impact_speed_m_s".into(),
+            WeberKnob::SurfaceTension => "liquid.surface_tension_n_m".into(),
         })
     }
 }
@@ -215,9 +255,10 @@ impl CaseRunner for SyntheticRunner {
 pub fn example_scene_text(speed_m_s: f64, viscosity_pa_s: f64, alpha: f64, s_c_over_r: f64) -> String {
     format!(
         "# Synthetic stand-in scene (see splashlab::sweep::synthetic): P2-like particles.\n\
-         seed = 1\n\n[impact]\ndensity_kg_m3 = 3840.0\nradius_m = 138e-6\nspeed_m_s = {speed_m_s:?}\n\
-         surface_tension_n_m = 0.072\nviscosity_pa_s = {viscosity_pa_s:?}\n\n\
-         [capillary]\nalpha = {alpha:?}\ns_c_over_r = {s_c_over_r:?}\n"
+         [particle]\ndensity_kg_m3 = 3840.0\nradius_m = 138e-6\n\n\
+         [liquid]\nsurface_tension_n_m = 0.072\nviscosity_pa_s = {viscosity_pa_s:?}\n\n\
+         [drop]\nimpact_speed_m_s = {speed_m_s:?}\n\n\
+         [capillary]\nalpha = {alpha:?}\ns_c_over_r = {s_c_over_r:?}\n\n[run]\nseed = 1\n"
     )
 }
 
@@ -230,6 +271,28 @@ mod tests {
         let m = SyntheticConstants::default();
         assert!((onset_we_p(&m, 2.8, 0.3, f64::INFINITY) - 14.0).abs() < 1e-12);
         assert!((onset_we_p(&m, 2.8, 0.3, 5.0) - 14.0 * 1.6).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_old_impact_table_and_seed_load_with_notes_naming_the_new_fields() {
+        let tmp = tempfile::tempdir().unwrap();
+        let old = tmp.path().join("old.toml");
+        std::fs::write(
+            &old,
+            "seed = 3\n[impact]\ndensity_kg_m3 = 3840.0\nradius_m = 138e-6\nspeed_m_s = 1.5\n\
+             surface_tension_n_m = 0.072\nviscosity_pa_s = 0.0\n[capillary]\nalpha = 2.9\ns_c_over_r = 0.3\n",
+        )
+        .unwrap();
+        let s = SyntheticScene::load(&old, &[Override::parse("impact.speed_m_s=2").unwrap()]).unwrap();
+        assert_eq!((s.run.seed, s.drop.impact_speed_m_s, s.particle.radius_m), (3, 2.0, 138e-6));
+        assert_eq!(s.notes.len(), 7, "{:?}", s.notes);
+        assert!(s
+            .notes
+            .iter()
+            .any(|n| n.contains("impact.speed_m_s is an old name: read as drop.impact_speed_m_s")));
+        let new = tmp.path().join("new.toml");
+        std::fs::write(&new, example_scene_text(1.5, 0.0, 2.9, 0.3)).unwrap();
+        assert!(SyntheticScene::load(&new, &[]).unwrap().notes.is_empty());
     }
 
     #[test]
@@ -246,13 +309,13 @@ mod tests {
             let out = tmp.path().join(format!("c{seed}"));
             std::fs::create_dir(&out).unwrap();
             let o = vec![
-                Override::parse(&format!("impact.speed_m_s={speed}")).unwrap(),
-                Override::parse(&format!("seed={seed}")).unwrap(),
+                Override::parse(&format!("drop.impact_speed_m_s={speed}")).unwrap(),
+                Override::parse(&format!("run.seed={seed}")).unwrap(),
             ];
             SyntheticRunner.run(&scene, &o, &out).unwrap();
             let v: serde_json::Value =
                 serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-            assert!((v["we_p"].as_f64().unwrap() - 14.0).abs() < 1e-9);
+            assert!((v["particle_weber"].as_f64().unwrap() - 14.0).abs() < 1e-9);
             splashes += v["splashed"].as_bool().unwrap() as u32;
         }
         // Binomial(400, 1/2): 3.5 standard deviations is ±35.

@@ -54,7 +54,7 @@ impl VideoFormat {
                 "file name",
                 format!(
                     "splashlab writes a Phantom .cine, a .tif/.tiff stack or a folder of PNGs (a name without \
-                     an extension), not .{other}; give one of those names or say which with --format"
+                     an extension), not .{other}; give one of those names or say which format (format)"
                 ),
             )),
         }

@@ -35,7 +35,7 @@
 //!
 //! **Measured in the simulator** (`data/scenes/onset-p2-water.toml`: 400 P2 in water, St ≈ 118 U,
 //! s_c = 0.3 r_p, 25 t₀, jammed packing, release build, one thread, seeds 1 and 2; ejected of
-//! 400; `simulate data/scenes/onset-p2-water.toml --set drop.speed_m_s=U --set run.seed=S --set
+//! 400; `simulate data/scenes/onset-p2-water.toml --set drop.impact_speed_m_s=U --set run.seed=S --set
 //! capillary.alpha=A [--set capillary.bridge_reform=on_contact]` with U = √(We_p/7.36) m/s;
 //! 46 runs in 70 s):
 //!

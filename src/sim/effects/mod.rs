@@ -109,7 +109,7 @@ pub fn time_step(scene: &ResolvedScene) -> (f64, String, Vec<TimeStepLimit>) {
     let n = &scene.numerics;
     let r = p.min_radius_m();
     let m = crate::physics::sphere_mass_kg(r, p.density_kg_m3);
-    let v = scene.drop.speed_m_s * n.closing_speed_over_impact_speed;
+    let v = scene.drop.impact_speed_m_s * n.closing_speed_over_impact_speed;
     let tc_pair = hertz::contact_time_s(0.5 * m, 0.5 * r, p.youngs_modulus_pa, v);
     let tc_wall = hertz::contact_time_s(m, r, p.youngs_modulus_pa, v);
     let tc = tc_pair.min(tc_wall);

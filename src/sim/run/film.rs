@@ -103,7 +103,7 @@ pub(super) fn start_film(
     camera.check(Path::new("render"))?;
     let settings = render::FilmSettings { camera: camera.clone(), centre_x_px: None, centre_y_px: None };
     // Lead-in: how long before t = 0 the drop enters the view, plus the background frames.
-    let u0 = scene.drop.speed_m_s;
+    let u0 = scene.drop.impact_speed_m_s;
     let g = if scene.has(Effect::Gravity) { scene.gravity_m_s2 } else { 0.0 };
     let bottom_m = lo[vertical];
     let enter_gap_m = match r.view {

@@ -191,7 +191,7 @@ fn simulate_here(
     let (mut sim, packing) = start(scene)?;
     let setup_wall_time_s = setup_started.elapsed().as_secs_f64();
     let n = sim.particles.len();
-    let u0 = scene.drop.speed_m_s;
+    let u0 = scene.drop.impact_speed_m_s;
     let g = if scene.has(Effect::Gravity) { scene.gravity_m_s2 } else { 0.0 };
     let total_mass = sim.particles.total_mass_kg();
     let com_z0 = sim.particles.centre_of_mass_m().z;
@@ -354,6 +354,7 @@ fn simulate_here(
         status: if warnings.is_empty() { ok_status() } else { "warnings".into() },
         warnings,
         notes: team_note.into_iter().collect(),
+        old_names: scene.notes.clone(),
         particles: n,
         dimensions: scene.dimensions,
         effects: scene.effects_on(),

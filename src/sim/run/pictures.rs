@@ -50,7 +50,7 @@ pub fn write_pictures(scene: &ResolvedScene, outcome: &Outcome, dir: &Path) -> R
             radii,
             velocities: &p.velocities,
             dimensions: dims,
-            impact_speed_m_s: scene.drop.speed_m_s,
+            impact_speed_m_s: scene.drop.impact_speed_m_s,
             wall_height_m: Some(0.0),
             label: &label,
         };

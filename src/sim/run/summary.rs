@@ -51,6 +51,10 @@ pub struct Summary {
     /// each (fewer threads than asked for: the results are the same bits on any count).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
+    /// Fields the scene gave under an old name, each with the name it has now (the results are
+    /// those of the new name; the command prints them as warnings).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub old_names: Vec<String>,
     /// Number of particles.
     pub particles: usize,
     /// 2 or 3.

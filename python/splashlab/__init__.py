@@ -6,7 +6,7 @@ The Rust library behind the ``splashlab`` command, for notebooks:
   sequence of ``uint16`` numpy frames, with ``.info`` and ``.times_s``;
 - ``analyze(path_or_video, view="side", scale_um_per_px=...)``: the command's analysis, the
   summary as a dict and the per-frame and ejecta tables as numpy columns (or DataFrames);
-- ``numbers(particle="P2", liquid="water", speed_m_s=1.0)``: planning numbers;
+- ``numbers(particle="P2", liquid="water", impact_speed_m_s=1.0)``: planning numbers;
 - ``check(scene)``, ``simulate(scene, set={...}, seed=...)``: resolve and run a scene.
 
 Bad input raises ``InputError`` (a ``ValueError``) with the library's message, which names the

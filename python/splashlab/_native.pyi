@@ -33,7 +33,7 @@ def analyze(
     out: Optional[str] = None,
 ) -> Tuple[str, str, str, Optional[str]]: ...
 def numbers(
-    speed_m_s: float,
+    impact_speed_m_s: float,
     particle: Optional[str] = None,
     liquid: Optional[str] = None,
     beta: float = 1.0,

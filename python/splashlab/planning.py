@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from typing import Any, Dict, Optional
 
 from . import _native
@@ -15,9 +16,10 @@ from .video import PathLike
 def numbers(
     particle: Optional[str] = None,
     liquid: Optional[str] = None,
-    speed_m_s: Optional[float] = None,
+    impact_speed_m_s: Optional[float] = None,
     beta: Optional[float] = None,
     *,
+    speed_m_s: Optional[float] = None,
     phi: float = 0.59,
     youngs_pa: Optional[float] = None,
     radius_m: Optional[float] = None,
@@ -30,7 +32,8 @@ def numbers(
 
     - ``particle``: a particle type of the materials (``"P1"``, ``"P2"``, ``"P3"`` or a user's);
       ``liquid``: a liquid (``"water"``, ``"glycerol-85wt"``, ``"silicone-oil-1055"``, ...);
-    - ``speed_m_s``: impact speed U (m/s), required;
+    - ``impact_speed_m_s``: impact speed U (m/s), required (``speed_m_s``, its old name, is
+      still taken, with a ``DeprecationWarning``);
     - ``beta``: wall-drag factor in [0, 1] for the wall Stokes number (None: 1);
     - ``phi``: packing fraction; ``youngs_pa``: Young's modulus for the contact time (default:
       the particle's simulation modulus); ``radius_m``, ``density_kg_m3``, ``viscosity_pa_s``,
@@ -41,10 +44,15 @@ def numbers(
     and ``wall_stokes``, the bouncing bounds, the Hertz contact's peak overlap and time, the
     lubrication time constant, the time steps and what limits them (SI units, in the names).
     """
-    if speed_m_s is None:
-        raise InputError("speed_m_s: give the impact speed (m/s)")
+    if speed_m_s is not None:
+        if impact_speed_m_s is not None:
+            raise InputError("speed_m_s: is the old name of impact_speed_m_s, also given: keep only impact_speed_m_s")
+        warnings.warn("speed_m_s is an old name: read as impact_speed_m_s", DeprecationWarning, stacklevel=2)
+        impact_speed_m_s = speed_m_s
+    if impact_speed_m_s is None:
+        raise InputError("impact_speed_m_s: give the impact speed (m/s)")
     text = _native.numbers(
-        float(speed_m_s),
+        float(impact_speed_m_s),
         particle=particle,
         liquid=liquid,
         beta=1.0 if beta is None else float(beta),

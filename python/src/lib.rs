@@ -157,13 +157,13 @@ fn analyze(
 /// `splashlab numbers --json`.
 #[pyfunction]
 #[pyo3(signature = (
-    speed_m_s, particle=None, liquid=None, beta=1.0, phi=0.59, youngs_pa=None, radius_m=None,
+    impact_speed_m_s, particle=None, liquid=None, beta=1.0, phi=0.59, youngs_pa=None, radius_m=None,
     density_kg_m3=None, viscosity_pa_s=None, surface_tension_n_m=None, materials=None
 ))]
 #[allow(clippy::too_many_arguments)]
 fn numbers(
     py: Python<'_>,
-    speed_m_s: f64,
+    impact_speed_m_s: f64,
     particle: Option<String>,
     liquid: Option<String>,
     beta: f64,
@@ -202,7 +202,7 @@ fn numbers(
             .ok_or_else(|| need("youngs_pa", "Young's modulus"))?;
         // The same physical checks as the command line's (and as file fields).
         let c = Checker::new(Path::new("arguments"));
-        c.positive("speed_m_s", speed_m_s)?;
+        c.positive("impact_speed_m_s", impact_speed_m_s)?;
         c.within("beta", beta, 0.0, 1.0)?;
         c.strictly_within("phi", phi, 0.0, CLOSE_PACKING_3D)?;
         c.positive("radius_m", radius)?;
@@ -210,7 +210,8 @@ fn numbers(
         c.non_negative("viscosity_pa_s", viscosity)?;
         c.non_negative("surface_tension_n_m", sigma)?;
         c.positive("youngs_pa", youngs)?;
-        let n = ImpactNumbers::compute(radius, density, viscosity, sigma, speed_m_s, beta, phi, youngs);
+        let n =
+            ImpactNumbers::compute(radius, density, viscosity, sigma, impact_speed_m_s, beta, phi, youngs);
         let mut v = serde_json::to_value(&n).map_err(|e| Error::Failed(e.to_string()))?;
         if let Some(o) = v.as_object_mut() {
             o.insert("particle".into(), particle.clone().into());

@@ -73,11 +73,11 @@ def test_an_out_folder_that_is_not_an_earlier_output(synth, tmp_path):
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(particle="P9", liquid="water", speed_m_s=1.0), r"particle: .*P9"),
-        (dict(particle="P2", liquid="water", speed_m_s=-1.0), r"speed_m_s: "),
-        (dict(particle="P2", liquid="water", speed_m_s=1.0, beta=2.0), r"beta: "),
-        (dict(particle="P2", liquid="water"), r"^speed_m_s: "),
-        (dict(liquid="water", speed_m_s=1.0), r"^radius_m: give particle or radius_m"),
+        (dict(particle="P9", liquid="water", impact_speed_m_s=1.0), r"particle: .*P9"),
+        (dict(particle="P2", liquid="water", impact_speed_m_s=-1.0), r"impact_speed_m_s: "),
+        (dict(particle="P2", liquid="water", impact_speed_m_s=1.0, beta=2.0), r"beta: "),
+        (dict(particle="P2", liquid="water"), r"^impact_speed_m_s: "),
+        (dict(liquid="water", impact_speed_m_s=1.0), r"^radius_m: give particle or radius_m"),
     ],
 )
 def test_bad_numbers(kwargs, match):
@@ -101,3 +101,10 @@ def test_scene_text_and_overrides(tmp_path):
     raises_input(r"^threads: expected at least 1", splashlab.simulate, SCENE, threads=0)
     raises_input(str(tmp_path / "none.toml"), splashlab.simulate, tmp_path / "none.toml")
     assert not (tmp_path / "run").exists()
+
+
+def test_numbers_takes_the_old_speed_keyword_with_a_deprecation_warning():
+    want = splashlab.numbers(particle="P2", liquid="water", impact_speed_m_s=1.3)
+    with pytest.warns(DeprecationWarning, match="speed_m_s is an old name: read as impact_speed_m_s"):
+        assert splashlab.numbers(particle="P2", liquid="water", speed_m_s=1.3) == want
+    raises_input(r"keep only impact_speed_m_s", splashlab.numbers, particle="P2", speed_m_s=1.0, impact_speed_m_s=1.0)

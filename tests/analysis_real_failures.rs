@@ -74,7 +74,9 @@ fn a_scale_given_in_the_wrong_unit_is_caught_and_the_right_one_named() {
     let w =
         s.warnings.iter().find(|w| w.contains("accelerates")).unwrap_or_else(|| panic!("{:?}", s.warnings));
     println!("{w}");
-    assert!(w.contains("--scale-um-per-px") && w.contains("--fps"), "{w}");
+    // The library names the settings (as Python and the batch manifest do); the command, its flags.
+    assert!(w.contains("the scale (scale_um_per_px)") && w.contains("the frame rate (fps)"), "{w}");
+    assert!(!w.contains("--"), "{w}");
     // The scale it names is the camera's, to 5 %.
     let named: f64 = w.split("a scale of ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
     assert_close("named scale (µm/px)", named, cam.um_per_px, 0.05);
@@ -253,7 +255,7 @@ fn two_drops_side_by_side_one_followed_and_the_other_by_roi() {
     let a = analyze(&mut video, &settings(&cam)).unwrap();
     let s = a.summary();
     assert_eq!(s.other_drops, 1, "{:?}", s.warnings);
-    assert!(s.warnings.iter().any(|w| w.contains("--roi")), "{:?}", s.warnings);
+    assert!(s.warnings.iter().any(|w| w.contains("X0,Y0,X1,Y1 (roi)")), "{:?}", s.warnings);
     assert!(
         !s.splashed,
         "the other drop is not ejecta: {:#?}",

@@ -144,7 +144,7 @@ fn without_a_region_the_drop_that_reaches_the_plate_is_followed_and_the_others_n
     let s = analyze(src.as_mut(), &settings).unwrap().summary();
     println!("{s:#?}");
     assert_eq!(s.other_drops, 1, "{:?}", s.warnings);
-    assert!(s.warnings.iter().any(|w| w.contains("--roi")), "{:?}", s.warnings);
+    assert!(s.warnings.iter().any(|w| w.contains("X0,Y0,X1,Y1 (roi)")), "{:?}", s.warnings);
     assert!(!s.splashed, "labels, the scale bar and the other drop are not ejecta");
     assert!((s.impact_frame.unwrap() as i64 - 56).abs() <= 1);
 }

@@ -316,3 +316,27 @@ fn a_dry_drop_needs_no_liquid_and_a_liquid_drop_no_particle() {
     assert!((dry / wet - (phi * rho_p + (1.0 - phi) * air) / mix).abs() < 1e-9, "{dry} {wet}");
     assert!((oil / wet - rho_l / mix).abs() < 1e-9, "{oil} {wet}");
 }
+
+#[test]
+fn a_wrong_scale_is_named_by_its_setting_in_the_summary_and_by_its_flag_on_the_console() {
+    let dir = tempfile::tempdir().unwrap();
+    let video = dir.path().join("v.tif");
+    write(&bounce().video(&camera(View::Side, 5)), &video);
+    let out = dir.path().join("out");
+    // 20 µm/px typed in millimetres.
+    let run = bin()
+        .arg("analyze")
+        .arg(&video)
+        .args(["--view", "side", "--scale-um-per-px", "0.02", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("the scale (--scale-um-per-px) or the frame rate (--fps)"), "{stderr}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let w: Vec<&str> = s["warnings"].as_array().unwrap().iter().filter_map(|w| w.as_str()).collect();
+    assert!(w.iter().any(|w| w.contains("the scale (scale_um_per_px) or the frame rate (fps)")), "{w:?}");
+    assert!(w.iter().all(|w| !w.contains("--")), "a flag in the library's words: {w:?}");
+}

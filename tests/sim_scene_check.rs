@@ -335,3 +335,53 @@ fn a_scene_given_to_the_wrong_command_says_which_command_takes_it() {
     let err = run(&["check".as_ref(), bad.as_os_str()]);
     assert!(err.contains("speeed_m_s"), "{err}");
 }
+
+#[test]
+fn the_old_speed_field_loads_with_a_warning_naming_the_new_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let new = write(&dir, "new.toml", BASE);
+    let old = write(&dir, "old.toml", &BASE.replace("impact_speed_m_s = 1.0", "speed_m_s = 1.0"));
+    let json = |p: &std::path::Path, extra: &[&str]| {
+        let out = splashlab().arg("check").arg(p).arg("--json").args(extra).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let mut v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let o = v.as_object_mut().unwrap();
+        o.remove("source");
+        let notes = o.remove("notes");
+        (v, notes, String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (want, no_notes, quiet) = json(&new, &[]);
+    assert!(no_notes.is_none() && !quiet.contains("old name"), "{quiet}");
+    let (got, notes, stderr) = json(&old, &[]);
+    assert_eq!(got, want, "the old name reads as the new");
+    assert!(
+        stderr.contains("warning: ")
+            && stderr.contains("old.toml: drop.speed_m_s is an old name: read as drop.impact_speed_m_s"),
+        "{stderr}"
+    );
+    assert!(notes.is_some());
+    // On the command line, an override under the old name is named as --set.
+    let (got, _, stderr) = json(&new, &["--set", "drop.speed_m_s=2"]);
+    assert_eq!(got["drop"]["impact_speed_m_s"], 2.0);
+    assert!(
+        stderr.contains("--set drop.speed_m_s is an old name: read as drop.impact_speed_m_s"),
+        "{stderr}"
+    );
+    // Both names in one file: refused, naming both.
+    let both = write(
+        &dir,
+        "both.toml",
+        &BASE.replace("impact_speed_m_s = 1.0", "impact_speed_m_s = 1.0\nspeed_m_s = 2.0"),
+    );
+    splashlab().arg("check").arg(&both).assert().code(2).stderr(predicate::str::contains(
+        "drop.speed_m_s: is the old name of drop.impact_speed_m_s, which the file also gives",
+    ));
+    // A library message about an override says "override"; the command says --set.
+    splashlab()
+        .arg("check")
+        .arg(&new)
+        .args(["--set", "drop.impact_speed_m_s=true"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("expected a number, got true (given with --set)"));
+}

@@ -1,6 +1,7 @@
 //! `splashlab sweep plan|run|collect` end to end on the synthetic model, and bad sweep files.
 
 use assert_cmd::Command;
+use predicates::prelude::*;
 use predicates::str::contains;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -215,4 +216,41 @@ fn bad_shards_and_folders_are_bad_input() {
         .assert()
         .code(2)
         .stderr(contains("SLURM_ARRAY_TASK_ID"));
+}
+
+#[test]
+fn a_synthetic_scene_and_sweep_in_the_old_names_still_run_with_warnings_naming_the_new() {
+    let tmp = tempfile::tempdir().unwrap();
+    fs::write(
+        tmp.path().join("scene.toml"),
+        "seed = 1\n[impact]\ndensity_kg_m3 = 3840.0\nradius_m = 138e-6\nspeed_m_s = 1.0\n\
+         surface_tension_n_m = 0.072\nviscosity_pa_s = 0.0\n[capillary]\nalpha = 2.8\ns_c_over_r = 0.3\n",
+    )
+    .unwrap();
+    let sweep = tmp.path().join("sweep.toml");
+    fs::write(
+        &sweep,
+        "scene = \"scene.toml\"\nmodel = \"synthetic\"\nseeds = [1, 2]\n[grid]\n\"impact.speed_m_s\" = [0.8, 1.6]\n",
+    )
+    .unwrap();
+    let out = tmp.path().join("run");
+    splashlab().args(["sweep", "plan"]).arg(&sweep).arg("--out").arg(&out).assert().success().stderr(
+        contains("scene.toml: impact.speed_m_s is an old name: read as drop.impact_speed_m_s")
+            .and(contains("seed is an old name: read as run.seed"))
+            .and(contains("--set impact.speed_m_s is an old name")),
+    );
+    splashlab().args(["sweep", "run", "--quiet"]).arg(&out).assert().success();
+    splashlab().args(["sweep", "collect", "--quiet"]).arg(&out).assert().success();
+    let mut r = csv::Reader::from_path(out.join("results.csv")).unwrap();
+    let h: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let (u, we) = (
+        h.iter().position(|c| c == "impact.speed_m_s").unwrap(),
+        h.iter().position(|c| c == "particle_weber").unwrap(),
+    );
+    for row in r.records() {
+        let row = row.unwrap();
+        // The old path reached the speed: We_p = ρ r U² / σ.
+        let (u, we): (f64, f64) = (row[u].parse().unwrap(), row[we].parse().unwrap());
+        assert!((we / (3840.0 * 138e-6 * u * u / 0.072) - 1.0).abs() < 1e-9, "{u} {we}");
+    }
 }

@@ -21,6 +21,12 @@ pub fn run(c: SweepCommand, quiet: bool) -> anyhow::Result<()> {
 
 fn plan(a: SweepPlanArgs, quiet: bool) -> anyhow::Result<()> {
     let manifest = sweep::plan_file(&a.sweep, &runner_for)?;
+    // Old field names load; say so once, for the first case (every case shares the scene).
+    if let Some(first) = manifest.cases.first() {
+        for note in runner_for(manifest.model).old_names(&manifest.scene, &manifest.overrides(first)) {
+            eprintln!("warning: {}", super::naming_flags_in(&note));
+        }
+    }
     // The manifest alone is written (atomically): the folder's finished cases stay for reuse.
     std::fs::create_dir_all(&a.out).map_err(|e| Error::write(&a.out, e))?;
     manifest.write(&a.out)?;

@@ -70,6 +70,12 @@ pub trait CaseRunner: Sync {
 
     /// The scene field that takes the seed.
     fn seed_path(&self) -> &'static str;
+
+    /// Fields the scene or the overrides give under an old name, one sentence each naming the
+    /// new name (they load all the same); none when the model has no renamed fields.
+    fn old_names(&self, _scene: &Path, _overrides: &[Override]) -> Vec<String> {
+        vec![]
+    }
 }
 
 /// The runner for a model.

@@ -42,6 +42,10 @@ impl CaseRunner for SimRunner {
         "run.seed"
     }
 
+    fn old_names(&self, scene_path: &Path, overrides: &[Override]) -> Vec<String> {
+        scene::load_scene(scene_path, overrides, &Materials::builtin()).map(|s| s.notes).unwrap_or_default()
+    }
+
     fn knob_path(&self, knob: WeberKnob) -> Option<String> {
         Some(match knob {
             WeberKnob::Speed => "drop.impact_speed_m_s".into(),

@@ -243,6 +243,10 @@ impl CaseRunner for SyntheticRunner {
         "run.seed"
     }
 
+    fn old_names(&self, scene: &Path, overrides: &[Override]) -> Vec<String> {
+        SyntheticScene::load(scene, overrides).map(|s| s.notes).unwrap_or_default()
+    }
+
     fn knob_path(&self, knob: WeberKnob) -> Option<String> {
         Some(match knob {
             WeberKnob::Speed => "drop.impact_speed_m_s".into(),

@@ -19,7 +19,7 @@ name = "glycerol-85wt"
 shape = "sphere"
 diameter_m = 2e-3
 packing_fraction = 0.59
-speed_m_s = 1.0
+impact_speed_m_s = 1.0
 
 [wall]
 beta = 0.5
@@ -94,7 +94,7 @@ fn set_overrides_a_field_and_is_checked_too() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(&dir, "ok.toml", BASE);
     splashlab()
-        .args(["check", p.to_str().unwrap(), "--set", "drop.speed_m_s=2.5"])
+        .args(["check", p.to_str().unwrap(), "--set", "drop.impact_speed_m_s=2.5"])
         .assert()
         .success()
         .stdout(predicate::str::contains("U₀ = 2.5 m/s"));
@@ -154,10 +154,10 @@ const RULES: &[(&str, &str, &str)] = &[
     ("diameter_m = 2e-3", "diameter_m = 2e-3\ntip_height_m = 1e-3", "drop.tip_height_m"),
     ("packing_fraction = 0.59", "packing_fraction = 0.7", "drop.packing_fraction"),
     ("packing_fraction = 0.59", "packing_fraction = 0", "drop.packing_fraction"),
-    ("speed_m_s = 1.0", "speed_m_s = 0.0", "drop.speed_m_s"),
-    ("speed_m_s = 1.0", "speed_m_s = nan", "drop.speed_m_s"),
-    ("speed_m_s = 1.0", "speed_m_s = inf", "drop.speed_m_s"),
-    ("speed_m_s = 1.0", "speed_m_s = 1.0\ninitial_gap_over_radius = -1", "drop.initial_gap_over_radius"),
+    ("impact_speed_m_s = 1.0", "impact_speed_m_s = 0.0", "drop.impact_speed_m_s"),
+    ("impact_speed_m_s = 1.0", "impact_speed_m_s = nan", "drop.impact_speed_m_s"),
+    ("impact_speed_m_s = 1.0", "impact_speed_m_s = inf", "drop.impact_speed_m_s"),
+    ("impact_speed_m_s = 1.0", "impact_speed_m_s = 1.0\ninitial_gap_over_radius = -1", "drop.initial_gap_over_radius"),
     ("beta = 0.5", "beta = 1.5", "wall.beta"),
     ("beta = 0.5", "beta = -0.1", "wall.beta"),
     ("[run]", "gravity_m_s2 = -9.8\n[run]", "gravity_m_s2"),
@@ -196,7 +196,7 @@ const RULES: &[(&str, &str, &str)] = &[
         "diameter_m = \"big\"",
         "line 13, column 14: drop.diameter_m: expected a number, got the string \"big\"",
     ),
-    ("speed_m_s = 1.0", "speed_m_s = true", "drop.speed_m_s: expected a number, got true"),
+    ("impact_speed_m_s = 1.0", "impact_speed_m_s = true", "drop.impact_speed_m_s: expected a number, got true"),
     ("diameter_m = 2e-3", "particle_count = 2.5", "drop.particle_count: expected a whole number ≥ 0, got the number 2.5"),
     ("shape = \"sphere\"", "shape = 5", "drop.shape: expected one of its names, as a string"),
     ("beta = 0.5", "beta = [0.5]", "wall.beta: expected a number, got a list"),
@@ -248,7 +248,7 @@ const REFUSED: &[(&str, &str, bool)] = &[
     // A drag the solve cannot converge in double precision.
     ("liquid.viscosity_pa_s=1e30", "liquid.viscosity_pa_s", false),
     // Contacts overlapping far beyond the Hertz law (and a step 725 times the run).
-    ("drop.speed_m_s=1e9", "drop.speed_m_s", false),
+    ("drop.impact_speed_m_s=1e9", "drop.impact_speed_m_s", false),
     // Denser than any solid (and a step of hours).
     ("particle.density_kg_m3=1e30", "particle.density_kg_m3", false),
     // A run shorter than one step.
@@ -334,4 +334,54 @@ fn a_scene_given_to_the_wrong_command_says_which_command_takes_it() {
     .unwrap();
     let err = run(&["check".as_ref(), bad.as_os_str()]);
     assert!(err.contains("speeed_m_s"), "{err}");
+}
+
+#[test]
+fn the_old_speed_field_loads_with_a_warning_naming_the_new_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let new = write(&dir, "new.toml", BASE);
+    let old = write(&dir, "old.toml", &BASE.replace("impact_speed_m_s = 1.0", "speed_m_s = 1.0"));
+    let json = |p: &std::path::Path, extra: &[&str]| {
+        let out = splashlab().arg("check").arg(p).arg("--json").args(extra).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let mut v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let o = v.as_object_mut().unwrap();
+        o.remove("source");
+        let notes = o.remove("notes");
+        (v, notes, String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (want, no_notes, quiet) = json(&new, &[]);
+    assert!(no_notes.is_none() && !quiet.contains("old name"), "{quiet}");
+    let (got, notes, stderr) = json(&old, &[]);
+    assert_eq!(got, want, "the old name reads as the new");
+    assert!(
+        stderr.contains("warning: ")
+            && stderr.contains("old.toml: drop.speed_m_s is an old name: read as drop.impact_speed_m_s"),
+        "{stderr}"
+    );
+    assert!(notes.is_some());
+    // On the command line, an override under the old name is named as --set.
+    let (got, _, stderr) = json(&new, &["--set", "drop.speed_m_s=2"]);
+    assert_eq!(got["drop"]["impact_speed_m_s"], 2.0);
+    assert!(
+        stderr.contains("--set drop.speed_m_s is an old name: read as drop.impact_speed_m_s"),
+        "{stderr}"
+    );
+    // Both names in one file: refused, naming both.
+    let both = write(
+        &dir,
+        "both.toml",
+        &BASE.replace("impact_speed_m_s = 1.0", "impact_speed_m_s = 1.0\nspeed_m_s = 2.0"),
+    );
+    splashlab().arg("check").arg(&both).assert().code(2).stderr(predicate::str::contains(
+        "drop.speed_m_s: is the old name of drop.impact_speed_m_s, which the file also gives",
+    ));
+    // A library message about an override says "override"; the command says --set.
+    splashlab()
+        .arg("check")
+        .arg(&new)
+        .args(["--set", "drop.impact_speed_m_s=true"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("expected a number, got true (given with --set)"));
 }

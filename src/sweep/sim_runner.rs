@@ -32,7 +32,7 @@ impl CaseRunner for SimRunner {
         Ok(ImpactScales {
             density_kg_m3: s.particle.density_kg_m3,
             radius_m: s.particle.radius_m,
-            speed_m_s: s.drop.speed_m_s,
+            speed_m_s: s.drop.impact_speed_m_s,
             surface_tension_n_m: s.liquid.surface_tension_n_m,
             viscosity_pa_s: s.liquid.viscosity_pa_s,
         })
@@ -42,9 +42,13 @@ impl CaseRunner for SimRunner {
         "run.seed"
     }
 
+    fn old_names(&self, scene_path: &Path, overrides: &[Override]) -> Vec<String> {
+        scene::load_scene(scene_path, overrides, &Materials::builtin()).map(|s| s.notes).unwrap_or_default()
+    }
+
     fn knob_path(&self, knob: WeberKnob) -> Option<String> {
         Some(match knob {
-            WeberKnob::Speed => "drop.speed_m_s".into(),
+            WeberKnob::Speed => "drop.impact_speed_m_s".into(),
             WeberKnob::SurfaceTension => "liquid.surface_tension_n_m".into(),
         })
     }

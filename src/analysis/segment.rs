@@ -868,7 +868,7 @@ mod tests {
         for m in 17..=70usize {
             let net = sorting_network(m);
             for _ in 0..50 {
-                let mut v: Vec<u16> = (0..m).map(|_| rng.gen_range(0..40)).collect();
+                let mut v: Vec<u16> = (0..m).map(|_| rng.random_range(0..40)).collect();
                 let mut want = v.clone();
                 want.sort();
                 for &(i, j) in &net {
@@ -889,7 +889,7 @@ mod tests {
         let (w, h) = (173u32, 131u32);
         for m in [1usize, 2, 3, 8, 9, 10, 31, 40] {
             let frames: Vec<Frame> = (0..m)
-                .map(|_| Frame::from_raw(w, h, (0..w * h).map(|_| rng.gen_range(0..4096)).collect()).unwrap())
+                .map(|_| Frame::from_raw(w, h, (0..w * h).map(|_| rng.random_range(0..4096)).collect()).unwrap())
                 .collect();
             let got = median_background(&frames);
             for (i, &g) in got.iter().enumerate() {
@@ -907,9 +907,9 @@ mod tests {
     fn darkness_histogram_matches_the_plain_loop() {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let (w, h, rows) = (97u32, 61u32, 50u32);
-        let bg: Vec<f32> = (0..w * h).map(|_| rng.gen_range(500.0..3000.0f32).round()).collect();
+        let bg: Vec<f32> = (0..w * h).map(|_| rng.random_range(500.0..3000.0f32).round()).collect();
         let s = Segmenter::new(w, h, rows, bg.clone(), 0.3, 1).with_roi(Roi { x0: 5, y0: 3, x1: 90, y1: 58 });
-        let frame = Frame::from_raw(w, h, (0..w * h).map(|_| rng.gen_range(0..4000)).collect()).unwrap();
+        let frame = Frame::from_raw(w, h, (0..w * h).map(|_| rng.random_range(0..4000)).collect()).unwrap();
         let mut got = vec![0u64; DARKNESS_BINS];
         s.add_to_histogram(&frame, &mut got);
         let mut want = vec![0u64; DARKNESS_BINS];

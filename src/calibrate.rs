@@ -716,14 +716,92 @@ fn write_trace(path: &Path, cal: &Calibration, trace: &[TraceRow]) -> Result<()>
     fsutil::write_atomic(path, &bytes)
 }
 
-/// `convergence.svg`: above, the onset reached per evaluation with its interval beside each
-/// target (dashed); below, α and s_c/r_p per evaluation.
+/// `convergence.svg`: the panels of [`convergence_plots`], one above the other.
 fn plot_convergence(path: &Path, cal: &Calibration, trace: &[TraceRow]) -> Result<()> {
+    let targets: Vec<(String, f64)> = cal
+        .spec
+        .target
+        .iter()
+        .enumerate()
+        .map(|(t, target)| (target.name.clone().unwrap_or_else(|| format!("target {t}")), target.we_p))
+        .collect();
+    let rows: Vec<ConvergenceRow> = trace
+        .iter()
+        .map(|r| ConvergenceRow {
+            evaluation: r.evaluation,
+            alpha: r.alpha,
+            s_c_over_r: r.s_c_over_r,
+            onsets: r.onsets.iter().map(|o| (o.we_p, o.we_p_low, o.we_p_high)).collect(),
+        })
+        .collect();
+    fsutil::write_atomic(path, svg::stacked(&convergence_plots(&targets, &cal.we_p, &rows)).as_bytes())
+}
+
+/// One evaluation as the convergence plot draws it (a row of `trace.csv`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConvergenceRow {
+    pub evaluation: usize,
+    pub alpha: f64,
+    pub s_c_over_r: f64,
+    /// Per target: the onset We_p* reached and its 95 % interval.
+    pub onsets: Vec<(f64, f64, f64)>,
+}
+
+/// Read `trace.csv` (as [`write_trace`] writes it) back into the rows the convergence plot
+/// draws; `targets` are the target count.
+pub fn read_convergence_rows(path: &Path, targets: usize) -> Result<Vec<ConvergenceRow>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
+    let mut rdr = csv::Reader::from_reader(text.as_bytes());
+    let head: Vec<String> = rdr
+        .headers()
+        .map_err(|e| Error::input(path, "line 1", format!("cannot read the header: {e}")))?
+        .iter()
+        .map(|h| h.to_string())
+        .collect();
+    let col = |name: &str| {
+        head.iter()
+            .position(|h| h == name)
+            .ok_or_else(|| Error::input(path, format!("column {name}"), "missing"))
+    };
+    let (ie, ia, is) = (col("evaluation")?, col("alpha")?, col("s_c_over_r")?);
+    let mut onset_cols = vec![];
+    for t in 0..targets {
+        onset_cols.push((
+            col(&format!("t{t}_onset_we_p"))?,
+            col(&format!("t{t}_onset_we_p_low"))?,
+            col(&format!("t{t}_onset_we_p_high"))?,
+        ));
+    }
+    let mut rows = vec![];
+    for (i, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| Error::input(path, format!("line {}", i + 2), e.to_string()))?;
+        let num = |c: usize| -> Result<f64> {
+            rec.get(c).unwrap_or("").trim().parse::<f64>().map_err(|_| {
+                Error::input(path, format!("line {}, column {}", i + 2, head[c]), "expected a number")
+            })
+        };
+        rows.push(ConvergenceRow {
+            evaluation: num(ie)? as usize,
+            alpha: num(ia)?,
+            s_c_over_r: num(is)?,
+            onsets: onset_cols
+                .iter()
+                .map(|&(a, b, c)| Ok((num(a)?, num(b)?, num(c)?)))
+                .collect::<Result<_>>()?,
+        });
+    }
+    Ok(rows)
+}
+
+/// The convergence plot's panels, each quantity on its own axis: the onset reached per
+/// evaluation with its interval beside each target (dashed); α per evaluation; and s_c / r_p
+/// when it moved (when fixed, the α panel's title gives its value).
+pub fn convergence_plots(targets: &[(String, f64)], we_p: &[f64], trace: &[ConvergenceRow]) -> Vec<Plot> {
     let last = trace.len().max(1) as f64;
     // Half an evaluation of margin either side, so the first and last points stand clear.
     let evaluations = (0.5, last + 0.5);
-    let we_lo = cal.we_p.iter().copied().fold(f64::INFINITY, f64::min);
-    let we_hi = cal.we_p.iter().copied().fold(0.0, f64::max);
+    let we_lo = we_p.iter().copied().fold(f64::INFINITY, f64::min);
+    let we_hi = we_p.iter().copied().fold(0.0, f64::max);
     let we_range = if we_hi > we_lo { (we_lo, we_hi) } else { (we_lo - 1.0, we_lo + 1.0) };
     let evaluation_axis =
         || Axis::new("evaluation", "evaluation", Scale::Linear).with_range(evaluations.0, evaluations.1);
@@ -731,49 +809,67 @@ fn plot_convergence(path: &Path, cal: &Calibration, trace: &[TraceRow]) -> Resul
         "convergence_onset",
         "Simulated onset We_p* per evaluation (last: fresh seeds)",
         evaluation_axis(),
-        Axis::new("We_p*", "onset_we_p", Scale::Linear).with_range(we_range.0, we_range.1),
+        Axis::new("onset We_p*", "onset_we_p", Scale::Linear).with_range(we_range.0, we_range.1),
     );
-    for (t, target) in cal.spec.target.iter().enumerate() {
+    for (t, (name, target)) in targets.iter().enumerate() {
         let color = PALETTE[t % PALETTE.len()];
-        let name = target.name.clone().unwrap_or_else(|| format!("target {t}"));
         onsets.series.push(
             Series::new(format!("{name}: target"), "target", color)
                 .marker(Marker::None)
                 .line(true)
-                .points(vec![Point::xy(evaluations.0, target.we_p), Point::xy(evaluations.1, target.we_p)]),
+                .points(vec![Point::xy(evaluations.0, *target), Point::xy(evaluations.1, *target)]),
         );
         let reached = trace.iter().filter_map(|r| r.onsets.get(t).map(|o| (r.evaluation as f64, o)));
         onsets.series.push(
             Series::new(format!("{name}: reached"), "simulated", color).points(
                 reached
-                    .map(|(x, o)| Point {
-                        y_err: Some((o.we_p_low.max(we_range.0), o.we_p_high.min(we_range.1))),
-                        ..Point::xy(x, o.we_p.clamp(we_range.0, we_range.1))
+                    .map(|(x, &(w, lo, hi))| Point {
+                        y_err: Some((lo.max(we_range.0), hi.min(we_range.1))),
+                        ..Point::xy(x, w.clamp(we_range.0, we_range.1))
                     })
                     .collect(),
             ),
         );
     }
-    let [alpha_lo, alpha_hi] = cal.spec.alpha_range;
-    let mut parameters = Plot::new(
-        "convergence_parameters",
-        "Parameters per evaluation",
-        evaluation_axis(),
-        Axis::new("α, s_c / r_p", "parameter", Scale::Linear)
-            .with_range(alpha_lo.min(0.0), alpha_hi.max(cal.spec.s_c_range[1])),
-    );
-    let per_evaluation = |value: fn(&TraceRow) -> f64| -> Vec<Point> {
+    let per_evaluation = |value: fn(&ConvergenceRow) -> f64| -> Vec<Point> {
         trace.iter().map(|r| Point::xy(r.evaluation as f64, value(r))).collect()
     };
-    parameters
+    let s_c: Vec<f64> = trace.iter().map(|r| r.s_c_over_r).collect();
+    let s_c_fixed = s_c.windows(2).all(|w| w[0] == w[1]);
+    let alpha_title = match (s_c_fixed, s_c.first()) {
+        (true, Some(v)) => {
+            format!("Bridge strength α per evaluation (s_c / r_p fixed at {})", crate::readable::short(*v, 4))
+        }
+        _ => "Bridge strength α per evaluation".to_string(),
+    };
+    let mut alpha = Plot::new(
+        "convergence_alpha",
+        &alpha_title,
+        evaluation_axis(),
+        Axis::new("α", "alpha", Scale::Linear),
+    );
+    alpha
         .series
         .push(Series::new("α", "simulated", PALETTE[0]).line(false).points(per_evaluation(|r| r.alpha)));
-    parameters.series.push(
-        Series::new("s_c / r_p", "simulated", PALETTE[1])
-            .line(false)
-            .points(per_evaluation(|r| r.s_c_over_r)),
-    );
-    fsutil::write_atomic(path, svg::stacked(&[onsets, parameters]).as_bytes())
+    let mut plots = vec![onsets, alpha];
+    if !s_c_fixed {
+        let mut cutoff = Plot::new(
+            "convergence_s_c",
+            "Bridge cut-off s_c / r_p per evaluation",
+            evaluation_axis(),
+            Axis::new("s_c / r_p", "s_c_over_r", Scale::Linear),
+        );
+        cutoff.series.push(
+            Series::new("s_c / r_p", "simulated", PALETTE[1])
+                .line(false)
+                .points(per_evaluation(|r| r.s_c_over_r)),
+        );
+        plots.push(cutoff);
+    }
+    for p in &mut plots {
+        p.height = 400.0;
+    }
+    plots
 }
 
 /// Overrides for one target's scene at (α, s_c): for callers that want to run it themselves.

@@ -59,6 +59,20 @@ pub fn to_step(x: f64, step: f64) -> String {
     }
 }
 
+/// `x` to the precision its interval `[lo, hi]` gives it: the decimals that resolve a tenth of
+/// the half-width (`to_interval(9.8995, 6.92, 14.15)` is `9.9`); 3 significant figures when
+/// the interval is open or empty.
+pub fn to_interval(x: f64, lo: f64, hi: f64) -> String {
+    let half = (hi - lo).abs() / 2.0;
+    if x.is_finite() && half.is_finite() && half > 0.0 {
+        // Never more figures than 6, whatever the interval.
+        let step = half.max(x.abs() * 1e-5);
+        to_step(x, step)
+    } else {
+        sig(x, 3)
+    }
+}
+
 /// Bytes as what they read as and what they are: `"hell" (68 65 6c 6c)`, non-printing bytes as `·`.
 pub fn bytes_as_text(bytes: &[u8]) -> String {
     let text: String =
@@ -96,6 +110,9 @@ mod tests {
         assert_eq!(to_step(-1e-12, 1e-3), "0.0000");
         assert_eq!(to_step(27.999999999999996, 1.0), "28.0");
         assert_eq!(to_step(0.010000000009313226, 0.01), "0.010");
+        assert_eq!(to_interval(9.899494936611667, 6.924567043156159, 14.15250937556558), "9.9");
+        assert_eq!(to_interval(50.83946558403039, 50.1, 51.5), "50.84");
+        assert_eq!(to_interval(17.699676570452112, 0.0, f64::INFINITY), "17.7");
     }
 
     #[test]

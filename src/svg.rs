@@ -90,6 +90,8 @@ pub struct Series {
     pub line: bool,
     pub dashed: bool,
     pub filled: bool,
+    /// Write each point's label beside it on the plot (not only in its tooltip).
+    pub annotate: bool,
     pub points: Vec<Point>,
 }
 
@@ -103,8 +105,14 @@ impl Series {
             line: false,
             dashed: false,
             filled: true,
+            annotate: false,
             points: vec![],
         }
+    }
+    /// Name every point on the plot by its label.
+    pub fn annotated(mut self) -> Self {
+        self.annotate = true;
+        self
     }
     pub fn marker(mut self, m: Marker) -> Self {
         self.marker = m;
@@ -177,12 +185,43 @@ pub const PALETTE: [&str; 8] =
 
 const MARGIN_LEFT: f64 = 80.0;
 const MARGIN_TOP: f64 = 40.0;
+/// The width of a bold Helvetica character, in em, on average and a little over: what a
+/// title's width is estimated by (an SVG cannot measure its text).
+const TITLE_EM: f64 = 0.6;
+
+/// The estimated width of a title's line at `font` px.
+fn title_width(s: &str, font: f64) -> f64 {
+    s.chars().count() as f64 * font * TITLE_EM
+}
 const MARGIN_BOTTOM: f64 = 60.0;
 const LEGEND_WIDTH: f64 = 260.0;
 
 impl Plot {
     pub fn new(id: &str, title: &str, x: Axis, y: Axis) -> Self {
         Plot { id: id.into(), title: title.into(), x, y, series: vec![], width: 900.0, height: 520.0 }
+    }
+
+    /// The title in lines that fit the plot's width, and their font size: one line at 17 px
+    /// when it fits, else up to two at 14 px, else as many as it takes at 12 px.
+    fn title_lines(&self) -> (Vec<String>, f64) {
+        let avail = self.width - 20.0;
+        if title_width(&self.title, 17.0) <= avail {
+            return (vec![self.title.clone()], 17.0);
+        }
+        for font in [14.0, 12.0] {
+            let per_line = (avail / (font * TITLE_EM)).floor() as usize;
+            let lines = wrap(&self.title, per_line.max(10));
+            if lines.len() <= 2 || font == 12.0 {
+                return (lines, font);
+            }
+        }
+        unreachable!()
+    }
+
+    /// The top of the plot area: below the title's lines.
+    fn top(&self) -> f64 {
+        let (lines, font) = self.title_lines();
+        MARGIN_TOP.max(24.0 + font * 1.25 * (lines.len() as f64 - 1.0) + 12.0)
     }
 
     /// Whether a point can be drawn on these axes (finite, positive on log axes).
@@ -252,7 +291,7 @@ impl Plot {
     pub fn mapping(&self) -> Mapping {
         Mapping {
             x: (self.x.scale, self.data_range(true), (MARGIN_LEFT, self.width - LEGEND_WIDTH)),
-            y: (self.y.scale, self.data_range(false), (self.height - MARGIN_BOTTOM, MARGIN_TOP)),
+            y: (self.y.scale, self.data_range(false), (self.height - MARGIN_BOTTOM, self.top())),
         }
     }
 
@@ -260,7 +299,7 @@ impl Plot {
     pub fn to_svg(&self) -> String {
         let (w, h) = (self.width, self.height);
         let (px0, px1) = (MARGIN_LEFT, w - LEGEND_WIDTH);
-        let (py0, py1) = (MARGIN_TOP, h - MARGIN_BOTTOM);
+        let (py0, py1) = (self.top(), h - MARGIN_BOTTOM);
         let m = self.mapping();
         let ((xlo, xhi), (ylo, yhi)) = (m.x.1, m.y.1);
         let mx = |v: f64| m.x_px(v);
@@ -280,12 +319,21 @@ impl Plot {
             px1 - px0,
             py1 - py0
         );
-        let _ = write!(
-            s,
-            r#"<text x="{}" y="24" text-anchor="middle" font-size="17" font-weight="bold">{}</text>"#,
-            (px0 + px1) / 2.0,
-            esc(&self.title)
-        );
+        let (lines, font) = self.title_lines();
+        // One line that fits over the plot area sits above it; longer titles span the width.
+        let centre = if lines.len() == 1 && title_width(&lines[0], font) <= px1 - px0 {
+            (px0 + px1) / 2.0
+        } else {
+            w / 2.0
+        };
+        for (i, line) in lines.iter().enumerate() {
+            let _ = write!(
+                s,
+                r#"<text class="title" x="{centre}" y="{:.1}" text-anchor="middle" font-size="{font}" font-weight="bold">{}</text>"#,
+                24.0 + font * 1.25 * i as f64 - if lines.len() > 1 { 4.0 } else { 0.0 },
+                esc(line)
+            );
+        }
         // Axes, grid, ticks.
         let _ = write!(s, r#"<g class="axes">"#);
         for (v, major) in ticks(self.x.scale, xlo, xhi) {
@@ -423,6 +471,7 @@ impl Plot {
             }
             let _ = write!(s, "</g>");
         }
+        point_labels(&mut s, self, &mx, &my, (px0, px1, py0, py1));
         // Legend, outside the plot area so it never hides data.
         let lx = px1 + 18.0;
         let _ = write!(s, r#"<g class="legend">"#);
@@ -511,6 +560,89 @@ pub fn stacked(plots: &[Plot]) -> String {
     }
     s.push_str("</svg>\n");
     s
+}
+
+/// The font size of point labels (px) and the estimated width of their characters (em).
+const LABEL_FONT: f64 = 10.0;
+const LABEL_EM: f64 = 0.56;
+
+/// The labels of annotated series' points, each beside its point where it overlaps no other
+/// label and stays inside the plot area: right, left, above, below, then further out. Points
+/// that land within 4 px of each other share one label, a line per point.
+fn point_labels(
+    s: &mut String,
+    plot: &Plot,
+    mx: &dyn Fn(f64) -> f64,
+    my: &dyn Fn(f64) -> f64,
+    (px0, px1, py0, py1): (f64, f64, f64, f64),
+) {
+    let mut groups: Vec<(f64, f64, Vec<String>)> = vec![];
+    for ser in plot.series.iter().filter(|s| s.annotate) {
+        for p in ser.points.iter().filter(|p| plot.drawable(p) && !p.label.is_empty()) {
+            let (x, y) = (mx(p.x), my(p.y));
+            match groups.iter_mut().find(|g| (g.0 - x).abs() < 4.0 && (g.1 - y).abs() < 4.0) {
+                Some(g) if !g.2.contains(&p.label) => g.2.push(p.label.clone()),
+                Some(_) => {}
+                None => groups.push((x, y, vec![p.label.clone()])),
+            }
+        }
+    }
+    if groups.is_empty() {
+        return;
+    }
+    let lh = LABEL_FONT * 1.15;
+    // Placed boxes (x0, y0, x1, y1); the markers count as taken.
+    let mut taken: Vec<(f64, f64, f64, f64)> =
+        groups.iter().map(|g| (g.0 - 6.0, g.1 - 6.0, g.0 + 6.0, g.1 + 6.0)).collect();
+    let _ = write!(s, r##"<g class="point-labels" font-size="{LABEL_FONT}" fill="#333333">"##);
+    for (x, y, lines) in &groups {
+        let w = lines.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64 * LABEL_FONT * LABEL_EM;
+        let h = lh * lines.len() as f64;
+        let mut candidates = vec![
+            (x + 8.0, y - h / 2.0),
+            (x - 8.0 - w, y - h / 2.0),
+            (x - w / 2.0, y - 8.0 - h),
+            (x - w / 2.0, y + 8.0),
+        ];
+        for k in 1..=6 {
+            let d = k as f64 * lh;
+            candidates.extend([(x + 8.0, y - h / 2.0 - d), (x + 8.0, y - h / 2.0 + d)]);
+            candidates.extend([(x - 8.0 - w, y - h / 2.0 - d), (x - 8.0 - w, y - h / 2.0 + d)]);
+        }
+        let inside =
+            |(a, b): (f64, f64)| a >= px0 + 2.0 && a + w <= px1 - 2.0 && b >= py0 + 2.0 && b + h <= py1 - 2.0;
+        let free =
+            |(a, b): (f64, f64)| !taken.iter().any(|t| a < t.2 && a + w > t.0 && b < t.3 && b + h > t.1);
+        let k = candidates
+            .iter()
+            .position(|&c| inside(c) && free(c))
+            .or_else(|| candidates.iter().position(|&c| inside(c)))
+            .unwrap_or(0);
+        let at = candidates[k];
+        taken.push((at.0, at.1, at.0 + w, at.1 + h));
+        // A label moved away from its point is tied to it by a thin line.
+        if k >= 4 {
+            let lx = if at.0 > *x { at.0 - 1.0 } else { at.0 + w + 1.0 };
+            let _ = write!(
+                s,
+                r##"<line class="label-leader" x1="{x:.1}" y1="{y:.1}" x2="{lx:.1}" y2="{:.1}" stroke="#999999" stroke-width="0.6"/>"##,
+                at.1 + h / 2.0
+            );
+        }
+        let _ =
+            write!(s, r#"<text class="point-label" x="{:.1}" y="{:.1}">"#, at.0, at.1 + LABEL_FONT * 0.85);
+        for (i, l) in lines.iter().enumerate() {
+            let _ = write!(
+                s,
+                r#"<tspan x="{:.1}" dy="{}">{}</tspan>"#,
+                at.0,
+                if i == 0 { 0.0 } else { lh },
+                esc(l)
+            );
+        }
+        let _ = write!(s, "</text>");
+    }
+    let _ = write!(s, "</g>");
 }
 
 fn ok(scale: Scale, v: f64) -> bool {
@@ -641,14 +773,12 @@ fn tick_label(v: f64) -> String {
     }
 }
 
-/// Four significant figures for tooltips.
+/// Five significant figures, trailing zeros dropped, for tooltips and labels.
 pub fn num(v: f64) -> String {
     if !v.is_finite() {
         return format!("{v}");
     }
-    let s = format!("{v:.4e}");
-    let parsed: f64 = s.parse().unwrap_or(v);
-    format!("{parsed}")
+    crate::readable::short(v, 5)
 }
 
 /// Full precision for CSV, empty for non-finite.

@@ -200,7 +200,7 @@ fn onset_of_group(particle: &str, liquid: &str, rows: &[&Outcome], settings: &On
                 let mixed: Vec<String> = levels
                     .iter()
                     .filter(|l| l.n_splashed > 0 && l.n_splashed < l.n_runs)
-                    .map(|l| format!("{} m/s", l.speed_m_s))
+                    .map(|l| format!("{} m/s", crate::readable::short(l.speed_m_s, 4)))
                     .collect();
                 notes.push(format!(
                     "splashing goes from none to all within one speed step (mixed outcomes at {}), so the \

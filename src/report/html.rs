@@ -2,7 +2,8 @@
 
 use super::plots::{Agreement, Figures, OnsetAgreement, SimOnset};
 use super::Inputs;
-use crate::svg::{esc, num, Plot};
+use crate::readable::{short, sig};
+use crate::svg::{esc, Plot};
 use std::fmt::Write as _;
 
 pub const STATE_CAPTION: &str = "Particle Weber number against Stokes number, log axes, as the paper's state diagram. \
@@ -35,6 +36,34 @@ pub struct Page<'a> {
     pub onset_agreement: &'a [OnsetAgreement],
 }
 
+/// A number of the page's tables: 4 significant figures, trailing zeros dropped.
+fn num(v: f64) -> String {
+    short(v, 4)
+}
+
+/// A number whose precision is that of a fit or a measurement: 3 significant figures, kept.
+fn fit(v: f64) -> String {
+    sig(v, 3)
+}
+
+/// A mean to the precision its standard deviation gives it (4 figures when that is zero).
+fn mean_of(mean: f64, std: f64) -> String {
+    if std > 0.0 && std.is_finite() {
+        crate::readable::to_step(mean, std)
+    } else {
+        num(mean)
+    }
+}
+
+/// A standard deviation to 2 significant figures.
+fn std_of(std: f64) -> String {
+    if std > 0.0 {
+        sig(std, 2)
+    } else {
+        "0".into()
+    }
+}
+
 fn opt(v: Option<f64>) -> String {
     v.filter(|v| v.is_finite()).map(num).unwrap_or_else(|| "—".into())
 }
@@ -61,7 +90,8 @@ td,th{border:1px solid #ccc;padding:3px 7px;text-align:left}th{background:#f3f3f
 .origin{padding:.6em 1em;background:#eef6ff;border-left:4px solid #0072B2}\
 .warn{padding:.6em 1em;background:#fff4e5;border-left:4px solid #D55E00;font-weight:bold}\
 .files a{margin-right:1em}.thumbs img{width:440px;max-width:100%;border:1px solid #eee;margin:4px}\
-pre{white-space:pre-wrap;font-size:.85em;background:#f7f7f7;padding:.5em}";
+pre{white-space:pre-wrap;font-size:.85em;background:#f7f7f7;padding:.5em}\
+td.pass{color:#007a3d;font-weight:bold}td.fail{color:#b00020;font-weight:bold}";
 
 /// The self-check: counts what the browser actually drew and any script errors.
 const SELFCHECK_HEAD: &str = "<script>window.__errors=[];window.addEventListener('error',function(e){\
@@ -80,10 +110,31 @@ window.addEventListener('load', function () {
   var broken = imgs.filter(function (i) { return !(i.complete && i.naturalWidth > 0); });
   var s = 0, p = 0, mismatched = 0;
   plots.forEach(function (pl) { pl.series.forEach(function (x) { s++; p += x.drawn; if (x.drawn !== x.declared) mismatched++; }); });
-  document.getElementById('selfcheck').textContent = JSON.stringify({
+  var json = JSON.stringify({
     plots: plots.length, series: s, points: p, mismatched_series: mismatched, images: imgs.length,
     broken_images: broken.length, broken: broken.map(function (i) { return i.getAttribute('src'); }),
     errors: window.__errors, detail: plots });
+  document.getElementById('selfcheck').textContent = json;
+  document.getElementById('selfcheck-json').href = 'data:application/json;charset=utf-8,' + encodeURIComponent(json);
+  var unlaid = plots.filter(function (pl) { return !(pl.width > 0 && pl.height > 0); }).length;
+  var rows = [
+    ['plots drawn and laid out', plots.length + ' plots, ' + (plots.length - unlaid) + ' laid out', unlaid === 0],
+    ['series drawn with every point they declare', (s - mismatched) + ' of ' + s + ' series, ' + p + ' points', mismatched === 0],
+    ['images that load', (imgs.length - broken.length) + ' of ' + imgs.length +
+      (broken.length ? ' (broken: ' + broken.map(function (i) { return i.getAttribute('src'); }).join(', ') + ')' : ''), broken.length === 0],
+    ['script errors', window.__errors.length ? window.__errors.join('; ') : 'none', window.__errors.length === 0]
+  ];
+  var table = document.getElementById('selfcheck-table');
+  while (table.rows.length > 1) table.deleteRow(1);
+  rows.forEach(function (r) {
+    var tr = table.insertRow();
+    tr.setAttribute('data-pass', r[2] ? 'yes' : 'no');
+    tr.insertCell().textContent = r[0];
+    tr.insertCell().textContent = r[1];
+    var c = tr.insertCell();
+    c.textContent = r[2] ? 'pass' : 'FAIL';
+    c.className = r[2] ? 'pass' : 'fail';
+  });
 });
 </script>"#;
 
@@ -232,22 +283,8 @@ pub fn page(pg: &Page) -> String {
     onset_agreement_section(&mut s, pg.onset_agreement);
     // Calibration.
     if let Some(c) = &inputs.calibration {
-        let _ = write!(
-            s,
-            "<h2 id=\"calibration\">Calibration</h2><p>From <code>{}</code>:</p><table>",
-            esc(&req.calibration.as_ref().map(|p| p.display().to_string()).unwrap_or_default())
-        );
-        if let Some(obj) = c.as_object() {
-            for (k, v) in obj {
-                let text = match v {
-                    serde_json::Value::Number(n) => n.as_f64().map(num).unwrap_or_else(|| n.to_string()),
-                    serde_json::Value::String(t) => t.clone(),
-                    other => serde_json::to_string(other).unwrap_or_default(),
-                };
-                let _ = write!(s, "<tr><th>{}</th><td>{}</td></tr>", esc(k), esc(&text));
-            }
-        }
-        let _ = write!(s, "</table>");
+        let source = req.calibration.as_ref().map(|p| p.display().to_string()).unwrap_or_default();
+        s.push_str(&super::calibration_table::section(c, &source));
     }
     // Notes.
     let mut notes = vec![];
@@ -287,8 +324,11 @@ pub fn page(pg: &Page) -> String {
     }
     let _ = write!(
         s,
-        "<h2>Self-check</h2><p>Filled in by the browser when the page has loaded: plots, series and points drawn, \
-         broken images, script errors.</p><pre id=\"selfcheck\">not run (scripts disabled?)</pre>{SELFCHECK_BODY}</body></html>"
+        "<h2 id=\"selfcheck-section\">Self-check</h2><p>What the browser drew when the page loaded, checked against \
+         what the page declares.</p><table id=\"selfcheck-table\"><tr><th>check</th><th>value</th><th>result</th></tr>\
+         <tr><td colspan=\"3\">not run (scripts disabled?)</td></tr></table><p class=\"files\"><a id=\"selfcheck-json\" \
+         download=\"selfcheck.json\">selfcheck.json</a> (the same, for programs)</p>\
+         <pre id=\"selfcheck\" hidden>not run (scripts disabled?)</pre>{SELFCHECK_BODY}</body></html>"
     );
     s
 }
@@ -320,7 +360,7 @@ fn agreement_section(s: &mut String, rows: &[Agreement]) {
             num(r[0].stokes),
             num(r[r.len() - 1].stokes),
             r.len(),
-            num(rms),
+            fit(rms),
             r.len(),
             upto.unwrap_or_default(),
             part.unwrap_or_else(|| "nowhere in the range compared".into())
@@ -335,11 +375,11 @@ fn agreement_section(s: &mut String, rows: &[Agreement]) {
             esc(&a.beta),
             esc(&a.group),
             num(a.stokes),
-            num(a.measured_mean),
-            num(a.measured_std),
+            mean_of(a.measured_mean, a.measured_std),
+            std_of(a.measured_std),
             a.n,
-            num(a.simulated),
-            num(a.difference),
+            fit(a.simulated),
+            fit(a.difference),
             if a.agrees { "yes" } else { "no" }
         );
     }

@@ -8,8 +8,10 @@
 //! number of plots, series and points drawn, broken images and script errors, so that a headless
 //! browser can check the page.
 
+pub mod calibration_table;
 pub mod html;
 pub mod plots;
+pub mod run_details;
 pub mod runs;
 
 use crate::error::{Error, Result};

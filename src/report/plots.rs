@@ -386,6 +386,68 @@ pub fn simulated_energy_curves(sim: &[&SimRun]) -> Vec<EnergyCurve> {
         .collect()
 }
 
+/// The simulated restored energy at one St of one β: the median over the runs there (seeds),
+/// their range, and each run's (value, name).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnergyMedian {
+    pub stokes: f64,
+    pub median: f64,
+    pub min: f64,
+    pub max: f64,
+    pub runs: Vec<(f64, String)>,
+}
+
+fn median(sorted: &[f64]) -> f64 {
+    let n = sorted.len();
+    if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+    }
+}
+
+/// Simulated restored energy per β, the runs at one St (within 1e-6, i.e. the same drop, speed
+/// and liquid with other seeds) taken together as their median and range.
+pub fn simulated_energy_medians(sim: &[&SimRun]) -> Vec<(String, Vec<EnergyMedian>)> {
+    simulated_energy_curves(sim)
+        .into_iter()
+        .map(|(beta, curve)| {
+            let mut out: Vec<EnergyMedian> = vec![];
+            for (st, e, name) in curve {
+                match out.last_mut() {
+                    Some(m) if (st - m.stokes).abs() <= 1e-6 * st.abs().max(m.stokes.abs()) => {
+                        m.runs.push((e, name))
+                    }
+                    _ => out.push(EnergyMedian {
+                        stokes: st,
+                        median: e,
+                        min: e,
+                        max: e,
+                        runs: vec![(e, name)],
+                    }),
+                }
+            }
+            for m in &mut out {
+                let mut v: Vec<f64> = m.runs.iter().map(|r| r.0).collect();
+                v.sort_by(f64::total_cmp);
+                (m.median, m.min, m.max) = (median(&v), v[0], v[v.len() - 1]);
+            }
+            (beta, out)
+        })
+        .collect()
+}
+
+/// A colour mixed 70 % toward white: the faint points of single runs behind their median.
+fn faint(color: &str) -> String {
+    let hex = color.trim_start_matches('#');
+    if hex.len() != 6 {
+        return "#cccccc".into();
+    }
+    let ch = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).unwrap_or(0) as f64;
+    let mix = |c: f64| (c + 0.7 * (255.0 - c)).round() as u8;
+    format!("#{:02x}{:02x}{:02x}", mix(ch(0)), mix(ch(2)), mix(ch(4)))
+}
+
 /// E_p/E_k against St.
 pub fn restored_energy_plot(f: &Figures) -> Plot {
     let mut p = Plot::new(
@@ -405,13 +467,42 @@ pub fn restored_energy_plot(f: &Figures) -> Plot {
     for (i, ((g, origin), q)) in groups.into_iter().enumerate() {
         p.series.push(Series::new(g, origin, PALETTE[i % 6]).marker(markers[i % markers.len()]).points(q));
     }
-    for (i, (beta, v)) in simulated_energy_curves(&f.sim).into_iter().enumerate() {
-        let q = v.into_iter().map(|(st, e, name)| Point::xy(st, e).labelled(name)).collect();
-        let mut s = Series::new(format!("simulation, {beta}"), "simulated", PALETTE[(i + 3) % 7])
-            .marker(Marker::Cross);
+    for (i, (beta, v)) in simulated_energy_medians(&f.sim).into_iter().enumerate() {
+        let color = PALETTE[(i + 3) % 7];
+        let seeds = v.iter().map(|m| m.runs.len()).max().unwrap_or(0);
+        let q = v
+            .iter()
+            .map(|m| {
+                if m.runs.len() == 1 {
+                    Point::xy(m.stokes, m.median).labelled(m.runs[0].1.clone())
+                } else {
+                    let mut q = Point::xy(m.stokes, m.median)
+                        .labelled(format!("median of {} runs, bar: their range", m.runs.len()));
+                    q.y_err = Some((m.min, m.max));
+                    q
+                }
+            })
+            .collect();
+        let name = if seeds > 1 {
+            format!("simulation, {beta}: median and range over seeds")
+        } else {
+            format!("simulation, {beta}")
+        };
+        let mut s = Series::new(name, "simulated", color).marker(Marker::Cross);
         s.line = true;
         s.dashed = i % 2 == 1;
         p.series.push(s.points(q));
+        if seeds > 1 {
+            let runs = v
+                .iter()
+                .flat_map(|m| m.runs.iter().map(move |(e, n)| Point::xy(m.stokes, *e).labelled(n.clone())))
+                .collect();
+            p.series.push(
+                Series::new(format!("simulation, {beta}: single runs"), "simulated", &faint(color))
+                    .hollow()
+                    .points(runs),
+            );
+        }
     }
     p
 }
@@ -445,22 +536,31 @@ pub fn height_plot(f: &Figures, analysis_origins: &[String]) -> Plot {
     let mut p = Plot::new(
         "height",
         "Centre-of-mass height h(t)",
-        Axis::new("time t (s)", "time_s", Scale::Linear),
+        Axis::new("time since impact t − t_impact (s)", "time_since_impact_s", Scale::Linear),
         Axis::new("centre-of-mass height (m)", "height_m", Scale::Linear),
     );
+    // Without an impact time a series keeps its own clock, and its name says so.
+    let own_clock = " (own clock: no impact time)";
     let mut i = 0;
     for r in &f.chosen {
         let Some(ts) = &r.timeseries else { continue };
         let (Some(t), Some(z)) = (ts.get("time_s"), ts.get("com_z_m")) else { continue };
+        let details = super::run_details::sim_details(r);
+        let t_impact = details.impact_time_s.filter(|t| t.is_finite());
         let q = t
             .iter()
             .zip(z)
             .filter(|(t, z)| t.is_finite() && z.is_finite())
-            .map(|(t, z)| Point::xy(*t, *z))
+            .map(|(t, z)| Point::xy(*t - t_impact.unwrap_or(0.0), *z))
             .collect();
         p.series.push(
             Series::new(
-                format!("{} (St = {})", r.name, crate::svg::num(r.stokes)),
+                format!(
+                    "{} (St = {}){}",
+                    super::run_details::run_name(r, &details),
+                    crate::readable::short(r.stokes, 3),
+                    if t_impact.is_some() { "" } else { own_clock }
+                ),
                 "simulated",
                 PALETTE[i % 7],
             )
@@ -472,15 +572,16 @@ pub fn height_plot(f: &Figures, analysis_origins: &[String]) -> Plot {
     }
     for (j, a) in f.analysis_runs.iter().enumerate() {
         let (Some(t), Some(h)) = (a.frames.get("time_s"), a.frames.get("height_m")) else { continue };
+        let t_impact = super::run_details::analysis_impact_time_s(a).filter(|t| t.is_finite());
         let q = t
             .iter()
             .zip(h)
             .filter(|(t, h)| t.is_finite() && h.is_finite())
-            .map(|(t, h)| Point::xy(*t, *h))
+            .map(|(t, h)| Point::xy(*t - t_impact.unwrap_or(0.0), *h))
             .collect();
         p.series.push(
             Series::new(
-                a.name.clone(),
+                format!("{}{}", a.name, if t_impact.is_some() { "" } else { own_clock }),
                 analysis_origins.get(j).map(|s| s.as_str()).unwrap_or("origin unknown"),
                 PALETTE[i % 7],
             )
@@ -504,13 +605,25 @@ const ENERGY_COLUMNS: [(&str, &str); 6] = [
     ("total_energy_j", "total"),
 ];
 
+/// An energy budget's title: the run (a sweep's case by its scene and values) and its physics.
+pub fn energy_title(r: &SimRun) -> String {
+    let d = super::run_details::sim_details(r);
+    let params = super::run_details::parameters(r, &d);
+    let name = super::run_details::run_name(r, &d);
+    if params.is_empty() {
+        format!("Energy budget of {name}")
+    } else {
+        format!("Energy budget of {name}: {params}")
+    }
+}
+
 /// The energy budget of one simulated run (the columns it has).
 pub fn energy_plot(r: &SimRun) -> Option<Plot> {
     let ts = r.timeseries.as_ref()?;
     let t = ts.get("time_s")?;
     let mut p = Plot::new(
         &format!("energy_{}", slug(&r.name)),
-        &format!("Energy budget of {} (St = {})", r.name, crate::svg::num(r.stokes)),
+        &energy_title(r),
         Axis::new("time t (s)", "time_s", Scale::Linear),
         Axis::new("energy (J)", "energy_j", Scale::Linear),
     );
@@ -556,7 +669,8 @@ pub struct Agreement {
 pub fn energy_agreement(f: &Figures) -> Vec<Agreement> {
     let measured = measured_energy_points(&f.outcomes);
     let mut out = vec![];
-    for (beta, curve) in simulated_energy_curves(&f.sim) {
+    for (beta, medians) in simulated_energy_medians(&f.sim) {
+        let curve: Vec<(f64, f64)> = medians.iter().map(|m| (m.stokes, m.median)).collect();
         if curve.len() < 2 {
             continue;
         }

@@ -96,6 +96,8 @@ impl Ladder {
             Axis::new("wall time per run (s)", "wall_time_s", Scale::Log),
             Axis::new(&format!("error: {}", self.front_error), &self.front_error, Scale::Log),
         );
+        // Room for a name beside every rung.
+        (p.width, p.height) = (1200.0, 720.0);
         let pt = |r: &Rung| Point::xy(r.wall_time_s, self.error_of(r).max(1e-12)).labelled(r.setting.clone());
         let mut groups: Vec<&str> = vec![];
         for r in &self.rungs {
@@ -107,7 +109,9 @@ impl Ladder {
         for (k, g) in groups.iter().enumerate() {
             let pts: Vec<Point> = self.rungs.iter().filter(|r| r.group == *g).map(pt).collect();
             let colour = if k == 0 { svg::PALETTE[0] } else { svg::PALETTE[(6 + k) % svg::PALETTE.len()] };
-            p.series.push(Series::new(*g, "measured cost", colour).marker(markers[k % 4]).points(pts));
+            p.series.push(
+                Series::new(*g, "measured cost", colour).marker(markers[k % 4]).annotated().points(pts),
+            );
         }
         let mut front: Vec<&Rung> = self.rungs.iter().filter(|r| r.pareto).collect();
         front.sort_by(|a, b| a.wall_time_s.total_cmp(&b.wall_time_s));

@@ -26,6 +26,7 @@ pub mod ejecta;
 pub mod impact;
 pub mod metrics;
 pub mod output;
+pub mod overlay_labels;
 pub mod review;
 pub mod segment;
 pub mod track;

@@ -277,6 +277,19 @@ pub fn overlay(a: &Analysis, frame: &Frame, index: usize) -> RgbImage {
     img
 }
 
+/// What an overlay PNG of frame `index` carries burnt in: its number, the time since impact,
+/// and the scale.
+pub fn overlay_labels(a: &Analysis, index: usize) -> super::overlay_labels::Labels {
+    let r = &a.frames[index];
+    super::overlay_labels::Labels {
+        frame: r.frame,
+        time_since_impact_s: a.impact_time_s.map(|t| r.time_s - t),
+        time_s: r.time_s,
+        frame_interval_s: 1.0 / a.fps,
+        m_per_px: a.m_per_px(),
+    }
+}
+
 /// The h(t) plot (SVG): height of the centre of mass above the plate against time, the impact
 /// marked, the fitted free fall drawn through the frames before it.
 pub fn height_plot_svg(a: &Analysis) -> Result<String> {
@@ -339,7 +352,8 @@ pub fn write_all(a: &Analysis, source: &mut dyn FrameSource, dir: &Path, overlay
         let odir = dir.join("overlays");
         std::fs::create_dir_all(&odir).map_err(|e| Error::write(&odir, e))?;
         for k in frames {
-            let img = overlay(a, &source.read_frame(k)?, k);
+            let mut img = overlay(a, &source.read_frame(k)?, k);
+            super::overlay_labels::burn_in(&mut img, &overlay_labels(a, k));
             let path = odir.join(format!("frame_{k:05}.png"));
             img.save(&path).map_err(|e| Error::write(&path, std::io::Error::other(e.to_string())))?;
         }

@@ -133,7 +133,7 @@ pub fn simulated_onsets(sim: &[&SimRun]) -> Vec<SimOnset> {
 }
 
 fn beta_label(b: Option<f64>) -> String {
-    b.map(|b| format!("β = {b}")).unwrap_or_else(|| "β not given".into())
+    b.map(|b| format!("β = {}", crate::readable::short(b, 4))).unwrap_or_else(|| "β not given".into())
 }
 
 fn sim_group_label(r: &SimRun) -> String {
@@ -175,7 +175,10 @@ pub fn state_diagram(f: &Figures) -> Plot {
             o.run_id.clone()
         };
         by_origin.entry(origin.clone()).or_default()[kind].push(
-            Point::xy(o.st(), o.we_p()).labelled(format!("{label}, U = {} m/s", known(o.impact_speed_m_s))),
+            Point::xy(o.st(), o.we_p()).labelled(format!(
+                "{label}, U = {} m/s",
+                crate::readable::short(known(o.impact_speed_m_s), 4)
+            )),
         );
     }
     for (origin, [splash, none, bounce]) in by_origin {

@@ -82,9 +82,13 @@ pub fn run_name(run: &SimRun, d: &SimDetails) -> String {
     }
 }
 
-/// A viscosity as a person reads it: mPa·s.
+/// A viscosity as a person reads it: mPa·s below 0.1 Pa·s, Pa·s above.
 fn viscosity(mu: f64) -> String {
-    format!("μ = {} mPa·s", short(mu * 1e3, 3))
+    if mu < 0.1 {
+        format!("μ = {} mPa·s", short(mu * 1e3, 3))
+    } else {
+        format!("μ = {} Pa·s", short(mu, 3))
+    }
 }
 
 /// The physics of a run in a line: materials, speed and the numbers that place it (St, We_p,

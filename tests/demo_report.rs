@@ -169,8 +169,10 @@ fn committed_demo_report_passes_the_browser_selfcheck() {
         &format!("file://{}", index.display()),
         Duration::from_secs(60),
     );
-    let tag = "<pre id=\"selfcheck\">";
-    let start = dom.find(tag).expect("selfcheck element") + tag.len();
+    // The JSON for programs: hidden from the reader, who sees the table beside it.
+    let tag = "<pre id=\"selfcheck\"";
+    let at = dom.find(tag).expect("selfcheck element");
+    let start = at + dom[at..].find('>').unwrap() + 1;
     let text = dom[start..start + dom[start..].find("</pre>").unwrap()]
         .replace("&quot;", "\"")
         .replace("&lt;", "<")

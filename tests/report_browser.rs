@@ -67,8 +67,9 @@ fn report_opens_in_chromium_with_every_plot_series_and_point() {
     };
     let url = format!("file://{}", out.join("index.html").display());
     let dom = browser::run(&bin, &["--dump-dom".into()], &url, Duration::from_secs(60));
-    let start = dom.find("<pre id=\"selfcheck\">").expect("selfcheck element in the DOM")
-        + "<pre id=\"selfcheck\">".len();
+    // The JSON for programs: hidden from the reader, who sees the table beside it.
+    let at = dom.find("<pre id=\"selfcheck\"").expect("selfcheck element in the DOM");
+    let start = at + dom[at..].find('>').unwrap() + 1;
     let end = start + dom[start..].find("</pre>").unwrap();
     let text = unescape(&dom[start..end]);
     let check: serde_json::Value =

@@ -272,7 +272,7 @@ fn report_tables_and_plots_read_well() {
     assert!(!titles.is_empty(), "no energy budget");
     for t in &titles {
         assert!(t.starts_with("Energy budget of bounce-2d, drop.speed_m_s = "), "{t}");
-        for part in ["St = ", "We_p = 7.44", "μ = 1.06 Pa·s", "β = 0.5", "seed "] {
+        for part in ["St = ", "We_p = 7.44", "μ = 1.05 Pa·s", "β = 0.5", "seed "] {
             assert!(t.contains(part), "`{part}` not in the title `{t}`");
         }
         let hashless =

@@ -747,7 +747,7 @@ pub struct ConvergenceRow {
     pub onsets: Vec<(f64, f64, f64)>,
 }
 
-/// Read `trace.csv` (as [`write_trace`] writes it) back into the rows the convergence plot
+/// Read `trace.csv` (as `calibrate` writes it) back into the rows the convergence plot
 /// draws; `targets` are the target count.
 pub fn read_convergence_rows(path: &Path, targets: usize) -> Result<Vec<ConvergenceRow>> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;

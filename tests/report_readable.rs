@@ -389,7 +389,7 @@ fn tradeoff_plots_fit_their_title_and_name_every_rung() {
         let table = std::fs::read_to_string(dir.join("tradeoff.csv")).unwrap();
         let settings: Vec<String> =
             csv::Reader::from_reader(table.as_bytes()).records().map(|r| r.unwrap()[0].to_string()).collect();
-        let labels = svg_texts(&svg.split("class=\"point-labels\"").nth(1).unwrap_or(""));
+        let labels = svg_texts(svg.split("class=\"point-labels\"").nth(1).unwrap_or(""));
         for s in &settings {
             assert!(labels.contains(s.as_str()), "{}: rung `{s}` not named on the plot", dir.display());
         }

@@ -889,7 +889,9 @@ mod tests {
         let (w, h) = (173u32, 131u32);
         for m in [1usize, 2, 3, 8, 9, 10, 31, 40] {
             let frames: Vec<Frame> = (0..m)
-                .map(|_| Frame::from_raw(w, h, (0..w * h).map(|_| rng.random_range(0..4096)).collect()).unwrap())
+                .map(|_| {
+                    Frame::from_raw(w, h, (0..w * h).map(|_| rng.random_range(0..4096)).collect()).unwrap()
+                })
                 .collect();
             let got = median_background(&frames);
             for (i, &g) in got.iter().enumerate() {

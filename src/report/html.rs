@@ -19,7 +19,8 @@ pub const ONSET_SPEED_CAPTION: &str =
 the error bar is the bracket.";
 pub const HEIGHT_CAPTION: &str =
     "Height of the drop's centre of mass against time for chosen simulated runs \
-(timeseries.csv, com_z_m) and analysed recordings (frames.csv, height_m). Zero of height: each source's own.";
+(timeseries.csv, com_z_m) and analysed recordings (frames.csv, height_m). Zero of time: each source's \
+impact (a simulated run's impact_time_s, a recording's impact frame); zero of height: each source's own.";
 pub const ENERGY_BUDGET_CAPTION: &str =
     "Energy budget of a simulated run from its timeseries.csv: the energy \
 columns it has (kinetic, elastic, dissipated, ...).";

@@ -501,7 +501,7 @@ fn throughput(
             let d = deviation(
                 &[results[0][0].end()],
                 &[results[k + 1][0].end()],
-                scene.drop.speed_m_s,
+                scene.drop.impact_speed_m_s,
                 duration_s,
             );
             let verdict = if d <= tolerance { "the same impact" } else { "NOT the same impact" };
@@ -535,7 +535,7 @@ fn viscous(extra: &[String], mu_pa_s: f64, rounds: u64) -> Result<String, String
     let dt = sim.model.dt_s;
     let base_steps = scene.steps().div_ceil(SAMPLES) * SAMPLES;
     let duration_s = base_steps as f64 * dt;
-    let speed = scene.drop.speed_m_s;
+    let speed = scene.drop.impact_speed_m_s;
     let label = format!("viscous μ = {mu_pa_s} Pa·s");
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("lammps-viscous-{mu_pa_s}"));
     // k{k}: the search's run at dt/2^k, halted if it blows up; t{k}: the same, timed, unchecked.

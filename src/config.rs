@@ -21,7 +21,10 @@ impl Override {
     /// Parse `key=value`.
     pub fn parse(text: &str) -> Result<Self> {
         let (path, raw) = text.split_once('=').ok_or_else(|| {
-            Error::usage("set", format!("`{text}`: expected key=value, for example drop.speed_m_s=2.5"))
+            Error::usage(
+                "set",
+                format!("`{text}`: expected key=value, for example drop.impact_speed_m_s=2.5"),
+            )
         })?;
         let path = path.trim();
         if path.is_empty() || path.split('.').any(|p| p.is_empty()) {

@@ -528,6 +528,8 @@ impl Segmenter {
                 // float-to-int cast and round's libm call keep it scalar): adding 2²³ rounds to
                 // an integer (ties to even), which gives ⌊x⌋ exactly, x − ⌊x⌋ is exact, and the
                 // integer is then read from the bits of 2²³ + bin.
+                // Not f32::clamp: it keeps a NaN, which max sends to 0.
+                #[allow(clippy::manual_clamp)]
                 let x = ((b - v as f32) / b * 65535.0).max(0.0).min(65535.0);
                 let r = (x + TWO_23) - TWO_23;
                 let floor = if r > x { r - 1.0 } else { r };
@@ -916,10 +918,9 @@ mod tests {
         s.add_to_histogram(&frame, &mut got);
         let mut want = vec![0u64; DARKNESS_BINS];
         let n = (w * rows) as usize;
-        for i in 0..n {
-            if s.cutoff[i] > 0 {
-                let b = bg[i];
-                let d = ((b - frame.as_raw()[i] as f32) / b).clamp(0.0, 1.0);
+        for ((&c, &b), &v) in s.cutoff[..n].iter().zip(&bg[..n]).zip(&frame.as_raw()[..n]) {
+            if c > 0 {
+                let d = ((b - v as f32) / b).clamp(0.0, 1.0);
                 want[(d * 65535.0).round() as usize] += 1;
             }
         }

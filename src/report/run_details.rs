@@ -135,8 +135,11 @@ mod tests {
         let case = tmp.path().join("sweep/cases/0dbfffbbd459afea");
         std::fs::create_dir_all(&case).unwrap();
         std::fs::write(tmp.path().join("sweep/manifest.json"), r#"{"scene": "inputs/wet-3d.toml"}"#).unwrap();
-        std::fs::write(case.join("case.json"), r#"{"seed": 3, "values": {"drop.speed_m_s": 2.0000000001}}"#)
-            .unwrap();
+        std::fs::write(
+            case.join("case.json"),
+            r#"{"seed": 3, "values": {"drop.impact_speed_m_s": 2.0000000001}}"#,
+        )
+        .unwrap();
         std::fs::write(
             case.join("summary.json"),
             r#"{"impact_time_s": 3.9e-6, "particle": "P2", "liquid": "water", "impact_speed_m_s": 2.0,
@@ -147,7 +150,7 @@ mod tests {
         let d = sim_details(&run);
         assert_eq!(d.impact_time_s, Some(3.9e-6));
         assert_eq!(d.seed, Some(3));
-        assert_eq!(run_name(&run, &d), "wet-3d, drop.speed_m_s = 2");
+        assert_eq!(run_name(&run, &d), "wet-3d, drop.impact_speed_m_s = 2");
         assert_eq!(
             parameters(&run, &d),
             "P2 in water, U = 2 m/s, St = 236, We_p = 29.4, μ = 1 mPa·s, β = 0.5, seed 3"

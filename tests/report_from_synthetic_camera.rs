@@ -66,6 +66,8 @@ fn report_from_analysed_synthetic_videos_shows_their_truth_labelled_synthetic() 
                 }
             }
             std::fs::write(dir.join("frames.csv"), t).unwrap();
+            // As `analyze` writes it: the report puts the run's h(t) on its impact's clock.
+            std::fs::write(dir.join("summary.json"), serde_json::to_string(&s).unwrap()).unwrap();
         }
         u
     };
@@ -143,5 +145,13 @@ fn report_from_analysed_synthetic_videos_shows_their_truth_labelled_synthetic() 
     assert!((mean / truth - 1.0).abs() < 0.05, "E_p/E_k {mean} vs {truth}: {row:?}");
     // h(t) of the analysed run is drawn, labelled synthetic.
     let height = std::fs::read_to_string(out.join("height.csv")).unwrap();
-    assert!(height.lines().any(|l| l.starts_with("syn101,synthetic-camera analysis,")));
+    let rows: Vec<&str> =
+        height.lines().filter(|l| l.starts_with("syn101,synthetic-camera analysis,")).collect();
+    assert!(!rows.is_empty(), "the analysed run's h(t), on its impact's clock: {height}");
+    // Frames before the impact come before the clock's zero.
+    assert!(rows.iter().any(|l| l
+        .split(',')
+        .nth(2)
+        .and_then(|t| t.parse::<f64>().ok())
+        .is_some_and(|t| t < 0.0)));
 }

@@ -643,11 +643,18 @@ const UNLIT_FRACTION: f32 = 0.1;
 /// The grey level below which a background pixel is unlit: a tenth of its bright level (the
 /// 90th percentile), and at least one grey level.
 pub fn lit_floor_of(background: &[f32]) -> f32 {
-    if background.is_empty() {
-        return 1.0;
-    }
-    let step = (background.len() / 100_000).max(1);
-    lit_floor_of_sampled(background.iter().step_by(step).copied().collect())
+    lit_floor_of_sampled(background.iter().step_by(lit_sample_step(background.len())).copied().collect())
+}
+
+/// [`lit_floor_of`] a frame: the same pixels sampled, so the same value.
+pub fn lit_floor(frame: &Frame) -> f32 {
+    let raw = frame.as_raw();
+    lit_floor_of_sampled(raw.iter().step_by(lit_sample_step(raw.len())).map(|&p| p as f32).collect())
+}
+
+/// Every how many pixels the lit floor samples: about 100,000 pixels of any frame.
+fn lit_sample_step(pixels: usize) -> usize {
+    (pixels / 100_000).max(1)
 }
 
 /// [`lit_floor_of`] from its sample of the background.
@@ -658,15 +665,6 @@ fn lit_floor_of_sampled(mut v: Vec<f32>) -> f32 {
     let k = (v.len() - 1) * 9 / 10;
     let bright = *v.select_nth_unstable_by(k, |a, b| a.total_cmp(b)).1;
     (bright * UNLIT_FRACTION).max(1.0)
-}
-
-/// [`lit_floor_of`] a frame.
-pub fn lit_floor(frame: &Frame) -> f32 {
-    // Only the pixels lit_floor_of samples, in the same order: the same value.
-    let raw = frame.as_raw();
-    let step = (raw.len() / 100_000).max(1);
-    let v: Vec<f32> = raw.iter().step_by(step).map(|&p| p as f32).collect();
-    lit_floor_of_sampled(v)
 }
 
 /// Per-pixel median of a few frames (the background). Needs at least one frame.

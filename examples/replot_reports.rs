@@ -90,12 +90,16 @@ fn replot_convergence(dir: &Path) -> Res<()> {
         .enumerate()
         .map(|(t, v)| {
             let name = v["name"].as_str().map(|s| s.to_string()).unwrap_or(format!("target {t}"));
-            (name, v["target_we_p"].as_f64().unwrap_or(f64::NAN))
+            // Files written before the rename name We_p `we_p`.
+            let target = v.get("target_particle_weber").or_else(|| v.get("target_we_p"));
+            (name, target.and_then(|t| t.as_f64()).unwrap_or(f64::NAN))
         })
         .collect();
-    let we_p: Vec<f64> = cal["we_p"]
-        .as_array()
-        .ok_or("calibration.json: no we_p")?
+    let we_p: Vec<f64> = cal
+        .get("particle_weber")
+        .or_else(|| cal.get("we_p"))
+        .and_then(|v| v.as_array())
+        .ok_or("calibration.json: no particle_weber")?
         .iter()
         .filter_map(|v| v.as_f64())
         .collect();

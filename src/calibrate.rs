@@ -33,11 +33,14 @@ use std::time::Instant;
 ///
 /// ```toml
 /// scene = "../scenes/onset-3d.toml"   # relative to this file
-/// we_p = { from = 6.0, to = 24.0, count = 10 }
+/// particle_weber = { from = 6.0, to = 24.0, count = 10 }
 /// seeds = { count = 8 }
 /// [[target]]
-/// we_p = 14.0                         # the onset to reach (default: one target at 14)
+/// particle_weber = 14.0               # the onset to reach (default: one target at 14)
 /// ```
+///
+/// The old names `we_p`, `we_p_via` and `[[target]] we_p` still load, with a note
+/// ([`RENAMED_FIELDS`]).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CalibrationFile {
@@ -55,13 +58,15 @@ pub struct CalibrationFile {
     /// The scene field of s_c / r_p.
     #[serde(default = "default_s_c_path")]
     pub s_c_path: String,
-    /// How We_p is set: "surface_tension" (default; St unchanged) or "speed".
-    #[serde(default)]
+    /// How We_p is set: "surface_tension" (default; St unchanged) or "speed"
+    /// (`particle_weber_via` in the file).
+    #[serde(default, rename = "particle_weber_via")]
     pub we_p_via: WeberKnob,
     /// The scene field that takes the speed or σ; default: the model's own.
     #[serde(default)]
     pub knob_path: Option<String>,
-    /// The Weber numbers run at every evaluation.
+    /// The particle Weber numbers run at every evaluation (`particle_weber` in the file).
+    #[serde(rename = "particle_weber")]
     pub we_p: Values,
     /// Seeds at every We_p, the same at every evaluation.
     pub seeds: Seeds,
@@ -101,11 +106,25 @@ pub struct Target {
     /// A name for tables and plots.
     #[serde(default)]
     pub name: Option<String>,
-    /// The onset We_p*.
+    /// The onset We_p* (`particle_weber` in the file).
+    #[serde(rename = "particle_weber")]
     pub we_p: f64,
     /// Overrides that make this target's condition (a viscosity, a particle...).
     #[serde(default)]
     pub set: BTreeMap<String, toml::Value>,
+}
+
+/// The calibration file's old field names, read under the new ones with a note.
+pub const RENAMED_FIELDS: &[config::Renamed] = &[
+    config::Renamed { old: "we_p", new: "particle_weber" },
+    config::Renamed { old: "we_p_via", new: "particle_weber_via" },
+    config::Renamed { old: "target[].we_p", new: "target[].particle_weber" },
+];
+
+/// Read a calibration file as written, old field names included: the file and one note per old
+/// name met.
+pub fn read_file(path: &Path) -> Result<(CalibrationFile, Vec<String>)> {
+    config::load_renamed(path, &[], RENAMED_FIELDS)
 }
 
 /// The paper's splash onset at high St, the default target.
@@ -173,13 +192,15 @@ pub struct Calibration {
     pub seeds: Vec<u64>,
     /// The seeds of the final re-measurement.
     pub fresh_seeds: Vec<u64>,
+    /// Fields the file gives under an old name ([`RENAMED_FIELDS`]), one sentence each.
+    pub old_names: Vec<String>,
 }
 
 impl Calibration {
     /// Read and check a calibration file, validating the scene with every target's and the
     /// parameters' overrides through `runner`, so that a bad path or target fails before any run.
     pub fn load(path: &Path, runner: &dyn CaseRunner) -> Result<Self> {
-        let spec: CalibrationFile = config::load(path, &[])?;
+        let (spec, old_names) = read_file(path)?;
         let c = Checker::new(path);
         let scene = path.parent().unwrap_or(Path::new(".")).join(&spec.scene);
         if !scene.is_file() {
@@ -190,19 +211,22 @@ impl Calibration {
         }
         let we_p: Vec<f64> = spec
             .we_p
-            .resolve(&c, "we_p")?
+            .resolve(&c, "particle_weber")?
             .iter()
             .enumerate()
             .map(|(i, v)| {
                 let x = v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
-                x.ok_or_else(|| c.fail(&format!("we_p[{i}]"), format!("expected a number, got {v}")))
-                    .and_then(|x| c.positive(&format!("we_p[{i}]"), x))
+                x.ok_or_else(|| {
+                    c.fail(&format!("particle_weber[{i}]"), format!("expected a number, got {v}"))
+                })
+                .and_then(|x| c.positive(&format!("particle_weber[{i}]"), x))
             })
             .collect::<Result<_>>()?;
         if we_p.len() < 3 {
-            return Err(
-                c.fail("we_p", format!("{} Weber numbers: give at least 3 to fit an onset", we_p.len()))
-            );
+            return Err(c.fail(
+                "particle_weber",
+                format!("{} Weber numbers: give at least 3 to fit an onset", we_p.len()),
+            ));
         }
         let (lo, hi) =
             (we_p.iter().copied().fold(f64::INFINITY, f64::min), we_p.iter().copied().fold(0.0, f64::max));
@@ -227,13 +251,13 @@ impl Calibration {
             return Err(c.fail("target", "no targets: give at least one [[target]] (or none for We_p* = 14)"));
         }
         for (i, t) in spec.target.iter().enumerate() {
-            c.positive(&format!("target[{i}].we_p"), t.we_p)?;
+            c.positive(&format!("target[{i}].particle_weber"), t.we_p)?;
             if t.we_p <= lo || t.we_p >= hi {
                 return Err(c.fail(
-                    &format!("target[{i}].we_p"),
+                    &format!("target[{i}].particle_weber"),
                     format!(
                         "the target onset {} is outside the simulated range of We_p ({lo} to {hi}): \
-                         widen we_p so that it lies inside",
+                         widen particle_weber so that it lies inside",
                         t.we_p
                     ),
                 ));
@@ -286,6 +310,7 @@ impl Calibration {
             we_p,
             seeds,
             fresh_seeds,
+            old_names,
         };
         // Validate each target's scene, at the start point, at the lowest and highest We_p.
         let (alpha, s_c) = cal.start();
@@ -359,15 +384,19 @@ pub struct TraceRow {
 pub struct TargetOutcome {
     /// The target's name.
     pub name: String,
-    /// The target onset.
+    /// The target onset (`target_particle_weber`).
+    #[serde(rename = "target_particle_weber")]
     pub target_we_p: f64,
     /// St of the target's scene at the target We_p (null when inviscid).
     pub stokes: Option<f64>,
-    /// The onset reached (fresh seeds).
+    /// The onset reached (fresh seeds; `onset_particle_weber`).
+    #[serde(rename = "onset_particle_weber")]
     pub onset_we_p: f64,
     /// Its 95 % interval, low end.
+    #[serde(rename = "onset_particle_weber_low")]
     pub onset_we_p_low: f64,
     /// Its 95 % interval, high end.
+    #[serde(rename = "onset_particle_weber_high")]
     pub onset_we_p_high: f64,
     /// How the onset was estimated (see [`Onset::method`]).
     pub onset_method: &'static str,
@@ -410,8 +439,12 @@ pub struct CalibrationResult {
     pub seeds: Vec<u64>,
     /// Seeds of the re-measurement.
     pub fresh_seeds: Vec<u64>,
-    /// The Weber numbers run.
+    /// The particle Weber numbers run (`particle_weber`).
+    #[serde(rename = "particle_weber")]
     pub we_p: Vec<f64>,
+    /// Fields the calibration file gives under an old name, one sentence each.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub old_names: Vec<String>,
 }
 
 /// Measures points, remembering them: the objective for argmin.
@@ -550,7 +583,7 @@ pub fn calibrate(
                 format!(
                     "the target onset {t} is not between the onsets at the ends of alpha_range: \
                      We_p* = {:.3} ({}) at α = {lo} and {:.3} ({}) at α = {hi}; widen alpha_range \
-                     (or we_p, when an end is below_range: every run splashed, or above_range: none did)",
+                     (or particle_weber, when an end is below_range: every run splashed, or above_range: none did)",
                     f_lo + t,
                     how.first().unwrap_or(&"?"),
                     f_hi + t,
@@ -641,6 +674,7 @@ pub fn calibrate(
         seeds: cal.seeds.clone(),
         fresh_seeds: cal.fresh_seeds.clone(),
         we_p: cal.we_p.clone(),
+        old_names: cal.old_names.clone(),
     };
     let trace = ev.trace.borrow();
     fsutil::write_json_atomic(&out.join("calibration.json"), &result)?;
@@ -685,7 +719,13 @@ fn write_trace(path: &Path, cal: &Calibration, trace: &[TraceRow]) -> Result<()>
             .map(|s| s.to_string())
             .collect();
     for t in 0..cal.spec.target.len() {
-        for col in ["target_we_p", "onset_we_p", "onset_we_p_low", "onset_we_p_high", "onset_method"] {
+        for col in [
+            "target_particle_weber",
+            "onset_particle_weber",
+            "onset_particle_weber_low",
+            "onset_particle_weber_high",
+            "onset_method",
+        ] {
             header.push(format!("t{t}_{col}"));
         }
     }
@@ -764,13 +804,14 @@ pub fn read_convergence_rows(path: &Path, targets: usize) -> Result<Vec<Converge
             .ok_or_else(|| Error::input(path, format!("column {name}"), "missing"))
     };
     let (ie, ia, is) = (col("evaluation")?, col("alpha")?, col("s_c_over_r")?);
+    // Tables written before the rename name the onset `we_p`.
+    let onset_col = |t: usize, end: &str| {
+        col(&format!("t{t}_onset_particle_weber{end}"))
+            .or_else(|e| col(&format!("t{t}_onset_we_p{end}")).map_err(|_| e))
+    };
     let mut onset_cols = vec![];
     for t in 0..targets {
-        onset_cols.push((
-            col(&format!("t{t}_onset_we_p"))?,
-            col(&format!("t{t}_onset_we_p_low"))?,
-            col(&format!("t{t}_onset_we_p_high"))?,
-        ));
+        onset_cols.push((onset_col(t, "")?, onset_col(t, "_low")?, onset_col(t, "_high")?));
     }
     let mut rows = vec![];
     for (i, rec) in rdr.records().enumerate() {
@@ -809,7 +850,7 @@ pub fn convergence_plots(targets: &[(String, f64)], we_p: &[f64], trace: &[Conve
         "convergence_onset",
         "Simulated onset We_p* per evaluation (last: fresh seeds)",
         evaluation_axis(),
-        Axis::new("onset We_p*", "onset_we_p", Scale::Linear).with_range(we_range.0, we_range.1),
+        Axis::new("onset We_p*", "onset_particle_weber", Scale::Linear).with_range(we_range.0, we_range.1),
     );
     for (t, (name, target)) in targets.iter().enumerate() {
         let color = PALETTE[t % PALETTE.len()];
@@ -879,4 +920,38 @@ pub fn target_overrides(cal: &Calibration, t: usize, alpha: f64, s_c_over_r: f64
         .into_iter()
         .map(|(path, value)| Override { path, value })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trace_tables_are_read_under_the_new_and_the_old_column_names() {
+        let dir = tempfile::tempdir().unwrap();
+        let row = "1,search,2.5,0.3,0.01,90,1.000,14,13.5,12.0,15.0,logistic\n";
+        for name in ["particle_weber", "we_p"] {
+            let header = format!(
+                "evaluation,phase,alpha,s_c_over_r,objective,simulations,wall_time_s,t0_target_{name},\
+                 t0_onset_{name},t0_onset_{name}_low,t0_onset_{name}_high,t0_onset_method\n"
+            );
+            let path = dir.path().join(format!("trace-{name}.csv"));
+            std::fs::write(&path, header + row).unwrap();
+            let rows = read_convergence_rows(&path, 1).unwrap();
+            assert_eq!(
+                rows,
+                [ConvergenceRow {
+                    evaluation: 1,
+                    alpha: 2.5,
+                    s_c_over_r: 0.3,
+                    onsets: vec![(13.5, 12.0, 15.0)]
+                }]
+            );
+        }
+        // Neither name: the new one is asked for.
+        let path = dir.path().join("trace-none.csv");
+        std::fs::write(&path, "evaluation,alpha,s_c_over_r\n1,2.5,0.3\n").unwrap();
+        let e = read_convergence_rows(&path, 1).unwrap_err().to_string();
+        assert!(e.contains("column t0_onset_particle_weber: missing"), "{e}");
+    }
 }

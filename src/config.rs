@@ -126,22 +126,7 @@ pub fn from_text_renamed<T: DeserializeOwned>(
     let mut table = parse_table(path, text)?;
     let mut notes = vec![];
     for r in renames {
-        if let Some(value) = take_path(&mut table, r.old) {
-            if get_path(&table, r.new).is_some() {
-                return Err(Error::input(
-                    path,
-                    r.old,
-                    format!("is the old name of {}, which the file also gives: keep only {}", r.new, r.new),
-                ));
-            }
-            insert_path(&mut table, r.new, value);
-            notes.push(format!(
-                "{}: {} is an old name: read as {} (rename it in the file)",
-                path.display(),
-                r.old,
-                r.new
-            ));
-        }
+        rename_field(path, &mut table, r.old, r.new, "", &mut notes)?;
     }
     let renamed_in_file = !notes.is_empty();
     let overrides: Vec<Override> = overrides
@@ -195,6 +180,52 @@ fn get_path<'t>(table: &'t toml::Table, dotted: &str) -> Option<&'t toml::Value>
         t = t.get(part)?.as_table()?;
     }
     t.get(last)
+}
+
+/// Move the field `old` of `table` to `new`, with a note; `prefix` is where `table` sits in the
+/// file (`target[1].`). A path `array[].field` renames the field in every table of the array.
+fn rename_field(
+    path: &Path,
+    table: &mut toml::Table,
+    old: &str,
+    new: &str,
+    prefix: &str,
+    notes: &mut Vec<String>,
+) -> Result<()> {
+    if let (Some((array, old_rest)), Some((_, new_rest))) = (old.split_once("[]."), new.split_once("[].")) {
+        let Some(toml::Value::Array(items)) = get_path_mut(table, array) else { return Ok(()) };
+        for (i, item) in items.iter_mut().enumerate() {
+            if let Some(t) = item.as_table_mut() {
+                rename_field(path, t, old_rest, new_rest, &format!("{prefix}{array}[{i}]."), notes)?;
+            }
+        }
+        return Ok(());
+    }
+    if let Some(value) = take_path(table, old) {
+        let (old_in_file, new_in_file) = (format!("{prefix}{old}"), format!("{prefix}{new}"));
+        if get_path(table, new).is_some() {
+            return Err(Error::input(
+                path,
+                old_in_file,
+                format!(
+                    "is the old name of {new_in_file}, which the file also gives: keep only {new_in_file}"
+                ),
+            ));
+        }
+        insert_path(table, new, value);
+        notes.push(format!(
+            "{}: {old_in_file} is an old name: read as {new_in_file} (rename it in the file)",
+            path.display()
+        ));
+    }
+    Ok(())
+}
+
+fn get_path_mut<'t>(table: &'t mut toml::Table, dotted: &str) -> Option<&'t mut toml::Value> {
+    match dotted.split_once('.') {
+        None => table.get_mut(dotted),
+        Some((head, rest)) => get_path_mut(table.get_mut(head)?.as_table_mut()?, rest),
+    }
 }
 
 /// Remove a dotted path, and the tables it leaves empty.
@@ -513,6 +544,38 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("line 3"), "{e}");
+    }
+
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Entry {
+        particle_weber: f64,
+    }
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Listing {
+        target: Vec<Entry>,
+    }
+
+    #[test]
+    fn old_names_inside_an_array_of_tables_load_per_element() {
+        const RENAMES: &[Renamed] = &[Renamed { old: "target[].we_p", new: "target[].particle_weber" }];
+        let p = Path::new("c.toml");
+        let text = "[[target]]\nwe_p = 14.0\n[[target]]\nparticle_weber = 20.0\n";
+        let (l, notes): (Listing, _) = from_text_renamed(p, text, &[], RENAMES).unwrap();
+        assert_eq!((l.target[0].particle_weber, l.target[1].particle_weber), (14.0, 20.0));
+        assert_eq!(notes.len(), 1, "{notes:?}");
+        assert!(
+            notes[0].contains("c.toml: target[0].we_p is an old name: read as target[0].particle_weber"),
+            "{notes:?}"
+        );
+        let both = "[[target]]\nwe_p = 14.0\nparticle_weber = 14.0\n";
+        let e = from_text_renamed::<Listing>(p, both, &[], RENAMES).unwrap_err();
+        assert!(
+            e.is_bad_input()
+                && e.to_string().contains("target[0].we_p: is the old name of target[0].particle_weber"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -157,7 +157,7 @@ fn a_calibration_runs_its_evaluations_as_array_jobs() {
     // Three evaluations at most (two bracket ends and one Brent step), small sweeps.
     fs::write(
         &cal,
-        "scene = \"scene.toml\"\nmodel = \"synthetic\"\nwe_p = { from = 8.0, to = 20.0, count = 7 }\n\
+        "scene = \"scene.toml\"\nmodel = \"synthetic\"\nparticle_weber = { from = 8.0, to = 20.0, count = 7 }\n\
          seeds = { count = 3 }\nalpha_range = [1.0, 6.0]\nmax_evaluations = 3\n",
     )
     .unwrap();

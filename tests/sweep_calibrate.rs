@@ -28,7 +28,7 @@ fn alpha_alone_lands_on_the_known_answer() {
     let tmp = tempfile::tempdir().unwrap();
     let cal = write(
         tmp.path(),
-        "we_p = { from = 8.0, to = 20.0, count = 9 }\nseeds = { first = 1, count = 10 }\nalpha_range = [1.0, 6.0]\n",
+        "particle_weber = { from = 8.0, to = 20.0, count = 9 }\nseeds = { first = 1, count = 10 }\nalpha_range = [1.0, 6.0]\n",
     );
     let out = tmp.path().join("cal");
     splashlab()
@@ -51,11 +51,18 @@ fn alpha_alone_lands_on_the_known_answer() {
     assert!((3..=20).contains(&evaluations), "{evaluations}");
     assert_eq!(r["simulations"].as_u64().unwrap(), (evaluations + 1) * 90);
     let t = &r["targets"][0];
-    assert_eq!(t["target_we_p"], 14.0);
-    let (lo, hi) = (t["onset_we_p_low"].as_f64().unwrap(), t["onset_we_p_high"].as_f64().unwrap());
+    assert_eq!(t["target_particle_weber"], 14.0);
+    let (lo, hi) =
+        (t["onset_particle_weber_low"].as_f64().unwrap(), t["onset_particle_weber_high"].as_f64().unwrap());
     assert!(lo < hi && lo > 8.0 && hi < 20.0, "{t}");
     // trace.csv: one row per evaluation and the fresh-seed one; the last is the best α again.
+    assert_eq!(r["particle_weber"].as_array().map(|w| w.len()), Some(9), "{r}");
+    assert!(r.get("we_p").is_none() && t.get("onset_we_p").is_none(), "{r}");
     let mut trace = csv::Reader::from_path(out.join("trace.csv")).unwrap();
+    let header = trace.headers().unwrap().clone();
+    for col in ["t0_target_particle_weber", "t0_onset_particle_weber", "t0_onset_particle_weber_low"] {
+        assert!(header.iter().any(|h| h == col), "{col} not in {header:?}");
+    }
     let rows: Vec<csv::StringRecord> = trace.records().map(|x| x.unwrap()).collect();
     assert_eq!(rows.len() as u64, evaluations + 1);
     assert_eq!(&rows.last().unwrap()[1], "fresh_seeds");
@@ -79,9 +86,9 @@ fn alpha_and_s_c_together_reduce_the_misfit_of_two_targets() {
     let tmp = tempfile::tempdir().unwrap();
     let cal = write(
         tmp.path(),
-        "we_p = { from = 8.0, to = 32.0, count = 9 }\nseeds = { count = 6 }\nalpha_range = [1.0, 6.0]\n\
+        "particle_weber = { from = 8.0, to = 32.0, count = 9 }\nseeds = { count = 6 }\nalpha_range = [1.0, 6.0]\n\
          s_c_over_r = 0.2\ns_c_range = [0.05, 0.8]\nalpha_start = 2.0\nmax_evaluations = 8\n\
-         [[target]]\nwe_p = 14.0\n[[target]]\nwe_p = 22.4\nset = { \"liquid.viscosity_pa_s\" = 0.02355 }\n",
+         [[target]]\nparticle_weber = 14.0\n[[target]]\nparticle_weber = 22.4\nset = { \"liquid.viscosity_pa_s\" = 0.02355 }\n",
     );
     let out = tmp.path().join("cal");
     splashlab()
@@ -109,7 +116,10 @@ fn alpha_and_s_c_together_reduce_the_misfit_of_two_targets() {
 #[test]
 fn a_target_outside_the_simulated_range_fails_before_any_run() {
     let tmp = tempfile::tempdir().unwrap();
-    let cal = write(tmp.path(), "we_p = [2.0, 4.0, 6.0, 8.0]\nseeds = [1]\n[[target]]\nwe_p = 14.0\n");
+    let cal = write(
+        tmp.path(),
+        "particle_weber = [2.0, 4.0, 6.0, 8.0]\nseeds = [1]\n[[target]]\nparticle_weber = 14.0\n",
+    );
     let out = tmp.path().join("cal");
     splashlab()
         .arg("calibrate")
@@ -118,7 +128,7 @@ fn a_target_outside_the_simulated_range_fails_before_any_run() {
         .arg(&out)
         .assert()
         .code(2)
-        .stderr(contains("target[0].we_p"))
+        .stderr(contains("target[0].particle_weber"))
         .stderr(contains("outside the simulated range"));
     assert!(!out.exists());
     assert_eq!(fs::read_dir(tmp.path()).unwrap().count(), 2, "nothing written beside the inputs");
@@ -128,13 +138,13 @@ fn a_target_outside_the_simulated_range_fails_before_any_run() {
 fn bad_calibration_files_are_bad_input() {
     let tmp = tempfile::tempdir().unwrap();
     let cases = [
-        ("we_p = [8.0, 14.0, 20.0]\nseeds = [1]\nalpha_path = \"capillary.alfa\"\n", "alfa"),
-        ("we_p = [8.0, 14.0, 20.0]\nseeds = [1]\nalpha_range = [3.0, 2.0]\n", "alpha_range"),
-        ("we_p = [8.0, 20.0]\nseeds = [1]\n", "at least 3"),
-        ("we_p = [8.0, 14.0, 20.0]\nseeds = []\n", "no seeds"),
-        ("we_p = [8.0, 14.0, 20.0]\nseeds = [1, 2]\nfresh_seeds = [2]\n", "fresh seeds must be new"),
-        ("we_p = [8.0, 14.0, 20.0]\nseeds = [1]\n[[target]]\nwe_p = 14.0\nset = { \"impact.colour\" = 1 }\n", "colour"),
-        ("we_p = [8.0, 14.0, 20.0]\nseeds = [1]\ntolerance = 1\n", "tolerance"),
+        ("particle_weber = [8.0, 14.0, 20.0]\nseeds = [1]\nalpha_path = \"capillary.alfa\"\n", "alfa"),
+        ("particle_weber = [8.0, 14.0, 20.0]\nseeds = [1]\nalpha_range = [3.0, 2.0]\n", "alpha_range"),
+        ("particle_weber = [8.0, 20.0]\nseeds = [1]\n", "at least 3"),
+        ("particle_weber = [8.0, 14.0, 20.0]\nseeds = []\n", "no seeds"),
+        ("particle_weber = [8.0, 14.0, 20.0]\nseeds = [1, 2]\nfresh_seeds = [2]\n", "fresh seeds must be new"),
+        ("particle_weber = [8.0, 14.0, 20.0]\nseeds = [1]\n[[target]]\nparticle_weber = 14.0\nset = { \"impact.colour\" = 1 }\n", "colour"),
+        ("particle_weber = [8.0, 14.0, 20.0]\nseeds = [1]\ntolerance = 1\n", "tolerance"),
     ];
     for (body, expect) in cases {
         let cal = write(tmp.path(), body);
@@ -157,7 +167,7 @@ fn an_alpha_range_that_does_not_bracket_the_target_is_named() {
     // α from 4 to 6 puts the onset at 20 to 30: above 14 everywhere.
     let cal = write(
         tmp.path(),
-        "we_p = { from = 8.0, to = 32.0, count = 7 }\nseeds = [1, 2]\nalpha_range = [4.0, 6.0]\n",
+        "particle_weber = { from = 8.0, to = 32.0, count = 7 }\nseeds = [1, 2]\nalpha_range = [4.0, 6.0]\n",
     );
     let out = tmp.path().join("cal");
     splashlab()
@@ -175,7 +185,8 @@ fn an_alpha_range_that_does_not_bracket_the_target_is_named() {
 #[test]
 fn sweep_onset_measures_one_point() {
     let tmp = tempfile::tempdir().unwrap();
-    let cal = write(tmp.path(), "we_p = { from = 8.0, to = 20.0, count = 9 }\nseeds = { count = 10 }\n");
+    let cal =
+        write(tmp.path(), "particle_weber = { from = 8.0, to = 20.0, count = 9 }\nseeds = { count = 10 }\n");
     let out = tmp.path().join("onset");
     splashlab()
         .args(["sweep", "onset"])
@@ -188,11 +199,61 @@ fn sweep_onset_measures_one_point() {
         .stdout(contains("onset We_p*"));
     let r = json(&out.join("onset.json"));
     // α = 2 gives We* = 10.
-    let (lo, hi) = (r["onset"]["we_p_low"].as_f64().unwrap(), r["onset"]["we_p_high"].as_f64().unwrap());
+    let (lo, hi) = (
+        r["onset"]["particle_weber_low"].as_f64().unwrap(),
+        r["onset"]["particle_weber_high"].as_f64().unwrap(),
+    );
     assert!(lo < 10.0 && 10.0 < hi, "{r}");
     assert_eq!(r["simulations"], 90);
-    let rows = csv::Reader::from_path(out.join("onset.csv")).unwrap().records().count();
-    assert_eq!(rows, 9);
+    let mut points = csv::Reader::from_path(out.join("onset.csv")).unwrap();
+    assert_eq!(
+        points.headers().unwrap().iter().collect::<Vec<_>>(),
+        ["particle_weber", "stokes", "runs", "splashes", "probability"]
+    );
+    assert_eq!(points.records().count(), 9);
+    assert_eq!(r["points"][0]["particle_weber"], 8.0, "{r}");
+    assert!(r.get("old_names").is_none(), "{r}");
+}
+
+#[test]
+fn a_calibration_file_in_the_old_names_still_runs_with_warnings_naming_the_new() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cal = write(
+        tmp.path(),
+        "we_p_via = \"surface_tension\"\nwe_p = { from = 8.0, to = 20.0, count = 5 }\nseeds = { count = 4 }\n\
+         [[target]]\nwe_p = 14.0\n",
+    );
+    let out = tmp.path().join("onset");
+    splashlab()
+        .args(["sweep", "onset"])
+        .arg(&cal)
+        .args(["--alpha", "2.0"])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success()
+        .stderr(contains("warning: "))
+        .stderr(contains("we_p is an old name: read as particle_weber"))
+        .stderr(contains("we_p_via is an old name: read as particle_weber_via"))
+        .stderr(contains("target[0].we_p is an old name: read as target[0].particle_weber"));
+    let r = json(&out.join("onset.json"));
+    assert_eq!(r["old_names"].as_array().map(|n| n.len()), Some(3), "{r}");
+    assert_eq!(r["simulations"], 20);
+    // One field under both names: refused before any run, naming both.
+    let both =
+        write(tmp.path(), "we_p = [8.0, 14.0, 20.0]\nparticle_weber = [8.0, 14.0, 20.0]\nseeds = [1]\n");
+    let out = tmp.path().join("both");
+    for command in [&["sweep", "onset", "--alpha", "2.0"][..], &["calibrate"][..]] {
+        splashlab()
+            .args(command)
+            .arg(&both)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .code(2)
+            .stderr(contains("we_p: is the old name of particle_weber, which the file also gives"));
+        assert!(!out.exists());
+    }
 }
 
 #[test]
@@ -200,7 +261,7 @@ fn a_search_that_runs_out_of_evaluations_says_so_and_exits_non_zero() {
     let tmp = tempfile::tempdir().unwrap();
     let cal = write(
         tmp.path(),
-        "we_p = { from = 8.0, to = 20.0, count = 7 }\nseeds = { first = 1, count = 4 }\nalpha_range = [1.0, 6.0]\n\
+        "particle_weber = { from = 8.0, to = 20.0, count = 7 }\nseeds = { first = 1, count = 4 }\nalpha_range = [1.0, 6.0]\n\
          max_evaluations = 3\nalpha_tolerance = 0.0001\n",
     );
     let out = tmp.path().join("cal");

@@ -2,17 +2,19 @@
 
 use crate::cli::CalibrateArgs;
 use indicatif::{ProgressBar, ProgressStyle};
-use splashlab::calibrate::{calibrate, Calibration, CalibrationFile};
+use splashlab::calibrate::{calibrate, Calibration};
 use splashlab::fsutil::StagedDir;
 use splashlab::sweep::onset::Executor;
 use splashlab::sweep::runner_for;
 use splashlab::Error;
 
 pub fn run(a: CalibrateArgs, quiet: bool) -> anyhow::Result<()> {
-    let model = splashlab::config::load::<CalibrationFile>(&a.calibration, &[])?.model;
-    let runner = runner_for(model);
+    let runner = runner_for(splashlab::calibrate::read_file(&a.calibration)?.0.model);
     // Everything is checked here, before any simulation runs.
     let cal = Calibration::load(&a.calibration, &*runner)?;
+    for note in &cal.old_names {
+        eprintln!("warning: {note}");
+    }
     let executor = match a.slurm {
         Some(0) => return Err(Error::usage("--slurm", "expected at least 1 array task").into()),
         Some(tasks) => Executor::Slurm {

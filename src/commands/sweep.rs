@@ -132,9 +132,11 @@ fn collect(a: SweepCollectArgs, quiet: bool) -> anyhow::Result<()> {
 
 fn measure_onset(a: SweepOnsetArgs, quiet: bool) -> anyhow::Result<()> {
     // The model is named in the calibration file; read it once to pick the runner.
-    let model = splashlab::config::load::<splashlab::calibrate::CalibrationFile>(&a.calibration, &[])?.model;
-    let runner = runner_for(model);
+    let runner = runner_for(splashlab::calibrate::read_file(&a.calibration)?.0.model);
     let cal = Calibration::load(&a.calibration, &*runner)?;
+    for note in &cal.old_names {
+        eprintln!("warning: {note}");
+    }
     if a.target >= cal.spec.target.len() {
         return Err(Error::usage(
             "--target",
@@ -166,12 +168,19 @@ fn measure_onset(a: SweepOnsetArgs, quiet: bool) -> anyhow::Result<()> {
     for notice in &r.notices {
         eprintln!("{notice}");
     }
-    fsutil::write_json_atomic(
-        &staged.path().join("onset.json"),
-        &serde_json::json!({ "alpha": a.alpha, "s_c_over_r": s_c, "onset": r.onset, "simulations": r.simulations, "points": r.points }),
-    )?;
+    let mut result = serde_json::json!({
+        "alpha": a.alpha,
+        "s_c_over_r": s_c,
+        "onset": r.onset,
+        "simulations": r.simulations,
+        "points": r.points,
+    });
+    if !cal.old_names.is_empty() {
+        result["old_names"] = serde_json::json!(cal.old_names);
+    }
+    fsutil::write_json_atomic(&staged.path().join("onset.json"), &result)?;
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(["we_p", "stokes", "runs", "splashes", "probability"])?;
+    w.write_record(["particle_weber", "stokes", "runs", "splashes", "probability"])?;
     for p in &r.points {
         w.write_record([
             p.we_p.to_string(),

@@ -26,8 +26,10 @@ fn label(key: &str) -> String {
         "wall_time_s" => "wall time (s)".into(),
         "seeds" => "seeds of the search".into(),
         "fresh_seeds" => "seeds of the re-measurement".into(),
-        "we_p" => "We_p run".into(),
-        "onset_we_p" => "onset We_p*".into(),
+        // Files written before the rename call We_p `we_p`.
+        "particle_weber" | "we_p" => "We_p run".into(),
+        "onset_particle_weber" | "onset_we_p" => "onset We_p*".into(),
+        "old_names" => "old field names in the file".into(),
         other => other.replace('_', " "),
     }
 }
@@ -54,8 +56,12 @@ fn boolean(b: bool) -> &'static str {
     }
 }
 
-/// A list of numbers: consecutive integers as a range (`1–8`), others rounded and joined.
+/// A list of numbers: consecutive integers as a range (`1–8`), others rounded and joined; a
+/// list of sentences joined.
 fn list(key: &str, items: &[Value]) -> Option<String> {
+    if let Some(texts) = items.iter().map(|v| v.as_str()).collect::<Option<Vec<_>>>() {
+        return Some(texts.join("; "));
+    }
     let nums: Vec<f64> = items.iter().map(|v| v.as_f64()).collect::<Option<Vec<_>>>()?;
     let ints = nums.iter().all(|v| v.fract() == 0.0);
     if ints && nums.len() > 2 && nums.windows(2).all(|w| w[1] == w[0] + 1.0) {
@@ -85,6 +91,12 @@ fn f(o: &Map<String, Value>, key: &str) -> Option<f64> {
         }
         _ => None,
     }
+}
+
+/// A Weber number of an object under its name (`onset_particle_weber`) or, in files written
+/// before the rename, its old one (`onset_we_p`).
+fn weber(o: &Map<String, Value>, key: &str) -> Option<f64> {
+    f(o, key).or_else(|| f(o, &key.replace("particle_weber", "we_p")))
 }
 
 /// `x (lo – hi)` with `x` and its ends to the precision of the interval.
@@ -164,15 +176,17 @@ fn targets(s: &mut String, rows: &[Value]) {
         let Some(o) = t.as_object() else { continue };
         let name =
             o.get("name").and_then(|v| v.as_str()).map(|n| n.to_string()).unwrap_or(format!("target {i}"));
-        let opt = |k: &str| f(o, k).map(|v| short(v, 4)).unwrap_or_else(|| "—".into());
-        let onset = f(o, "onset_we_p")
-            .map(|x| with_interval(x, f(o, "onset_we_p_low"), f(o, "onset_we_p_high")))
+        let target = weber(o, "target_particle_weber").map(|v| short(v, 4)).unwrap_or_else(|| "—".into());
+        let onset = weber(o, "onset_particle_weber")
+            .map(|x| {
+                with_interval(x, weber(o, "onset_particle_weber_low"), weber(o, "onset_particle_weber_high"))
+            })
             .unwrap_or_else(|| "—".into());
         let _ = write!(
             s,
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             esc(&name),
-            opt("target_we_p"),
+            target,
             f(o, "stokes").map(|v| sig(v, 3)).unwrap_or_else(|| "—".into()),
             esc(&onset),
             esc(&o.get("onset_method").and_then(|v| v.as_str()).unwrap_or("—").replace('_', " ")),
@@ -198,7 +212,7 @@ fn targets(s: &mut String, rows: &[Value]) {
             let _ = write!(
                 s,
                 "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-                g("we_p", 4),
+                weber(o, "particle_weber").map(|v| short(v, 4)).unwrap_or_else(|| "—".into()),
                 f(o, "stokes").map(|v| sig(v, 3)).unwrap_or_else(|| "—".into()),
                 g("runs", 6),
                 g("splashes", 6),
@@ -241,25 +255,35 @@ mod tests {
 
     #[test]
     fn a_calibrate_result_becomes_named_tables_at_their_precision() {
-        let json: Value = serde_json::from_str(
-            r#"{"alpha": 50.83946558403039, "s_c_over_r": 0.3, "converged": false, "method": "brent_root",
+        // As `calibrate` writes it, and as it wrote it before We_p was named `particle_weber`.
+        let old = r#"{"alpha": 50.83946558403039, "s_c_over_r": 0.3, "converged": false, "method": "brent_root",
                 "targets": [{"name": "P2 in water", "target_we_p": 14.0, "stokes": 162.41379251775382,
                   "onset_we_p": 9.899494936611667, "onset_we_p_low": 6.924567043156159,
                   "onset_we_p_high": 14.15250937556558, "onset_method": "logistic", "target_within_interval": true,
                   "points": [{"we_p": 27.999999999999996, "stokes": 229.68778809505739, "runs": 8, "splashes": 8,
                     "probability": 1.0}]}],
                 "evaluations": 10, "wall_time_s": 81.512624037, "seeds": [1,2,3,4,5,6,7,8],
-                "we_p": [3.5, 6.999999999999999, 13.999999999999996, 27.999999999999996]}"#,
-        )
-        .unwrap();
-        let s = section(&json, "run/calibration.json");
-        assert!(s.contains("<th>α (bridge strength)</th><td>50.8</td>"), "{s}");
-        assert!(s.contains("<td>9.9 (6.9 – 14.2)</td>"), "{s}");
-        assert!(s.contains("<td>1–8</td>") && s.contains("<td>3.5, 7, 14, 28</td>"), "{s}");
-        assert!(s.contains("<td>28</td><td>230</td><td>8</td><td>8</td><td>1</td>"), "{s}");
-        assert!(s.contains("<td>81.5</td>") && s.contains("<td>no</td>") && s.contains("brent root"), "{s}");
-        for raw in ["{", "[", "\"alpha\"", "50.839", "27.99"] {
-            assert!(!s.contains(raw), "raw JSON `{raw}` on the page: {s}");
+                "we_p": [3.5, 6.999999999999999, 13.999999999999996, 27.999999999999996]}"#;
+        for text in [old.replace("we_p", "particle_weber"), old.to_string()] {
+            let json: Value = serde_json::from_str(&text).unwrap();
+            let s = section(&json, "run/calibration.json");
+            assert!(s.contains("<th>α (bridge strength)</th><td>50.8</td>"), "{s}");
+            assert!(
+                s.contains("<tr><td>P2 in water</td><td>14</td><td>162</td><td>9.9 (6.9 – 14.2)</td>"),
+                "{s}"
+            );
+            assert!(
+                s.contains("<th>We_p run</th><td>3.5, 7, 14, 28</td>") && s.contains("<td>1–8</td>"),
+                "{s}"
+            );
+            assert!(s.contains("<td>28</td><td>230</td><td>8</td><td>8</td><td>1</td>"), "{s}");
+            assert!(
+                s.contains("<td>81.5</td>") && s.contains("<td>no</td>") && s.contains("brent root"),
+                "{s}"
+            );
+            for raw in ["{", "[", "\"alpha\"", "50.839", "27.99"] {
+                assert!(!s.contains(raw), "raw JSON `{raw}` on the page: {s}");
+            }
         }
         // With an interval for α, α is given to it.
         let json: Value =

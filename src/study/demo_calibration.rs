@@ -32,6 +32,7 @@ pub struct Evaluation {
     pub alpha: f64,
     pub s_c_over_r: f64,
     /// The onset reached (first target) and how it was found (`below_range`: every run splashed).
+    #[serde(rename = "onset_particle_weber")]
     pub onset_we_p: f64,
     pub onset_method: &'static str,
     pub simulations: usize,
@@ -44,6 +45,7 @@ pub struct CalibrationOutcome {
     /// The fitted α, when the calibration finished.
     pub alpha: Option<f64>,
     /// The reached onset and its 95 % interval (fresh seeds), when it finished.
+    #[serde(rename = "onset_particle_weber")]
     pub onset_we_p: Option<(f64, f64, f64)>,
     /// Why it stopped (the search's termination, or the refusal's message).
     pub termination: String,

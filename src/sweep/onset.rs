@@ -77,7 +77,8 @@ pub enum Executor {
 /// Splash frequency at one We_p.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct OnsetPoint {
-    /// The Weber number.
+    /// The particle Weber number (`particle_weber`).
+    #[serde(rename = "particle_weber")]
     pub we_p: f64,
     /// The Stokes number there.
     pub stokes: f64,
@@ -92,11 +93,14 @@ pub struct OnsetPoint {
 /// An onset estimate.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 pub struct Onset {
-    /// We_p*: where the fitted splash probability is 1/2.
+    /// We_p*: where the fitted splash probability is 1/2 (`particle_weber`).
+    #[serde(rename = "particle_weber")]
     pub we_p: f64,
     /// 95 % interval, low end.
+    #[serde(rename = "particle_weber_low")]
     pub we_p_low: f64,
     /// 95 % interval, high end.
+    #[serde(rename = "particle_weber_high")]
     pub we_p_high: f64,
     /// How it was found: "logistic" (a fit), "firth" (Firth's penalised fit, when splashing and
     /// dry runs meet at one We_p only), "bracket" (no overlap between splashing and

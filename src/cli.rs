@@ -83,8 +83,11 @@ pub struct NumbersArgs {
     #[arg(long)]
     pub liquid: Option<String>,
     /// Impact speed U (m/s).
-    #[arg(long)]
-    pub speed_m_s: f64,
+    #[arg(long, required_unless_present = "speed_m_s", conflicts_with = "speed_m_s")]
+    pub impact_speed_m_s: Option<f64>,
+    /// The old name of --impact-speed-m-s, still accepted with a warning.
+    #[arg(long, hide = true)]
+    pub speed_m_s: Option<f64>,
     /// Wall-drag factor β ∈ [0, 1] for the wall Stokes number.
     #[arg(long, default_value_t = 1.0)]
     pub beta: f64,

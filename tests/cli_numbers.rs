@@ -19,7 +19,7 @@ fn numbers_json_gives_the_papers_p2_in_water_values() {
             "P2",
             "--liquid",
             "water",
-            "--speed-m-s",
+            "--impact-speed-m-s",
             "1",
             "--beta",
             "0.5",
@@ -49,7 +49,7 @@ fn numbers_json_gives_the_papers_p2_in_water_values() {
 fn numbers_table_names_what_limits_the_time_step() {
     let tmp = tempfile::tempdir().unwrap();
     splashlab(tmp.path())
-        .args(["numbers", "--particle", "P1", "--liquid", "glycerol-99wt", "--speed-m-s", "0.44"])
+        .args(["numbers", "--particle", "P1", "--liquid", "glycerol-99wt", "--impact-speed-m-s", "0.44"])
         .assert()
         .success()
         .stdout(contains("limited by lubrication"))
@@ -61,7 +61,7 @@ fn numbers_accepts_plain_numbers_instead_of_names() {
     let tmp = tempfile::tempdir().unwrap();
     let out = splashlab(tmp.path())
         .args(["numbers", "--radius-m", "1e-4", "--density-kg-m3", "2500", "--viscosity-pa-s", "0.01"])
-        .args(["--surface-tension-n-m", "0.05", "--youngs-pa", "1e8", "--speed-m-s", "2", "--json"])
+        .args(["--surface-tension-n-m", "0.05", "--youngs-pa", "1e8", "--impact-speed-m-s", "2", "--json"])
         .output()
         .unwrap();
     assert!(out.status.success());
@@ -74,7 +74,7 @@ fn numbers_accepts_plain_numbers_instead_of_names() {
 fn unknown_liquid_is_bad_input_naming_the_option() {
     let tmp = tempfile::tempdir().unwrap();
     splashlab(tmp.path())
-        .args(["numbers", "--particle", "P2", "--liquid", "honey", "--speed-m-s", "1"])
+        .args(["numbers", "--particle", "P2", "--liquid", "honey", "--impact-speed-m-s", "1"])
         .assert()
         .code(2)
         .stderr(contains("--liquid"))
@@ -85,7 +85,17 @@ fn unknown_liquid_is_bad_input_naming_the_option() {
 fn beta_out_of_range_is_bad_input() {
     let tmp = tempfile::tempdir().unwrap();
     splashlab(tmp.path())
-        .args(["numbers", "--particle", "P2", "--liquid", "water", "--speed-m-s", "1", "--beta", "1.5"])
+        .args([
+            "numbers",
+            "--particle",
+            "P2",
+            "--liquid",
+            "water",
+            "--impact-speed-m-s",
+            "1",
+            "--beta",
+            "1.5",
+        ])
         .assert()
         .code(2)
         .stderr(contains("--beta"));
@@ -107,7 +117,7 @@ fn user_materials_file_adds_a_liquid_and_bad_ones_name_the_field() {
             "P3",
             "--liquid",
             "honey",
-            "--speed-m-s",
+            "--impact-speed-m-s",
             "1",
             "--materials",
             "mine.toml",
@@ -127,7 +137,7 @@ fn user_materials_file_adds_a_liquid_and_bad_ones_name_the_field() {
             "P3",
             "--liquid",
             "honey",
-            "--speed-m-s",
+            "--impact-speed-m-s",
             "1",
             "--materials",
             "bad.toml",
@@ -143,7 +153,7 @@ fn user_materials_file_adds_a_liquid_and_bad_ones_name_the_field() {
             "P3",
             "--liquid",
             "water",
-            "--speed-m-s",
+            "--impact-speed-m-s",
             "1",
             "--materials",
             "missing.toml",
@@ -164,27 +174,27 @@ fn an_overlap_beyond_the_hertz_range_is_warned_of_in_numbers_and_check() {
     let dir = tempfile::tempdir().unwrap();
     // 1 m/s: 3.4 % of r_p, no warning; 10 m/s: 21 %, beyond the law's 10 %.
     let quiet = splashlab(dir.path())
-        .args(["numbers", "--particle", "P2", "--liquid", "water", "--speed-m-s", "1"])
+        .args(["numbers", "--particle", "P2", "--liquid", "water", "--impact-speed-m-s", "1"])
         .output()
         .unwrap();
     assert!(quiet.status.success());
     assert!(!String::from_utf8_lossy(&quiet.stderr).contains("warning"));
     let fast = splashlab(dir.path())
-        .args(["numbers", "--particle", "P2", "--liquid", "water", "--speed-m-s", "10"])
+        .args(["numbers", "--particle", "P2", "--liquid", "water", "--impact-speed-m-s", "10"])
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&fast.stderr);
     assert!(fast.status.success());
     assert!(err.contains("warning: the peak overlap is 21 % of r_p") && err.contains("Hertz law"), "{err}");
     let json = splashlab(dir.path())
-        .args(["numbers", "--particle", "P2", "--liquid", "water", "--speed-m-s", "10", "--json"])
+        .args(["numbers", "--particle", "P2", "--liquid", "water", "--impact-speed-m-s", "10", "--json"])
         .output()
         .unwrap();
     let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
     assert_eq!(v["warnings"].as_array().unwrap().len(), 1, "{v}");
     let slow: serde_json::Value = serde_json::from_slice(
         &splashlab(dir.path())
-            .args(["numbers", "--particle", "P2", "--liquid", "water", "--speed-m-s", "1", "--json"])
+            .args(["numbers", "--particle", "P2", "--liquid", "water", "--impact-speed-m-s", "1", "--json"])
             .output()
             .unwrap()
             .stdout,
@@ -204,4 +214,44 @@ fn an_overlap_beyond_the_hertz_range_is_warned_of_in_numbers_and_check() {
     assert!(!check("1").contains("warning"));
     let err = check("10");
     assert!(err.contains("warning: contacts will overlap up to 43 % of a radius"), "{err}");
+}
+
+#[test]
+fn the_old_speed_flag_still_works_with_a_warning_naming_the_new_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let new = splashlab(tmp.path())
+        .args(["numbers", "--particle", "P2", "--liquid", "water", "--impact-speed-m-s", "1", "--json"])
+        .output()
+        .unwrap();
+    assert!(new.status.success() && new.stderr.is_empty(), "{}", String::from_utf8_lossy(&new.stderr));
+    let old = splashlab(tmp.path())
+        .args(["numbers", "--particle", "P2", "--liquid", "water", "--speed-m-s", "1", "--json"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&old.stderr);
+    assert!(old.status.success(), "{err}");
+    assert!(err.contains("warning: --speed-m-s is an old name: read as --impact-speed-m-s"), "{err}");
+    assert_eq!(old.stdout, new.stdout, "the same numbers under either name");
+    // Both names: refused as a usage error.
+    splashlab(tmp.path())
+        .args([
+            "numbers",
+            "--particle",
+            "P2",
+            "--liquid",
+            "water",
+            "--speed-m-s",
+            "1",
+            "--impact-speed-m-s",
+            "1",
+        ])
+        .assert()
+        .code(2)
+        .stderr(contains("--speed-m-s"));
+    // Neither: the new name is asked for.
+    splashlab(tmp.path())
+        .args(["numbers", "--particle", "P2", "--liquid", "water"])
+        .assert()
+        .code(2)
+        .stderr(contains("--impact-speed-m-s"));
 }

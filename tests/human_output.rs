@@ -75,10 +75,10 @@ fn no_command_prints_rust_formatting_or_float_noise() {
         check(what, &text, &mut failures);
     };
 
-    step("numbers", &["numbers", "--particle", "P2", "--liquid", "water", "--speed-m-s", "1"], true);
+    step("numbers", &["numbers", "--particle", "P2", "--liquid", "water", "--impact-speed-m-s", "1"], true);
     step(
         "numbers at 1000 m/s",
-        &["numbers", "--particle", "P2", "--liquid", "water", "--speed-m-s", "1000"],
+        &["numbers", "--particle", "P2", "--liquid", "water", "--impact-speed-m-s", "1000"],
         true,
     );
     let synth = s(&d.join("film"));

@@ -10,6 +10,19 @@ use splashlab::Error;
 use std::path::Path;
 
 pub fn run(a: NumbersArgs) -> anyhow::Result<()> {
+    // clap requires one of the two names and refuses both.
+    let speed_m_s = match (a.impact_speed_m_s, a.speed_m_s) {
+        (Some(u), _) => u,
+        (None, Some(u)) => {
+            eprintln!(
+                "warning: --speed-m-s is an old name: read as --impact-speed-m-s (rename it in the command)"
+            );
+            u
+        }
+        (None, None) => {
+            return Err(Error::usage("--impact-speed-m-s", "give the impact speed U (m/s)").into())
+        }
+    };
     let materials = Materials::with_user_file(a.materials.as_deref())?;
     let particle =
         materials.particle_if_named(a.particle.as_deref(), &Origin::Option("--particle".into()))?;
@@ -36,7 +49,7 @@ pub fn run(a: NumbersArgs) -> anyhow::Result<()> {
 
     // Command-line values get the same physical checks as file fields.
     let c = Checker::new(Path::new("command line"));
-    c.positive("--speed-m-s", a.speed_m_s)?;
+    c.positive("--impact-speed-m-s", speed_m_s)?;
     c.within("--beta", a.beta, 0.0, 1.0)?;
     c.strictly_within("--phi", a.phi, 0.0, CLOSE_PACKING_3D)?;
     c.positive("--radius-m", radius_m)?;
@@ -45,7 +58,7 @@ pub fn run(a: NumbersArgs) -> anyhow::Result<()> {
     c.non_negative("--surface-tension-n-m", sigma)?;
     c.positive("--youngs-pa", youngs)?;
 
-    let n = ImpactNumbers::compute(radius_m, density, viscosity, sigma, a.speed_m_s, a.beta, a.phi, youngs);
+    let n = ImpactNumbers::compute(radius_m, density, viscosity, sigma, speed_m_s, a.beta, a.phi, youngs);
     let mut warnings = Vec::new();
     let overlap_over_radius = n.hertz_peak_overlap_m / radius_m;
     if overlap_over_radius > HERTZ_RANGE_OVERLAP_OVER_RADIUS {
@@ -74,7 +87,7 @@ pub fn run(a: NumbersArgs) -> anyhow::Result<()> {
         density,
         fmt(viscosity * 1e3),
         fmt(sigma * 1e3),
-        a.speed_m_s
+        speed_m_s
     );
     println!();
     println!(
@@ -132,7 +145,7 @@ pub fn run(a: NumbersArgs) -> anyhow::Result<()> {
                 density,
                 viscosity,
                 sigma,
-                a.speed_m_s,
+                speed_m_s,
                 a.beta,
                 a.phi,
                 p.youngs_modulus_pa,

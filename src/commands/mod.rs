@@ -36,6 +36,7 @@ const FLAGS: &[(&str, &str)] = &[
     ("background_frames", "--background-frames"),
     ("scale_um_per_px", "--scale-um-per-px"),
     ("threshold", "--threshold"),
+    ("show", "--show"),
 ];
 
 /// How the library names a setting in a message (the name Python and the batch manifest use,
@@ -49,6 +50,7 @@ const SETTINGS_IN_TEXT: &[(&str, &str)] = &[
     ("(background_frames)", "(--background-frames)"),
     ("(out)", "(--out)"),
     ("(format)", "(--format)"),
+    ("(allow_huge)", "(or give --allow-huge)"),
     ("(given as an override)", "(given with --set)"),
     ("with the overrides ", "with --set "),
     ("the override ", "--set "),

@@ -161,7 +161,8 @@ pub fn page(pg: &Page) -> String {
         "from the table's <code>origin</code> column".to_string()
     } else {
         format!(
-            "the table has no <code>origin</code> column: <code>--experiment-origin {}</code>",
+            "the table has no <code>origin</code> column: every row takes the report's experiment origin, \
+             <code>{}</code>",
             esc(&req.experiment_origin)
         )
     };

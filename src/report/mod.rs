@@ -139,7 +139,7 @@ pub fn load(req: &Request) -> Result<Inputs> {
     for name in &req.show {
         if !sim.iter().any(|r| &r.name == name) {
             return Err(Error::usage(
-                "--show",
+                "show",
                 format!(
                     "no simulated run named `{name}`; known: {}",
                     sim.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(", ")

@@ -168,7 +168,8 @@ pub fn check(c: &Checker, scene: &ResolvedScene, run: &RunSpec, viscosity_field:
     if run.allow_huge {
         return Ok(());
     }
-    let beyond = "; set run.allow_huge = true (or give --allow-huge) to run it anyway";
+    // The setting in its Python name (`allow_huge`); a command names its flag instead.
+    let beyond = "; set run.allow_huge = true (allow_huge) to run it anyway";
     if let Some(available) = e.available_memory_bytes {
         if e.memory_bytes > available {
             let field =
@@ -258,5 +259,18 @@ mod tests {
         assert_eq!(duration(30.0 * 86400.0), "30.0 days");
         assert_eq!(duration(90.0), "90.00 s");
         assert!(duration(1e12).ends_with("years"));
+    }
+
+    #[test]
+    fn a_run_beyond_the_machine_names_the_setting_that_lifts_the_limit_not_a_flag() {
+        let text = "[particle]\nname = \"P2\"\n[liquid]\nname = \"water\"\n[drop]\nshape = \"sphere\"\n\
+                    impact_speed_m_s = 1.0\npacking_fraction = 0.59\n[run]\nduration_t0 = 5\n";
+        let big = crate::config::Override::parse("drop.diameter_m=1").unwrap();
+        let e = crate::sim::scene::scene_from_toml(text, &[big]).unwrap_err();
+        let message = e.to_string();
+        assert!(e.is_bad_input(), "{message}");
+        assert!(message.contains("drop.diameter_m") && message.contains("TB"), "{message}");
+        assert!(message.contains("set run.allow_huge = true (allow_huge) to run it anyway"), "{message}");
+        assert!(!message.contains("--"), "a command-line flag in a library message: {message}");
     }
 }

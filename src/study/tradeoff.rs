@@ -297,6 +297,18 @@ pub fn analysis_ladder(seeds: &[u64], background_frames: &[usize]) -> Result<Lad
     Ok(ladder)
 }
 
+/// The simulator ladder's title: the scene, its size, the scene fields the caller set (as
+/// `path=value`, the settings a sweep or Python takes; not as flags) and `capillary_note`.
+fn sim_title(
+    scene_path: &std::path::Path,
+    particles: usize,
+    overrides: &[String],
+    capillary_note: &str,
+) -> String {
+    let set = if overrides.is_empty() { String::new() } else { format!(", with {}", overrides.join(", ")) };
+    format!("simulator numerics on {} ({particles} particles){set}{capillary_note}", scene_path.display())
+}
+
 /// The simulator's numerics ladder: one setting changed at a time from the scene's own, and the
 /// presets other than `default`, each as `--set` overrides (name, overrides).
 pub fn sim_ladder_settings() -> Vec<(String, Vec<String>)> {
@@ -544,22 +556,12 @@ pub fn sim_ladder(
             if on.is_empty() {
                 String::new()
             } else {
-                format!("; capillary rungs with --set {}", on.join(" "))
+                format!("; capillary rungs with {}", on.join(", "))
             }
         }
     };
     let mut ladder = Ladder {
-        title: format!(
-            "simulator numerics on {} ({} particles){}{}",
-            scene_path.display(),
-            reference.summary.particles,
-            if overrides.is_empty() {
-                String::new()
-            } else {
-                format!(", with --set {}", overrides.join(" --set "))
-            },
-            capillary_note
-        ),
+        title: sim_title(scene_path, reference.summary.particles, overrides, &capillary_note),
         reference: format!(
             "a fine run ({}; with capillary bridges also capillary.surface_interval_steps={})",
             SIM_REFERENCE.join(", "),
@@ -588,6 +590,26 @@ mod tests {
             errors: vec![("err".into(), e)],
             pareto: false,
         }
+    }
+
+    #[test]
+    fn the_simulator_title_names_the_scene_fields_set_not_flags() {
+        let set = ["drop.impact_speed_m_s=2".to_string(), "run.seed=3".to_string()];
+        let t = sim_title(
+            std::path::Path::new("s.toml"),
+            120,
+            &set,
+            "; capillary rungs with effects.capillary=true",
+        );
+        assert_eq!(
+            t,
+            "simulator numerics on s.toml (120 particles), with drop.impact_speed_m_s=2, run.seed=3; \
+             capillary rungs with effects.capillary=true"
+        );
+        assert_eq!(
+            sim_title(std::path::Path::new("s.toml"), 120, &[], ""),
+            "simulator numerics on s.toml (120 particles)"
+        );
     }
 
     #[test]

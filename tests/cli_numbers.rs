@@ -219,39 +219,25 @@ fn an_overlap_beyond_the_hertz_range_is_warned_of_in_numbers_and_check() {
 #[test]
 fn the_old_speed_flag_still_works_with_a_warning_naming_the_new_one() {
     let tmp = tempfile::tempdir().unwrap();
-    let new = splashlab(tmp.path())
-        .args(["numbers", "--particle", "P2", "--liquid", "water", "--impact-speed-m-s", "1", "--json"])
-        .output()
-        .unwrap();
+    let p2_in_water = |speed: &[&str]| {
+        splashlab(tmp.path())
+            .args(["numbers", "--particle", "P2", "--liquid", "water", "--json"])
+            .args(speed)
+            .output()
+            .unwrap()
+    };
+    let new = p2_in_water(&["--impact-speed-m-s", "1"]);
     assert!(new.status.success() && new.stderr.is_empty(), "{}", String::from_utf8_lossy(&new.stderr));
-    let old = splashlab(tmp.path())
-        .args(["numbers", "--particle", "P2", "--liquid", "water", "--speed-m-s", "1", "--json"])
-        .output()
-        .unwrap();
+    let old = p2_in_water(&["--speed-m-s", "1"]);
     let err = String::from_utf8_lossy(&old.stderr);
     assert!(old.status.success(), "{err}");
     assert!(err.contains("warning: --speed-m-s is an old name: read as --impact-speed-m-s"), "{err}");
     assert_eq!(old.stdout, new.stdout, "the same numbers under either name");
-    // Both names: refused as a usage error.
-    splashlab(tmp.path())
-        .args([
-            "numbers",
-            "--particle",
-            "P2",
-            "--liquid",
-            "water",
-            "--speed-m-s",
-            "1",
-            "--impact-speed-m-s",
-            "1",
-        ])
-        .assert()
-        .code(2)
-        .stderr(contains("--speed-m-s"));
-    // Neither: the new name is asked for.
-    splashlab(tmp.path())
-        .args(["numbers", "--particle", "P2", "--liquid", "water"])
-        .assert()
-        .code(2)
-        .stderr(contains("--impact-speed-m-s"));
+    // Both names: refused as a usage error. Neither: the new name is asked for.
+    let both: &[&str] = &["--speed-m-s", "1", "--impact-speed-m-s", "1"];
+    for (speed, named) in [(both, "--speed-m-s"), (&[][..], "--impact-speed-m-s")] {
+        let o = p2_in_water(speed);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.code() == Some(2) && err.contains(named), "{speed:?}: {err}");
+    }
 }

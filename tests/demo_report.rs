@@ -6,9 +6,9 @@
 use assert_cmd::Command;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
-mod browser;
+mod common;
+use common::browser;
 
 /// The films and their truth tables: megabytes each, written by the demo but not committed.
 fn is_film(rel: &str) -> bool {
@@ -159,27 +159,10 @@ fn committed_demo_report_is_what_the_demo_writes() {
 #[test]
 fn committed_demo_report_passes_the_browser_selfcheck() {
     let index = committed().join("index.html");
-    let Some(bin) = browser::chromium() else {
-        eprintln!("SKIPPED: no chromium at /usr/bin/chromium (apt-get install chromium)");
-        return;
-    };
-    let dom = browser::run(
-        &bin,
-        &["--dump-dom".into()],
-        &format!("file://{}", index.display()),
-        Duration::from_secs(60),
-    );
+    let Some(bin) = browser::chromium_or_skip("the browser self-check") else { return };
+    let dom = browser::dump_dom(&bin, &index, None, browser::PAGE_LIMIT);
     // The JSON for programs: hidden from the reader, who sees the table beside it.
-    let tag = "<pre id=\"selfcheck\"";
-    let at = dom.find(tag).expect("selfcheck element");
-    let start = at + dom[at..].find('>').unwrap() + 1;
-    let text = dom[start..start + dom[start..].find("</pre>").unwrap()]
-        .replace("&quot;", "\"")
-        .replace("&lt;", "<")
-        .replace("&gt;", ">")
-        .replace("&amp;", "&");
-    let check: serde_json::Value =
-        serde_json::from_str(&text).unwrap_or_else(|e| panic!("selfcheck not filled ({e}): {text}"));
+    let check = browser::pre_json(&dom, "selfcheck");
     assert_eq!(check["errors"].as_array().unwrap().len(), 0, "script errors: {}", check["errors"]);
     assert_eq!(check["broken_images"], 0, "broken images: {}", check["broken"]);
     assert_eq!(check["mismatched_series"], 0);

@@ -1,9 +1,9 @@
 //! `splashlab onset` and `splashlab compare` driven as a user would, including bad input.
 
-mod browser;
 mod common;
 
 use assert_cmd::Command;
+use common::browser;
 use common::*;
 use predicates::prelude::*;
 use std::path::Path;
@@ -376,18 +376,9 @@ fn compare_draws_the_metric_figures_with_the_simulated_restitution_labelled() {
 /// Headless Chromium draws the SVG with pixels of the first series' colour (skipped, printing
 /// why, without Chromium).
 fn screenshot_shows_the_series(svg: &Path, rgb: [u8; 3]) {
-    let Some(bin) = browser::chromium() else {
-        eprintln!("SKIPPED the screenshot: no chromium at /usr/bin/chromium (apt-get install chromium)");
-        return;
-    };
+    let Some(bin) = browser::chromium_or_skip("the screenshot") else { return };
     let shot = svg.with_extension("png");
-    browser::run(
-        &bin,
-        &[format!("--screenshot={}", shot.display()), "--window-size=900,520".into()],
-        &format!("file://{}", svg.display()),
-        std::time::Duration::from_secs(60),
-    );
-    let png = image::open(&shot).expect("a PNG screenshot").to_rgb8();
+    let png = browser::screenshot(&bin, svg, &shot, (900, 520), browser::PAGE_LIMIT);
     let coloured = png.pixels().filter(|p| p.0.iter().zip(rgb).all(|(a, b)| a.abs_diff(b) < 8)).count();
     assert!(coloured > 100, "{coloured} pixels of the series' colour in {}", shot.display());
 }

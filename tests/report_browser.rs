@@ -2,17 +2,12 @@
 //! and checked for every plot, series and point drawn, no broken image and no script error.
 //! Skips (printing why) when Chromium is absent.
 
-mod browser;
 mod common;
 
 use assert_cmd::Command;
+use common::browser::{self, PAGE_LIMIT};
 use common::*;
 use std::path::PathBuf;
-use std::time::Duration;
-
-fn unescape(s: &str) -> String {
-    s.replace("&quot;", "\"").replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&")
-}
 
 fn series<'a>(plot: &'a serde_json::Value, name: &str, origin: &str) -> &'a serde_json::Value {
     plot["series"]
@@ -61,19 +56,10 @@ fn report_opens_in_chromium_with_every_plot_series_and_point() {
     );
     assert!(!html.contains("https://"));
 
-    let Some(bin) = browser::chromium() else {
-        eprintln!("SKIPPED the browser part: no chromium at /usr/bin/chromium (apt-get install chromium)");
-        return;
-    };
-    let url = format!("file://{}", out.join("index.html").display());
-    let dom = browser::run(&bin, &["--dump-dom".into()], &url, Duration::from_secs(60));
+    let Some(bin) = browser::chromium_or_skip("the browser part") else { return };
+    let dom = browser::dump_dom(&bin, &out.join("index.html"), None, PAGE_LIMIT);
     // The JSON for programs: hidden from the reader, who sees the table beside it.
-    let at = dom.find("<pre id=\"selfcheck\"").expect("selfcheck element in the DOM");
-    let start = at + dom[at..].find('>').unwrap() + 1;
-    let end = start + dom[start..].find("</pre>").unwrap();
-    let text = unescape(&dom[start..end]);
-    let check: serde_json::Value =
-        serde_json::from_str(&text).unwrap_or_else(|e| panic!("selfcheck not filled ({e}): {text}"));
+    let check = browser::pre_json(&dom, "selfcheck");
     assert_eq!(check["errors"].as_array().unwrap().len(), 0, "script errors: {}", check["errors"]);
     assert_eq!(check["broken_images"], 0, "broken images: {}", check["broken"]);
     assert_eq!(check["images"], Expected::PROBABILITY_PLOTS);
@@ -121,15 +107,7 @@ fn report_opens_in_chromium_with_every_plot_series_and_point() {
     let shot_dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("report-browser");
     std::fs::create_dir_all(&shot_dir).unwrap();
     let shot = shot_dir.join("report.png");
-    let _ = std::fs::remove_file(&shot);
-    browser::run(
-        &bin,
-        &[format!("--screenshot={}", shot.display()), "--window-size=1400,2000".into()],
-        &url,
-        Duration::from_secs(60),
-    );
-    let png = image::open(&shot).expect("a PNG screenshot");
-    assert_eq!((png.width(), png.height()), (1400, 2000));
+    browser::screenshot(&bin, &out.join("index.html"), &shot, (1400, 2000), PAGE_LIMIT);
     // Copy the report beside it for a person to open.
     let keep = shot_dir.join("report");
     let _ = std::fs::remove_dir_all(&keep);

@@ -5,22 +5,14 @@
 //! tradeoff plot's title inside it and every rung named, convergence's α on its own axis. The
 //! layout checks run in headless Chromium (skipped, printing why, when it is absent).
 
-mod browser;
+mod common;
 
 use assert_cmd::Command;
+use common::browser::{self, unescape};
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn unescape(s: &str) -> String {
-    s.replace("&quot;", "\"")
-        .replace("&lt;", "<")
-        .replace("&gt;", ">")
-        .replace("&amp;", "&")
-        .replace("&nbsp;", " ")
 }
 
 /// `html` without its `open`…`close` blocks.
@@ -212,19 +204,8 @@ fn layout(bin: &Path, page: &Path) -> serde_json::Value {
         calibration_visible: vis('calibration-result'), selfcheck_rows: rows,
         json_link: (document.getElementById('selfcheck-json') || {}).href || null });
       document.body.appendChild(out); }, 0); });</script>"#;
-    let probed = page.with_file_name("probed.html");
-    std::fs::write(&probed, html.replace("</body>", &format!("{probe}</body>"))).unwrap();
-    let dom = browser::run(
-        bin,
-        &["--dump-dom".into(), "--window-size=1280,900".into()],
-        &format!("file://{}", probed.display()),
-        Duration::from_secs(60),
-    );
-    std::fs::remove_file(&probed).unwrap();
-    let tag = "<pre id=\"layout-probe\">";
-    let start = dom.find(tag).expect("the layout probe ran") + tag.len();
-    let text = unescape(&dom[start..start + dom[start..].find("</pre>").unwrap()]);
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"))
+    let probed = html.replace("</body>", &format!("{probe}</body>"));
+    browser::probe(bin, page.parent().unwrap(), "layout", &probed, "layout-probe", Some("1280,900"))
 }
 
 #[test]
@@ -315,10 +296,7 @@ fn report_tables_and_plots_read_well() {
     }
     assert_eq!(energy.lines().filter(|l| l.contains("single runs")).count(), 9);
 
-    let Some(bin) = browser::chromium() else {
-        eprintln!("SKIPPED the browser part: no chromium at /usr/bin/chromium (apt-get install chromium)");
-        return;
-    };
+    let Some(bin) = browser::chromium_or_skip("the browser part") else { return };
     let l = layout(&bin, &out.join("index.html"));
     assert_eq!(l["too_wide"].as_array().unwrap().len(), 0, "wider than the page: {}", l["too_wide"]);
     assert!(l["scroll_width"].as_f64() <= l["client_width"].as_f64(), "the page scrolls sideways: {l}");
@@ -333,16 +311,10 @@ fn report_tables_and_plots_read_well() {
 
 #[test]
 fn the_committed_demo_page_fits_and_its_selfcheck_is_a_table() {
-    let Some(bin) = browser::chromium() else {
-        eprintln!("SKIPPED: no chromium at /usr/bin/chromium (apt-get install chromium)");
-        return;
-    };
-    // A copy beside the page's own files, so its images load.
+    let Some(bin) = browser::chromium_or_skip("the layout check") else { return };
+    // The probe is written beside the page's own files, so its images load.
     let page = root().join("reports/demo/index.html");
-    let copy = root().join("reports/demo").join(format!("probe-{}.html", std::process::id()));
-    std::fs::copy(&page, &copy).unwrap();
-    let l = layout(&bin, &copy);
-    let _ = std::fs::remove_file(&copy);
+    let l = layout(&bin, &page);
     assert_eq!(l["too_wide"].as_array().unwrap().len(), 0, "wider than the page: {}", l["too_wide"]);
     assert_eq!(l["selfcheck_json_visible"], false, "{l}");
     let rows = l["selfcheck_rows"].as_array().unwrap();
@@ -355,7 +327,6 @@ fn the_committed_demo_page_fits_and_its_selfcheck_is_a_table() {
 /// An SVG's layout in Chromium: every `<text>`'s box against the picture's, and the labels.
 fn svg_layout(bin: &Path, svg: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(svg).unwrap();
-    let page = svg.with_file_name(format!("probe-{}.html", std::process::id()));
     let probe = r#"<script>window.addEventListener('load', function () {
       var svg = document.querySelector('svg'); var box = svg.getBoundingClientRect();
       var out_of = Array.prototype.slice.call(svg.querySelectorAll('text')).filter(function (t) {
@@ -364,21 +335,8 @@ fn svg_layout(bin: &Path, svg: &Path) -> serde_json::Value {
       var labels = Array.prototype.slice.call(svg.querySelectorAll('text.point-label tspan')).map(function (t) { return t.textContent; });
       var pre = document.createElement('pre'); pre.id = 'svg-probe';
       pre.textContent = JSON.stringify({ outside: out_of, labels: labels }); document.body.appendChild(pre); });</script>"#;
-    std::fs::write(
-        &page,
-        format!("<!DOCTYPE html><html><body style=\"margin:0\">{text}{probe}</body></html>"),
-    )
-    .unwrap();
-    let dom = browser::run(
-        bin,
-        &["--dump-dom".into()],
-        &format!("file://{}", page.display()),
-        Duration::from_secs(60),
-    );
-    let _ = std::fs::remove_file(&page);
-    let tag = "<pre id=\"svg-probe\">";
-    let start = dom.find(tag).expect("the SVG probe ran") + tag.len();
-    serde_json::from_str(&unescape(&dom[start..start + dom[start..].find("</pre>").unwrap()])).unwrap()
+    let page = format!("<!DOCTYPE html><html><body style=\"margin:0\">{text}{probe}</body></html>");
+    browser::probe(bin, svg.parent().unwrap(), "svg", &page, "svg-probe", None)
 }
 
 #[test]
@@ -393,10 +351,7 @@ fn tradeoff_plots_fit_their_title_and_name_every_rung() {
         for s in &settings {
             assert!(labels.contains(s.as_str()), "{}: rung `{s}` not named on the plot", dir.display());
         }
-        let Some(bin) = browser::chromium() else {
-            eprintln!("SKIPPED the browser part: no chromium");
-            continue;
-        };
+        let Some(bin) = browser::chromium_or_skip("the browser part") else { continue };
         for file in ["tradeoff.svg", "analysis_tradeoff.svg"] {
             let l = svg_layout(&bin, &dir.join(file));
             assert_eq!(
@@ -429,7 +384,7 @@ fn convergence_puts_alpha_on_its_own_axis() {
         "α and s_c on one axis: {ylabels:?}"
     );
     assert!(ylabels.iter().any(|l| l == "α"), "{ylabels:?}");
-    if let Some(bin) = browser::chromium() {
+    if let Some(bin) = browser::chromium_or_skip("the layout check") {
         let l = svg_layout(&bin, &root().join("reports/calibration/run/convergence.svg"));
         assert_eq!(l["outside"].as_array().unwrap().len(), 0, "{}", l["outside"]);
     }

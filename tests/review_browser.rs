@@ -11,7 +11,8 @@ use splashlab::view::View;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-mod browser;
+mod common;
+use common::browser;
 
 /// Chromium's time for one page: the review page embeds every picture.
 const CHROMIUM_LIMIT: Duration = Duration::from_secs(90);
@@ -178,10 +179,7 @@ fn review_page_scrubs_to_the_impact_frame_with_the_overlay_where_frames_csv_says
     assert!(html.contains("id=\"roi\""));
     assert!(html.contains("id=\"plate\""));
 
-    let Some(bin) = browser::chromium() else {
-        eprintln!("SKIPPED the browser part: no chromium at /usr/bin/chromium (apt-get install chromium)");
-        return;
-    };
+    let Some(bin) = browser::chromium_or_skip("the browser part") else { return };
     // The page with the walking script added, beside it.
     let page = html
         .replacen(
@@ -193,20 +191,8 @@ fn review_page_scrubs_to_the_impact_frame_with_the_overlay_where_frames_csv_says
         .replacen("</body>", &format!("{}</body>", walker(impact, embedded.len() - 1)), 1);
     let test_page = out.join("review-walk.html");
     std::fs::write(&test_page, page).unwrap();
-    let dom = browser::run(
-        &bin,
-        &["--dump-dom".into()],
-        &format!("file://{}", test_page.display()),
-        CHROMIUM_LIMIT,
-    );
-    let start = dom.find("<pre id=\"test-result\">").expect("the walking script wrote its result")
-        + "<pre id=\"test-result\">".len();
-    let text = dom[start..start + dom[start..].find("</pre>").unwrap()]
-        .replace("&quot;", "\"")
-        .replace("&lt;", "<")
-        .replace("&gt;", ">")
-        .replace("&amp;", "&");
-    let r: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
+    let dom = browser::dump_dom(&bin, &test_page, None, CHROMIUM_LIMIT);
+    let r = browser::pre_json(&dom, "test-result");
     println!("{r:#}");
     assert_eq!(r["errors"].as_array().unwrap().len(), 0, "script errors: {}", r["errors"]);
     assert_eq!(r["at"], impact as u64, "the slider reached the impact frame");
@@ -244,14 +230,6 @@ fn review_page_scrubs_to_the_impact_frame_with_the_overlay_where_frames_csv_says
     std::fs::create_dir_all(&keep).unwrap();
     std::fs::copy(out.join("review.html"), keep.join("review.html")).unwrap();
     let shot = keep.join("review.png");
-    let _ = std::fs::remove_file(&shot);
-    browser::run(
-        &bin,
-        &[format!("--screenshot={}", shot.display()), "--window-size=1400,1000".into()],
-        &format!("file://{}", keep.join("review.html").display()),
-        CHROMIUM_LIMIT,
-    );
-    let png = image::open(&shot).expect("a PNG screenshot");
-    assert_eq!((png.width(), png.height()), (1400, 1000));
+    browser::screenshot(&bin, &keep.join("review.html"), &shot, (1400, 1000), CHROMIUM_LIMIT);
     eprintln!("screenshot: {}", shot.display());
 }

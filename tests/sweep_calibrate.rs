@@ -19,6 +19,11 @@ fn write(dir: &Path, body: &str) -> PathBuf {
     cal
 }
 
+/// `sweep onset` of the calibration file `cal` at α = `alpha` into `out`.
+fn sweep_onset(cal: &Path, alpha: &str, out: &Path) -> assert_cmd::assert::Assert {
+    splashlab().args(["sweep", "onset"]).arg(cal).args(["--alpha", alpha]).arg("--out").arg(out).assert()
+}
+
 fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -188,15 +193,7 @@ fn sweep_onset_measures_one_point() {
     let cal =
         write(tmp.path(), "particle_weber = { from = 8.0, to = 20.0, count = 9 }\nseeds = { count = 10 }\n");
     let out = tmp.path().join("onset");
-    splashlab()
-        .args(["sweep", "onset"])
-        .arg(&cal)
-        .args(["--alpha", "2.0"])
-        .arg("--out")
-        .arg(&out)
-        .assert()
-        .success()
-        .stdout(contains("onset We_p*"));
+    sweep_onset(&cal, "2.0", &out).success().stdout(contains("onset We_p*"));
     let r = json(&out.join("onset.json"));
     // α = 2 gives We* = 10.
     let (lo, hi) = (
@@ -224,13 +221,7 @@ fn a_calibration_file_in_the_old_names_still_runs_with_warnings_naming_the_new()
          [[target]]\nwe_p = 14.0\n",
     );
     let out = tmp.path().join("onset");
-    splashlab()
-        .args(["sweep", "onset"])
-        .arg(&cal)
-        .args(["--alpha", "2.0"])
-        .arg("--out")
-        .arg(&out)
-        .assert()
+    sweep_onset(&cal, "2.0", &out)
         .success()
         .stderr(contains("warning: "))
         .stderr(contains("we_p is an old name: read as particle_weber"))

@@ -1,5 +1,8 @@
-//! Small fixture data for the onset and report tests, written into a temporary folder.
+//! Small fixture data for the onset and report tests, written into a temporary folder, and
+//! headless Chromium for the page and screenshot tests ([`browser`]).
 #![allow(dead_code)]
+
+pub mod browser;
 
 use std::fs;
 use std::path::{Path, PathBuf};

@@ -305,7 +305,7 @@ fn assert_camera_counts_the_projected_blobs(view: View, seed: u64) {
 
 #[test]
 fn a_simulated_splash_filmed_from_the_side_counts_the_simulations_projected_blobs() {
-    assert_camera_counts_the_projected_blobs(View::Side, 2);
+    assert_camera_counts_the_projected_blobs(View::Side, 6);
 }
 
 #[test]

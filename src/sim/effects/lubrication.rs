@@ -114,6 +114,26 @@ impl Law {
         self.weight_over_step(gap_m, 1.0, tau_s_per_kg)
     }
 
+    /// The coefficient over a step in which the gap moves linearly by `gap_change_m` about
+    /// `mid_gap_m` (its value at mid-step): c at the middle of the part of the step spent inside
+    /// the cut-off, times that part's fraction of the step. Where the whole step is inside it is
+    /// c(`mid_gap_m`), the midpoint rule; a step that crosses the cut-off takes its drag from the
+    /// crossing on, so the drag's switch-on is located inside the step and the impulse stays
+    /// second order in dt (c itself jumps from 0 at the cut-off).
+    #[inline]
+    pub fn step_coefficient(&self, mid_gap_m: f64, gap_change_m: f64) -> f64 {
+        let half = 0.5 * gap_change_m.abs();
+        let (low, high) = (mid_gap_m - half, mid_gap_m + half);
+        if high < self.cutoff_gap_m {
+            return self.numerator / self.denominator(mid_gap_m);
+        }
+        if low >= self.cutoff_gap_m {
+            return 0.0;
+        }
+        let inside = (self.cutoff_gap_m - low) / (high - low);
+        inside * self.numerator / self.denominator(0.5 * (low + self.cutoff_gap_m))
+    }
+
     /// The gap beyond which the drag is off (m).
     pub fn cutoff_gap_m(&self) -> f64 {
         self.cutoff_gap_m
@@ -137,6 +157,40 @@ impl Law {
             h
         }
     }
+}
+
+/// 1/(n + 2)! for n = 0..12: the series of [`drag_split`]'s q′/z.
+const SPLIT_SERIES: [f64; 13] = {
+    let mut out = [0.0; 13];
+    let (mut factorial, mut n) = (2.0, 0);
+    while n < 13 {
+        out[n] = 1.0 / factorial;
+        factorial *= (n + 3) as f64;
+        n += 1;
+    }
+    out
+};
+
+/// The split of a step's drag impulse around the drift for a drag of load z = dt c/m* ≥ 0:
+/// (p, q′) with the relative velocity u_a → u_b = u_a/(1 + p) before the drift and
+/// u_b → u_b/(1 + q′) = (1 − q) u_b after it, p + q = z, so that the whole step's impulse is
+/// dt c u_b: exact for a constant drag and force (a pressed pair creeps at F/c), and second
+/// order. The exponential integrator's split, 1 − q = z/(e^z − 1) (q′ = (e^z − 1 − z)/z,
+/// p ≈ z/2 + z²/12), up to q′ = z (z ≈ 1.79), then q′ = z and p = z²/(1 + z): no after-drift
+/// part is then stiffer than the whole step's backward Euler, and a free relative velocity
+/// still decays by 1/(1 + z + z²) per step (L-stable).
+#[inline]
+pub fn drag_split(z: f64) -> (f64, f64) {
+    // q′/z = Σ_{n≥0} zⁿ/(n + 2)!, by Horner below z = 0.5 (terms to 0.5¹²/14!, 3e-15), the
+    // closed form above (no cancellation there).
+    let q_prime = if z < 0.5 {
+        SPLIT_SERIES.iter().rev().fold(0.0, |s, c| s * z + c) * z
+    } else {
+        z.exp_m1() / z - 1.0
+    }
+    .min(z);
+    let q = q_prime / (1.0 + q_prime);
+    ((z - q).max(0.0), q_prime)
 }
 
 /// The closed form of two particles closing under lubrication alone, for either gap law:

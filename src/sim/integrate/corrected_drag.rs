@@ -2,7 +2,8 @@
 //! coupled backward Euler v′ = v − dt M⁻¹C v′ over the lubricated pairs the force pass kept
 //! (two after the kick, one before); see `explicit_drag.rs` for the scheme's accuracy.
 
-use super::explicit_drag::ExplicitBlock;
+use super::drag_split::split;
+use super::explicit_drag::{ExplicitBlock, PairDrag};
 use super::pair_cache::{ExplicitConst, LubConst};
 use super::row_blocks::blocks_of;
 use super::solve::drag_term;
@@ -11,10 +12,12 @@ use super::{Simulation, V3};
 use crate::sim::team;
 use std::ops::Range;
 
-/// One pair's drag for the corrected scheme: [`drag`]'s D (each pair's backward Euler, the
-/// predictor), with the plain coefficient c in place of c/(1 + dt c/m*) (the load of the
-/// correction, whose contraction it bounds), and the pair's weight w = c/|d|² (0 beyond the
-/// cut-off) and line of centres at mid-step `dm`, kept for the correction.
+/// One pair's drag for the corrected scheme: the per-pair drag (the predictor; before and after
+/// the drift with `split`, `explicit_drag::split_drag`, else the whole step's before it), with
+/// the plain coefficient c in place of the load (the load of the correction, whose contraction it
+/// bounds), and the pair's weights w = c/|d|² (0 beyond the cut-off; with `split` those of the
+/// parts before and after the drift, c_p/|d|² and c_q′/|d|², `drag_split.rs`) and line of centres
+/// at mid-step `dm`, kept for the correction.
 #[inline(always)]
 pub(super) fn corrected_drag(
     d: V3,
@@ -22,29 +25,44 @@ pub(super) fn corrected_drag(
     l: &LubConst,
     e: &ExplicitConst,
     half_dt: f64,
-) -> ((V3, f64), f64, V3) {
+    split_on: bool,
+) -> (PairDrag, (f64, f64), V3) {
     let dm = d + dv * half_dt;
     let dist2m = dm.norm_squared();
     if dist2m > 0.0 {
-        let gap = dist2m.sqrt() - l.sum_radius_m;
+        let dist = dist2m.sqrt();
+        let gap = dist - l.sum_radius_m;
+        if split_on {
+            let along = dm.dot(&dv);
+            let s = split(&l.law, gap, 2.0 * half_dt * along / dist, e.step_over_reduced_mass);
+            let per_d = along / dist2m;
+            let inv_d2 = 1.0 / dist2m;
+            return (
+                (dm * (-s.alone_before * per_d), dm * (-s.alone_after * per_d), s.c),
+                (s.before * inv_d2, s.after * inv_d2),
+                dm,
+            );
+        }
         if gap >= l.law.cutoff_gap_m() {
-            return ((V3::zeros(), 0.0), 0.0, dm);
+            return ((V3::zeros(), V3::zeros(), 0.0), (0.0, 0.0), dm);
         }
         let w = l.law.weight_over_distance2(gap, dist2m);
         let w_step = l.law.weight_over_step(gap, dist2m, e.step_over_reduced_mass);
-        ((dm * (-w_step * dm.dot(&dv)), w * dist2m), w, dm)
+        ((dm * (-w_step * dm.dot(&dv)), V3::zeros(), w * dist2m), (w, 0.0), dm)
     } else {
-        ((V3::zeros(), f64::INFINITY), 0.0, dm)
+        ((V3::zeros(), V3::zeros(), f64::INFINITY), (0.0, 0.0), dm)
     }
 }
 
 /// Block b's part `out` (indexed from its first row) of a fixed-point step from `p`: the kept
 /// pairs that cross into it from earlier blocks, then its rows, each pair's term added to i and
 /// subtracted from j as it goes, each row finished by `finish(i, p_i, its pair sum)`: the serial
-/// product's order (`pair_product`, `row_blocks.rs`).
+/// product's order (`pair_product`, `row_blocks.rs`). With `after`, by the pairs' after-drift
+/// weights (`LubPair::w_after`).
 pub(super) fn fixed_point_block<const BLOCKED: bool>(
     blocks: &[ExplicitBlock],
     b: usize,
+    after: bool,
     p: &[V3],
     out: &mut [V3],
     finish: &(impl Fn(usize, &V3, V3) -> V3 + Sync),
@@ -58,7 +76,7 @@ pub(super) fn fixed_point_block<const BLOCKED: bool>(
             let pair = &earlier.active[a as usize];
             let j = pair.j as usize;
             if rows.contains(&j) {
-                out[j - lo] -= drag_term(pair.w, &pair.d, p[i as usize] - p[j]);
+                out[j - lo] -= drag_term(pair.weight(after), &pair.d, p[i as usize] - p[j]);
             }
         }
     }
@@ -67,7 +85,7 @@ pub(super) fn fixed_point_block<const BLOCKED: bool>(
         let mut acc = out[i - lo];
         for a in &active[active_start[i - lo] as usize..active_start[i - lo + 1] as usize] {
             let j = a.j as usize;
-            let t = drag_term(a.w, &a.d, pi - p[j]);
+            let t = drag_term(a.weight(after), &a.d, pi - p[j]);
             acc += t;
             if let Some(o) = out.get_mut(j - lo) {
                 *o -= t;
@@ -82,6 +100,7 @@ pub(super) fn fixed_point_block<const BLOCKED: bool>(
 /// threaded solve's A p).
 pub(super) fn blocks_product(
     blocks: &[ExplicitBlock],
+    after: bool,
     p: &[V3],
     out: &mut [V3],
     finish: &(impl Fn(usize, &V3, V3) -> V3 + Sync),
@@ -89,9 +108,9 @@ pub(super) fn blocks_product(
     let ranges: Vec<Range<usize>> = blocks.iter().map(|b| b.rows.clone()).collect();
     let parts: Vec<_> = blocks_of(&ranges, out).into_iter().enumerate().collect();
     if parts.len() == 1 {
-        parts.into_iter().for_each(|(b, out)| fixed_point_block::<false>(blocks, b, p, out, finish));
+        parts.into_iter().for_each(|(b, out)| fixed_point_block::<false>(blocks, b, after, p, out, finish));
     } else {
-        team::for_each_part(parts, |(b, out)| fixed_point_block::<true>(blocks, b, p, out, finish));
+        team::for_each_part(parts, |(b, out)| fixed_point_block::<true>(blocks, b, after, p, out, finish));
     }
 }
 
@@ -103,7 +122,7 @@ impl Simulation {
     /// energy this removes is booked as dissipated (as the solve's).
     pub(super) fn apply_corrected_drag(&mut self, par: bool) {
         self.predict_drag(par);
-        self.fixed_point_step(true);
+        self.fixed_point_step(true, false);
         self.commit_drag(par);
     }
 
@@ -139,19 +158,50 @@ impl Simulation {
     /// for `kick_drag_drift` to take and book.
     pub(super) fn apply_explicit_drag_after_kick(&mut self, corrected: bool) {
         if corrected {
-            self.fixed_point_step(true);
-            self.fixed_point_step(false);
+            self.fixed_point_step(true, false);
+            self.fixed_point_step(false, false);
         }
+    }
+
+    /// The explicit schemes' drag after the drift (`drag_split.rs`), from the drift's velocities
+    /// v_b (the particles'): the predictor v₁ = v_b + dt D_B/m with D_B the last force pass's
+    /// per-pair after-drift drag, and for the corrected scheme two fixed-point steps of the
+    /// coupled (M + dt C_q′) v = M v_b from it. Then v ← the result and the step's drag impulse
+    /// booked as dissipated: Σ m v_b·(v_a − v), v_a the kicked velocities before the drag
+    /// (`LubState::kicked`), the work of the drag's impulse at the drift's velocity (for one
+    /// pair dt c u_b², never negative).
+    pub(super) fn drag_after_drift_explicit(&mut self, corrected: bool, par: bool) {
+        let dt = self.model.dt_s;
+        {
+            let st = self.lub.as_mut().expect("lubrication state");
+            let (d, inv_m, v) = (&self.drag_after_force, &self.inverse_mass, &self.particles.velocity_m_s);
+            each(par, &mut st.p, |i, v1| *v1 = v[i] + d[i] * (dt * inv_m[i]));
+        }
+        if corrected {
+            self.fixed_point_step(true, true);
+            self.fixed_point_step(false, true);
+        }
+        let Simulation { particles, lub, dissipated_lubrication_j, .. } = self;
+        let st = lub.as_mut().expect("lubrication state");
+        let (mass, result, kicked) = (&particles.mass_kg, &st.p, &st.kicked);
+        let (work, _) = sum2_each(par, &mut particles.velocity_m_s, |i, v| {
+            let v_b = *v;
+            *v = result[i];
+            (mass[i] * v_b.dot(&(kicked[i] - *v)), 0.0)
+        });
+        *dissipated_lubrication_j += work;
     }
 
     /// One fixed-point step of the coupled backward Euler, v″ = v − dt M⁻¹C v′ with the drag of
     /// the kept pairs and the wall at v′: from `st.p` into `st.q` (`from_p`), or back; by the
-    /// explicit pass's blocks (threaded when it was), the same bits.
-    fn fixed_point_step(&mut self, from_p: bool) {
+    /// explicit pass's blocks (threaded when it was), the same bits. With `after`, the drag's
+    /// after-drift part (`drag_split.rs`).
+    fn fixed_point_step(&mut self, from_p: bool, after: bool) {
         let dt = self.model.dt_s;
         let Simulation { particles, lub, inverse_mass, .. } = self;
         let st = lub.as_mut().expect("lubrication state");
-        let (inv_m, wall_c, v) = (&*inverse_mass, &st.wall_c, &particles.velocity_m_s);
+        let wall_c = if after { &st.wall_c_after } else { &st.wall_c };
+        let (inv_m, v) = (&*inverse_mass, &particles.velocity_m_s);
         let (from, to) = if from_p { (&st.p, &mut st.q) } else { (&st.q, &mut st.p) };
         // D = −C v′, the wall's −c_w v′_z included.
         let finish = |i: usize, v1: &V3, pair_part: V3| {
@@ -159,7 +209,7 @@ impl Simulation {
             d.z -= wall_c[i] * v1.z;
             v[i] + d * (dt * inv_m[i])
         };
-        blocks_product(&st.blocks, from, to, &finish);
+        blocks_product(&st.blocks, after, from, to, &finish);
     }
 
     /// The velocities ← the corrected scheme's result before the kick (in `st.q`), the kinetic

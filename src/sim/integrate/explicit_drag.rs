@@ -37,6 +37,7 @@
 //! (`tests/sim_closed_forms.rs`).
 
 use super::corrected_drag::corrected_drag;
+use super::drag_split::{split, Split};
 use super::pair_cache::{ExplicitConst, LubConst, LubPair, WallConst};
 use super::row_blocks::blocks_of;
 use super::sums::each;
@@ -70,6 +71,29 @@ fn drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> (V3, f6
     }
 }
 
+/// One pair's drag on i split around the drift (`drag_split.rs`), the pair taken alone: the
+/// before-drift part D_A and the after-drift part D_B, both on the kicked velocities u_a, and the
+/// load c/(1 + dt c/m*) of the whole step's coefficient (the cut-off crossing located inside the
+/// step). `dt` = 2 `half_dt`.
+#[inline(always)]
+fn split_drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> PairDrag {
+    let dm = d + dv * half_dt;
+    let dist2m = dm.norm_squared();
+    if dist2m > 0.0 {
+        let dist = dist2m.sqrt();
+        let along = dm.dot(&dv);
+        let tau = e.step_over_reduced_mass;
+        let s = split(&l.law, dist - l.sum_radius_m, 2.0 * half_dt * along / dist, tau);
+        let per_d = along / dist2m;
+        (dm * (-s.alone_before * per_d), dm * (-s.alone_after * per_d), s.c / (1.0 + s.c * tau))
+    } else {
+        (V3::zeros(), V3::zeros(), f64::INFINITY)
+    }
+}
+
+/// A pair's drag on i before and after the drift, and its load.
+pub(super) type PairDrag = (V3, V3, f64);
+
 /// A pair within reach: (pair number, x_i − x_j, its squared length).
 type Near = (u32, V3, f64);
 
@@ -84,7 +108,7 @@ pub(super) struct ExplicitBlock {
     /// among them (indices into `near`), and their drags.
     pub near: Vec<Near>,
     touching: Vec<u32>,
-    drags: Vec<(V3, f64)>,
+    drags: Vec<PairDrag>,
     /// The lubricated pairs of each row in order, rows at `active_start[i - rows.start]..`.
     pub active: Vec<LubPair>,
     pub active_start: Vec<u32>,
@@ -101,9 +125,18 @@ impl ExplicitBlock {
 }
 
 /// A block's per-particle outputs, indexed from its first row: the forces, the dashpot's
-/// share (empty without the dry limit), the drag, the coefficient sum then load, and the
-/// wall's plain drag coefficient (the corrected scheme's).
-type BlockOut<'a> = (&'a mut [V3], &'a mut [V3], &'a mut [V3], &'a mut [f64], &'a mut [f64]);
+/// share (empty without the dry limit), the drag before the drift and after it (the latter
+/// zero without the split), the coefficient sum then load, and the wall's plain drag
+/// coefficients before and after the drift (the corrected scheme's).
+pub(super) struct BlockOut<'a> {
+    force: &'a mut [V3],
+    damping: &'a mut [V3],
+    drag: &'a mut [V3],
+    drag_after: &'a mut [V3],
+    load: &'a mut [f64],
+    wall_c: &'a mut [f64],
+    wall_c_after: &'a mut [f64],
+}
 
 /// What the explicit pass reads: the particles, the list and its pair constants, the wall.
 struct Inputs<'a> {
@@ -116,6 +149,8 @@ struct Inputs<'a> {
     laws: &'a [LubConst],
     extra: &'a [ExplicitConst],
     half_dt: f64,
+    /// The drag split around the drift (after the kick), else the whole step's before it.
+    split: bool,
     wall: WallPass<'a>,
 }
 
@@ -128,7 +163,7 @@ impl Inputs<'_> {
         &self,
         i: usize,
         k: usize,
-    ) -> Option<((V3, f64), Option<(V3, V3)>)> {
+    ) -> Option<(PairDrag, Option<(V3, V3)>)> {
         let j = self.nl.half_index[k] as usize;
         let d = self.x[i] - self.x[j];
         let dist2 = d.norm_squared();
@@ -138,9 +173,12 @@ impl Inputs<'_> {
         }
         let dv = self.vd[i] - self.vd[j];
         let g = if CORRECTED {
-            corrected_drag(d, dv, l, e, self.half_dt).0
+            corrected_drag(d, dv, l, e, self.half_dt, self.split).0
+        } else if self.split {
+            split_drag(d, dv, l, e, self.half_dt)
         } else {
-            drag(d, dv, l, e, self.half_dt)
+            let (g, c) = drag(d, dv, l, e, self.half_dt);
+            (g, V3::zeros(), c)
         };
         let touch = (dist2 < l.sum_radius_m * l.sum_radius_m).then(|| {
             touching_force::<DAMPED>(d, dist2, self.v[i] - self.v[j], l.sum_radius_m, e.stiffness, e.dashpot)
@@ -155,19 +193,23 @@ impl Inputs<'_> {
         &self,
         crossing: &[(u32, u32)],
         scratch: &mut ExplicitBlock,
-        (force, damping, drag_out, load, wall_c): BlockOut,
+        out: BlockOut,
     ) -> f64 {
+        let BlockOut { force, damping, drag: drag_out, drag_after, load, wall_c, wall_c_after } = out;
         // Serially (one block from row 0) the offsets vanish at compile time.
         let lo = if BLOCKED { scratch.rows.start } else { 0 };
         force.iter_mut().for_each(|f| *f = V3::zeros());
         damping.iter_mut().for_each(|f| *f = V3::zeros());
         drag_out.iter_mut().for_each(|f| *f = V3::zeros());
+        drag_after.iter_mut().for_each(|f| *f = V3::zeros());
         load.iter_mut().for_each(|c| *c = 0.0);
         // The partners' side of the incoming pairs, in the serial pass's order per array.
         for &(i, k) in crossing {
             let j = self.nl.half_index[k as usize] as usize - lo;
-            if let Some(((g, c), touch)) = self.crossing_pair::<DAMPED, CORRECTED>(i as usize, k as usize) {
+            if let Some(((g, ga, c), touch)) = self.crossing_pair::<DAMPED, CORRECTED>(i as usize, k as usize)
+            {
                 drag_out[j] -= g;
+                drag_after[j] -= ga;
                 load[j] += c;
                 if let Some((f, fd)) = touch {
                     force[j] -= f;
@@ -177,17 +219,30 @@ impl Inputs<'_> {
                 }
             }
         }
-        rows::<DAMPED, CORRECTED, BLOCKED>(self, scratch, force, damping, drag_out, load);
+        rows::<DAMPED, CORRECTED, BLOCKED>(self, scratch, force, damping, drag_out, drag_after, load);
         let w = &self.wall;
         let mut largest = 0.0_f64;
         // Zipped, not indexed: no bounds checks in a loop over every particle.
-        let outs = force.iter_mut().zip(drag_out.iter_mut()).zip(load.iter_mut()).zip(wall_c.iter_mut());
-        for (i, (((f, g), c), wc)) in scratch.rows.clone().zip(outs) {
-            let c_plain = if CORRECTED { w.wall_coefficient(i) } else { 0.0 };
-            if CORRECTED {
-                *wc = c_plain;
+        let outs = force
+            .iter_mut()
+            .zip(drag_out.iter_mut())
+            .zip(drag_after.iter_mut())
+            .zip(load.iter_mut())
+            .zip(wall_c.iter_mut().zip(wall_c_after.iter_mut()));
+        for (i, ((((f, g), ga), c), (wc, wca))) in scratch.rows.clone().zip(outs) {
+            if self.split {
+                let s = w.split(i);
+                if CORRECTED {
+                    (*wc, *wca) = (s.before, s.after);
+                }
+                w.add_split(i, &s, CORRECTED, f, g, ga, c);
+            } else {
+                let c_plain = if CORRECTED { w.wall_coefficient(i) } else { 0.0 };
+                if CORRECTED {
+                    *wc = c_plain;
+                }
+                w.add(i, c_plain, f, g, c);
             }
-            w.add(i, c_plain, f, g, c);
             // A maximum is exact in any order.
             largest = largest.max(*c);
         }
@@ -216,9 +271,10 @@ fn rows<const DAMPED: bool, const CORRECTED: bool, const BLOCKED: bool>(
     force: &mut [V3],
     damping: &mut [V3],
     drag_out: &mut [V3],
+    drag_after: &mut [V3],
     coefficient_sum: &mut [f64],
 ) {
-    let Inputs { x, v, vd, nl, laws, extra, half_dt, .. } = *input;
+    let Inputs { x, v, vd, nl, laws, extra, half_dt, split: split_on, .. } = *input;
     let ExplicitBlock { rows, near, touching, drags, active, active_start, crossing } = scratch;
     let (lo, hi) = (if BLOCKED { rows.start } else { 0 }, rows.end);
     if CORRECTED {
@@ -251,38 +307,44 @@ fn rows<const DAMPED: bool, const CORRECTED: bool, const BLOCKED: bool>(
         // The drags first into the row's buffer, then added up: a loop with no stores to the
         // particles' arrays lets the square roots and divisions of successive pairs overlap.
         if drags.len() < found {
-            drags.resize(found, (V3::zeros(), 0.0));
+            drags.resize(found, (V3::zeros(), V3::zeros(), 0.0));
         }
         for (&(k, d, _), out) in near[..found].iter().zip(drags.iter_mut()) {
             let j = nl.half_index[k as usize] as usize;
             if CORRECTED {
-                let (g, w, dm) =
-                    corrected_drag(d, vdi - vd[j], &laws[k as usize], &extra[k as usize], half_dt);
+                let (g, (w, w_after), dm) =
+                    corrected_drag(d, vdi - vd[j], &laws[k as usize], &extra[k as usize], half_dt, split_on);
                 *out = g;
                 if w > 0.0 {
                     if BLOCKED && j >= hi {
                         crossing.push((i as u32, active.len() as u32));
                     }
-                    active.push(LubPair { j: j as u32, w, d: dm });
+                    active.push(LubPair { j: j as u32, w, w_after, d: dm });
                 }
+            } else if split_on {
+                *out = split_drag(d, vdi - vd[j], &laws[k as usize], &extra[k as usize], half_dt);
             } else {
-                *out = drag(d, vdi - vd[j], &laws[k as usize], &extra[k as usize], half_dt);
+                let (g, c) = drag(d, vdi - vd[j], &laws[k as usize], &extra[k as usize], half_dt);
+                *out = (g, V3::zeros(), c);
             }
         }
         if CORRECTED {
             active_start.push(active.len() as u32);
         }
-        let (mut gi, mut ci) = (drag_out[i - lo], coefficient_sum[i - lo]);
-        for (&(k, _, _), &(g, c)) in near[..found].iter().zip(drags.iter()) {
+        let (mut gi, mut gai, mut ci) = (drag_out[i - lo], drag_after[i - lo], coefficient_sum[i - lo]);
+        for (&(k, _, _), &(g, ga, c)) in near[..found].iter().zip(drags.iter()) {
             let j = nl.half_index[k as usize] as usize - lo;
             gi += g;
+            gai += ga;
             ci += c;
             if !BLOCKED || j < hi - lo {
                 drag_out[j] -= g;
+                drag_after[j] -= ga;
                 coefficient_sum[j] += c;
             }
         }
         drag_out[i - lo] = gi;
+        drag_after[i - lo] = gai;
         coefficient_sum[i - lo] = ci;
         let (mut fi, mut di) = (force[i - lo], if DAMPED { damping[i - lo] } else { V3::zeros() });
         for &m in &touching[..touch] {
@@ -341,6 +403,37 @@ impl WallPass<'_> {
         self.wall_law[i].coefficient(self.half_step_gap(i))
     }
 
+    /// The wall's drag on particle i over the step, split around the drift (`drag_split.rs`).
+    #[inline(always)]
+    fn split(&self, i: usize) -> Split {
+        let tau = self.dt * self.inverse_mass[i];
+        split(&self.wall_law[i], self.half_step_gap(i), self.dt * self.vd[i].z, tau)
+    }
+
+    /// [`Self::add`] with the drag split: the before-drift drag to `fg`, the after-drift one to
+    /// `fga`; the load from the step's coefficient (c/(1 + dt c/m) for each pair's scheme, c for
+    /// the corrected one's, as unsplit).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn add_split(
+        &self,
+        i: usize,
+        s: &Split,
+        corrected: bool,
+        f: &mut V3,
+        fg: &mut V3,
+        fga: &mut V3,
+        load: &mut f64,
+    ) {
+        let fz = self.wall_and_weight(i).0;
+        let tau = self.dt * self.inverse_mass[i];
+        let vz = self.vd[i].z;
+        f.z += fz;
+        fg.z -= s.alone_before * vz;
+        fga.z -= s.alone_after * vz;
+        *load = tau * (2.0 * *load + if corrected { s.c } else { s.c / (1.0 + s.c * tau) });
+    }
+
     /// The wall's normal force on particle i plus its weight, and the wall dashpot's share.
     #[inline(always)]
     fn wall_and_weight(&self, i: usize) -> (f64, f64) {
@@ -381,6 +474,7 @@ impl Simulation {
             force,
             damping_force,
             drag_force,
+            drag_after_force,
             drag_load,
             pairs,
             blocks,
@@ -416,6 +510,7 @@ impl Simulation {
             laws: &pairs.lubrication,
             extra: &pairs.explicit,
             half_dt,
+            split: after_kick,
             wall: WallPass {
                 x,
                 v,
@@ -446,9 +541,19 @@ impl Simulation {
             .into_iter()
             .zip(blocks_of(&ranges, damping_force))
             .zip(blocks_of(&ranges, drag_force))
+            .zip(blocks_of(&ranges, drag_after_force))
             .zip(blocks_of(&ranges, drag_load))
             .zip(blocks_of(&ranges, &mut st.wall_c))
-            .map(|((((f, fd), g), c), wc)| (f, fd, g, c, wc));
+            .zip(blocks_of(&ranges, &mut st.wall_c_after))
+            .map(|((((((force, damping), drag), drag_after), load), wall_c), wall_c_after)| BlockOut {
+                force,
+                damping,
+                drag,
+                drag_after,
+                load,
+                wall_c,
+                wall_c_after,
+            });
         let parts: Vec<_> = st.blocks.iter_mut().zip(outs).enumerate().collect();
         let largest = if par {
             team::for_each_part(parts, |(b, (scratch, out))| block(&input, &crossing[b], scratch, out))

@@ -3,7 +3,7 @@
 //! half kick, or before it).
 
 use super::drag_scheme::DragScheme;
-use super::sums::{each, each2, sum2_each, sum2_each2, SUM_CHUNK};
+use super::sums::{each, each2, sum2_each3, SUM_CHUNK};
 use super::{Simulation, V3};
 use crate::sim::particles::Particles;
 use crate::sim::team;
@@ -105,16 +105,14 @@ impl Simulation {
         t3
     }
 
-    /// A step's first half with the drag after the kick (`Numerics::drag_after_kick`):
-    /// the half kick, the drag from the kicked velocities v_a to v_b (by `scheme`), and the drift
-    /// with v_b. The solve books
-    /// K(v_a) − K(v_b); the kick's h F·(v_a − v_b), the work of the forces on the velocity the
-    /// drag then removed before the drift could use it, is taken back from it, F without the
-    /// dry-limit dashpot's share (the kick books that one). Then kinetic + elastic + dissipated
-    /// energy closes as velocity Verlet's does: the kick's work matches the elastic energy's
-    /// change along the drift with v_b. Without that term the booking counted, under a stiff
-    /// drag, the kick-and-drag saw-tooth of every step as dissipation (the 2D bounce's balance
-    /// error was 0.42 at the default step). Returns when the drift ended (`t` is the step's start).
+    /// A step's first half with the drag after the kick (`Numerics::drag_after_kick`), split
+    /// around the drift (`drag_split.rs`): the half kick to v_a, the drag's part before the drift
+    /// to v_b (by `scheme`), the drift with v_b, and the drag's part after the drift. The step's
+    /// drag impulse J = M (v_a − v) is booked as dissipated at the drift's velocity, v_b·J (for
+    /// one pair dt c u_b², the solve's is a sum of two quadratic forms of C_p and C_q′): never
+    /// negative, and the kinetic + elastic + dissipated energy then closes as velocity Verlet's
+    /// does (a pair pressed at a steady F creeps at u_b = F/c and the drag books F u_b dt, the
+    /// work of F along the drift). Returns when the drift ended (`t` is the step's start).
     pub(super) fn kick_drag_drift(&mut self, scheme: DragScheme, par: bool, t: Instant) -> Instant {
         let dt = self.model.dt_s;
         let h = 0.5 * dt;
@@ -140,37 +138,33 @@ impl Simulation {
         }
         let t2 = Instant::now();
         self.timing.lubrication_s += (t2 - t1).as_secs_f64();
-        let Simulation { particles, lub, force, damping_force, dissipated_lubrication_j, .. } = self;
-        let st = lub.as_ref().expect("lubrication state");
-        let Particles { velocity_m_s: v, position_m: x, mass_kg: mass, .. } = particles;
-        let (f, fd) = (&*force, &*damping_force);
-        let conservative = |i: usize| if fd.is_empty() { f[i] } else { f[i] - fd[i] };
-        let unused_work = if explicit {
-            // The explicit schemes' result v_b is in `p`: it replaces v_a, whose kinetic energy
-            // it removed is booked, in the drift's pass.
+        let Simulation { particles, lub, .. } = self;
+        let st = lub.as_mut().expect("lubrication state");
+        let Particles { velocity_m_s: v, position_m: x, .. } = particles;
+        if explicit {
+            // The explicit schemes' v_b is in `p`: it replaces v_a, kept for the booking, in
+            // the drift's pass.
             let v_b = &st.p;
-            let (removed_ke, unused_work) = sum2_each2(par, v, x, |i, v, x| {
-                let before = v.norm_squared();
-                let removed = v_b[i] - *v;
+            sum2_each3(par, v, x, &mut st.kicked, |i, v, x, kicked| {
+                *kicked = *v;
                 *v = v_b[i];
                 *x += *v * dt;
-                (0.5 * mass[i] * (before - v.norm_squared()), h * conservative(i).dot(&-removed))
+                (0.0, 0.0)
             });
-            *dissipated_lubrication_j += removed_ke;
-            unused_work
         } else {
-            // The solve keeps v_b − v_a per particle (its next starting guess).
-            let (rows, v) = (&st.rows, &*v);
-            sum2_each(par, x, |i, x| {
-                *x += v[i] * dt;
-                (h * conservative(i).dot(&-rows[i].correction), 0.0)
-            })
-            .0
-        };
-        self.dissipated_lubrication_j -= unused_work;
+            let v = &*v;
+            each(par, x, |i, x| *x += v[i] * dt);
+        }
         let t3 = Instant::now();
         self.timing.integration_s += (t3 - t2).as_secs_f64();
-        t3
+        if explicit {
+            self.drag_after_drift_explicit(scheme == DragScheme::Corrected, par);
+        } else {
+            self.solve_after_drift(par);
+        }
+        let t4 = Instant::now();
+        self.timing.lubrication_s += (t4 - t3).as_secs_f64();
+        t4
     }
 
     /// v ← v + dt D/m, the explicit drag over the step, its dissipation booked exactly as the

@@ -55,6 +55,7 @@ type V3 = Vector3<f64>;
 mod contacts;
 mod corrected_drag;
 mod drag_scheme;
+mod drag_split;
 mod explicit_drag;
 mod kick;
 mod observables;
@@ -194,6 +195,9 @@ pub struct Simulation {
     /// The explicit drag D of the last force pass (particles and wall; not part of `force`),
     /// used by the next step if it is explicit; empty when lubrication is off.
     drag_force: Vec<V3>,
+    /// The explicit drag after the drift (`drag_split.rs`) of the last force pass; empty when
+    /// lubrication is off, zero with the drag before the kick.
+    drag_after_force: Vec<V3>,
     /// Per particle: Σ_j c_ij of the explicit pass, then its drag load (scratch).
     drag_load: Vec<f64>,
     /// How this step integrates the drag (decided by the last force pass).
@@ -252,6 +256,9 @@ impl Simulation {
                 })
                 .collect(),
             wall_c: vec![0.0; n],
+            wall_c_after: vec![0.0; n],
+            kicked: vec![V3::zeros(); n],
+            solved_any: false,
             midpoint: vec![V3::zeros(); n],
             precond: vec![[0.0; 6]; n],
             rows: vec![CgRow::default(); n],
@@ -277,6 +284,7 @@ impl Simulation {
             .map_or((0.0, 0.0), |l| (l.numerics.explicit_drag_limit, l.numerics.corrected_drag_limit));
         let (drag_force, drag_load) =
             if wet { (vec![V3::zeros(); n], vec![0.0; n]) } else { (Vec::new(), Vec::new()) };
+        let drag_after_force = drag_force.clone();
         let mut sim = Simulation {
             model,
             particles,
@@ -290,6 +298,7 @@ impl Simulation {
             wall: WallConst { stiffness, dashpot },
             lub,
             drag_force,
+            drag_after_force,
             drag_load,
             // The first force pass may choose explicit drag at the full limit (each pair's
             // backward Euler first, unless only the corrected scheme is on).

@@ -74,10 +74,27 @@ pub(super) struct ExplicitConst {
 pub(super) struct LubPair {
     /// The partner j > i.
     pub(super) j: u32,
-    /// w = c/|d|².
+    /// w = c/|d|² (with the drag split around the drift, the before-drift part's c_p).
     pub(super) w: f64,
+    /// The after-drift part's c_q′/|d|² (0 without the split).
+    pub(super) w_after: f64,
     /// x_i − x_j at mid-step.
     pub(super) d: V3,
+}
+
+/// The lubrication reach, in units of the cut-off gap, beyond the contact distance.
+const REACH_OVER_CUTOFF: f64 = 1.1;
+
+impl LubPair {
+    /// The weight of the drag's part after the drift (`after`) or of the part before it.
+    #[inline(always)]
+    pub(super) fn weight(&self, after: bool) -> f64 {
+        if after {
+            self.w_after
+        } else {
+            self.w
+        }
+    }
 }
 
 impl Simulation {
@@ -118,7 +135,11 @@ impl Simulation {
                         l.roughness_ratio,
                         l.numerics.lubrication_cutoff_over_radius,
                     );
-                    let reach = lim + law.cutoff_gap_m();
+                    // A step that crosses the cut-off has its drag from the crossing on
+                    // (`Law::step_coefficient`), so a pair just outside it at the step's start
+                    // must be found too: a margin of a tenth of the cut-off gap, far more than
+                    // a step's relative motion (a small part of the Hertz overlap).
+                    let reach = lim + REACH_OVER_CUTOFF * law.cutoff_gap_m();
                     pairs.lubrication.push(LubConst { law, sum_radius_m: lim, reach2_m2: reach * reach });
                     pairs.explicit.push(ExplicitConst {
                         stiffness,

@@ -3,10 +3,11 @@
 
 use super::corrected_drag::blocks_product;
 use super::drag_scheme::LubState;
+use super::drag_split::split;
 use super::solve_blocks;
-use super::sums::{dot, each, sum2_each, sum2_each2, sum2_each3, SUM_CHUNK};
-use super::sym3::{sym_inverse, sym_mul};
-use super::{explicit_drag, row_blocks, Simulation, V3};
+use super::sums::{dot, each, each2, sum, sum2_each, sum2_each2, sum2_each3, SUM_CHUNK};
+use super::sym3::{sym_inverse, sym_mul, Sym};
+use super::{explicit_drag, row_blocks, Simulation, SolverStats, V3};
 use crate::sim::team;
 
 /// The lubrication solve rebuilds its block-Jacobi preconditioner every this many solves and
@@ -29,6 +30,8 @@ pub(super) struct CgRow {
     pub(super) z: V3,
     /// The solve's correction v′ − v, kept as the next step's starting guess.
     pub(super) correction: V3,
+    /// The same for the drag's part after the drift (`drag_split.rs`).
+    pub(super) correction_after: V3,
 }
 
 /// The lubrication term of one pair in A p: c n (n · (p_i − p_j)).
@@ -41,10 +44,12 @@ pub(super) fn drag_term(c: f64, n: &V3, dp: V3) -> V3 {
 /// pair part of C p), and Σ p·out chunked as [`sum`]. Over the pairs the solve's set-up kept in
 /// `blocks` (`solve_blocks.rs`): serially one block, its p·out summed as it goes; threaded, a
 /// block per thread as the fixed-point steps (`explicit_drag::blocks_product`). The same bits.
+/// With `after`, by the pairs' after-drift weights.
 #[inline]
 pub(super) fn pair_product(
     par: bool,
     blocks: &[explicit_drag::ExplicitBlock],
+    after: bool,
     p: &[V3],
     out: &mut [V3],
     finish: impl Fn(usize, &V3, V3) -> V3 + Sync + Send,
@@ -61,7 +66,7 @@ pub(super) fn pair_product(
             let mut acc = out[i];
             for a in &act[active_start[i] as usize..active_start[i + 1] as usize] {
                 let j = a.j as usize;
-                let t = drag_term(a.w, &a.d, pi - p[j]);
+                let t = drag_term(a.weight(after), &a.d, pi - p[j]);
                 acc += t;
                 out[j] -= t;
             }
@@ -75,7 +80,7 @@ pub(super) fn pair_product(
         }
         total
     } else {
-        blocks_product(blocks, p, out, &finish);
+        blocks_product(blocks, after, p, out, &finish);
         dot(par, p, out)
     }
 }
@@ -106,7 +111,26 @@ impl Simulation {
         let nl = &*neighbours;
         let n = particles.len();
         let (x, rad, mass) = (&particles.position_m, &particles.radius_m, &particles.mass_kg);
-        let LubState { blocks: kept, wall_law, wall_c, midpoint: xm, precond, rows, p, q, .. } = st;
+        let split_on = lm.numerics.drag_after_kick;
+        let LubState {
+            blocks: kept,
+            wall_law,
+            wall_c,
+            wall_c_after,
+            midpoint: xm,
+            precond,
+            rows,
+            p,
+            q,
+            kicked,
+            solved_any,
+            ..
+        } = st;
+        if split_on {
+            // v_a, for the booking after the drag's part after the drift.
+            let v = &particles.velocity_m_s;
+            each(par, kicked, |i, k| *k = v[i]);
+        }
         // b = M v; start from x₀ = v + the last correction (p = x₀, the vector A is first
         // applied to); the kinetic energy and ‖b‖ on the way.
         let (ke_before, b_norm2) = {
@@ -128,15 +152,33 @@ impl Simulation {
             each(par, xm, |i, m| *m = x[i] + v[i] * h);
         }
         let xm = &*xm;
-        each(par, wall_c, |i, wc| *wc = wall_law[i].coefficient(xm[i].z - rad[i]));
+        if split_on {
+            let v = &particles.velocity_m_s;
+            each2(par, wall_c, wall_c_after, |i, wc, wca| {
+                let s = split(&wall_law[i], xm[i].z - rad[i], dt * v[i].z, dt / mass[i]);
+                (*wc, *wca) = (s.before, s.after);
+            });
+        } else {
+            each(par, wall_c, |i, wc| *wc = wall_law[i].coefficient(xm[i].z - rad[i]));
+        }
         let refresh = stale || solver.solves % PRECONDITIONER_REFRESH_SOLVES == 0;
         // The lubricated pairs kept by blocks of rows (one serially, `solve_blocks.rs`), each
         // pair's preconditioner block and drag on x₀ added to i and subtracted from j: the
         // later passes read only them.
         let (ranges, crossing) = blocks.for_pass(par, nl, pairs, n);
         explicit_drag::ExplicitBlock::set_rows(kept, &ranges);
-        let setup =
-            solve_blocks::Setup { nl, laws: &pairs.lubrication, midpoint: xm, start: &*p, mass, dt, refresh };
+        let setup = solve_blocks::Setup {
+            nl,
+            laws: &pairs.lubrication,
+            extra: &pairs.explicit,
+            midpoint: xm,
+            velocity: &particles.velocity_m_s,
+            split: split_on,
+            start: &*p,
+            mass,
+            dt,
+            refresh,
+        };
         let parts: Vec<_> = kept
             .iter_mut()
             .zip(row_blocks::blocks_of(&ranges, precond))
@@ -149,7 +191,11 @@ impl Simulation {
             parts.into_iter().map(|(b, ((s, pc), q))| setup.block::<false>(&crossing[b], s, pc, q)).collect()
         };
         if !lubricated.contains(&true) && !wall_c.iter().any(|&c| c > 0.0) {
-            rows.iter_mut().for_each(|r| r.correction = V3::zeros());
+            rows.iter_mut().for_each(|r| {
+                r.correction = V3::zeros();
+                r.correction_after = V3::zeros();
+            });
+            *solved_any = false;
             return;
         }
         let (wc, kept, q_pairs) = (&*wall_c, &*kept, &*q);
@@ -161,7 +207,7 @@ impl Simulation {
         };
         // The preconditioner (M + dt Σ w d dᵀ + the wall, inverted), r = b − A x₀, z = P r,
         // p = z.
-        let (rr, mut rz) = sum2_each3(par, rows, p, precond, |i, row, pi, pc| {
+        let (rr, rz) = sum2_each3(par, rows, p, precond, |i, row, pi, pc| {
             let (mut bi, pair_part) = (*pc, q_pairs[i]);
             if refresh {
                 bi[2] += dt * wc[i];
@@ -173,53 +219,177 @@ impl Simulation {
             *pi = row.z;
             (row.r.norm_squared(), row.r.dot(&row.z))
         });
-        let pc = &*precond;
-        // q = A p with Σ p·q (chunked as `sum`).
-        let apply = |p: &[V3], out: &mut [V3]| -> f64 { pair_product(par, kept, p, out, finish) };
-        let b_norm = b_norm2.sqrt();
-        let tol = lm.numerics.solver_tolerance * b_norm;
-        let mut iterations = 0u64;
-        let mut converged = rr.sqrt() <= tol;
-        if !converged {
-            while iterations < lm.numerics.solver_max_iterations as u64 {
-                let pq = apply(p, q);
-                if pq <= 0.0 {
-                    break;
-                }
-                let alpha = rz / pq;
-                // x += α p, r −= α q, z = P r (used only if not converged).
-                let (rr, rz_new) = {
-                    let (p, q) = (&*p, &*q);
-                    sum2_each(par, rows, |i, row| {
-                        row.x += p[i] * alpha;
-                        row.r -= q[i] * alpha;
-                        row.z = sym_mul(&pc[i], &row.r);
-                        (row.r.norm_squared(), row.r.dot(&row.z))
-                    })
-                };
-                iterations += 1;
-                if rr.sqrt() <= tol {
-                    converged = true;
-                    break;
-                }
-                let beta = rz_new / rz;
-                rz = rz_new;
-                let rows = &*rows;
-                each(par, p, |i, pi| *pi = rows[i].z + *pi * beta);
-            }
-        }
+        let apply = |p: &[V3], out: &mut [V3]| -> f64 { pair_product(par, kept, false, p, out, finish) };
+        let tol = lm.numerics.solver_tolerance * b_norm2.sqrt();
+        let (iterations, converged) = conjugate_gradients(
+            par,
+            rows,
+            p,
+            q,
+            precond,
+            rr,
+            rz,
+            tol,
+            lm.numerics.solver_max_iterations,
+            apply,
+        );
         let v = &mut particles.velocity_m_s;
         let (ke_after, _) = sum2_each2(par, rows, v, |i, row, vi| {
             row.correction = row.x - *vi;
             *vi = row.x;
             (0.5 * mass[i] * vi.norm_squared(), 0.0)
         });
-        *dissipated_lubrication_j += ke_before - ke_after;
-        solver.solves += 1;
-        solver.iterations += iterations;
-        solver.max_iterations = solver.max_iterations.max(iterations);
+        // With the split the drag is booked after its second part (`solve_after_drift`).
+        if !split_on {
+            *dissipated_lubrication_j += ke_before - ke_after;
+        }
+        *solved_any = true;
+        solver.count(iterations, converged);
+    }
+
+    /// The drag's part after the drift (`drag_split.rs`): (M + dt C_q′) v = M v_b by the same
+    /// conjugate gradients over the pairs and wall the solve before the drift kept, with its
+    /// preconditioner (any symmetric positive definite one leaves the solution as it is), from
+    /// v_b + the last step's correction. Then the step's drag impulse booked as dissipated at
+    /// the drift's velocity, v_b·J with J = M (v_a − v): at the solves' exact solutions
+    /// J = dt (C_p v_b + C_q′ v) and v_bᵀC_q′ v = vᵀC_q′ v + dt |M^{-1/2} C_q′ v|², so the
+    /// booking dt (v_bᵀC_p v_b + vᵀC_q′ v + dt |M^{-1/2} C_q′ v|²) is that (for one pair
+    /// dt c u_b²), a sum of squares, never negative, and free of the solves' residuals, which
+    /// are relative to ‖M v‖ and so to the drop's whole motion: booked as M (v_a − v) they made
+    /// the dissipation fall by 6e-5 E0 in a 2D drop's free flight at the default tolerance.
+    pub(super) fn solve_after_drift(&mut self, par: bool) {
+        let Simulation { model, particles, lub, solver, dissipated_lubrication_j, .. } = self;
+        let st = lub.as_mut().expect("lubrication state");
+        if !st.solved_any {
+            return;
+        }
+        let lm = model.lubrication.as_ref().expect("lubrication on");
+        let dt = model.dt_s;
+        let mass = &particles.mass_kg;
+        let LubState { blocks: kept, wall_c, wall_c_after, precond, rows, p, q, kicked, .. } = st;
+        let b_norm2 = {
+            let v = &particles.velocity_m_s;
+            sum2_each2(par, rows, p, |i, row, pi| {
+                let vi = v[i];
+                row.b = vi * mass[i];
+                row.x = vi + row.correction_after;
+                *pi = row.x;
+                (mass[i] * mass[i] * vi.norm_squared(), 0.0)
+            })
+            .0
+        };
+        let (wc, kept) = (&*wall_c_after, &*kept);
+        let finish = |i: usize, pi: &V3, pair_part: V3| -> V3 {
+            let mut acc = pair_part;
+            acc.z += wc[i] * pi.z;
+            pi * mass[i] + acc * dt
+        };
+        // r = b − A x₀, z = P r, p = z.
+        pair_product(par, kept, true, p, q, finish);
+        let pc = &*precond;
+        let (rr, rz) = {
+            let q = &*q;
+            sum2_each2(par, rows, p, |i, row, pi| {
+                row.r = row.b - q[i];
+                row.z = sym_mul(&pc[i], &row.r);
+                *pi = row.z;
+                (row.r.norm_squared(), row.r.dot(&row.z))
+            })
+        };
+        let apply = |p: &[V3], out: &mut [V3]| -> f64 { pair_product(par, kept, true, p, out, finish) };
+        let tol = lm.numerics.solver_tolerance * b_norm2.sqrt();
+        let (iterations, converged) = conjugate_gradients(
+            par,
+            rows,
+            p,
+            q,
+            precond,
+            rr,
+            rz,
+            tol,
+            lm.numerics.solver_max_iterations,
+            apply,
+        );
+        // v_b kept (in `kicked`, v_a is no longer needed) for the booking.
+        let v = &mut particles.velocity_m_s;
+        sum2_each3(par, rows, v, kicked, |_, row, vi, k| {
+            *k = *vi;
+            row.correction_after = row.x - *vi;
+            *vi = row.x;
+            (0.0, 0.0)
+        });
+        let (v_b, v) = (&*kicked, &particles.velocity_m_s);
+        let (wall_p, wall_q) = (&*wall_c, wc);
+        let c_p = |i: usize, pi: &V3, pair_part: V3| -> V3 { pair_part + V3::z() * (wall_p[i] * pi.z) };
+        let c_q = |i: usize, pi: &V3, pair_part: V3| -> V3 { pair_part + V3::z() * (wall_q[i] * pi.z) };
+        let before = pair_product(par, kept, false, v_b, q, c_p);
+        let after = pair_product(par, kept, true, v, q, c_q);
+        let q = &*q;
+        let coupled = sum(par, q.len(), |i| q[i].norm_squared() / mass[i]);
+        *dissipated_lubrication_j += dt * (before + after + dt * coupled);
+        // The step was counted by its first solve; its iterations are both solves'.
+        solver.count(iterations, converged);
+        solver.solves -= 1;
+    }
+}
+
+impl SolverStats {
+    /// One solve of `iterations`, `converged` or stopped at the limit.
+    fn count(&mut self, iterations: u64, converged: bool) {
+        self.solves += 1;
+        self.iterations += iterations;
+        self.max_iterations = self.max_iterations.max(iterations);
         if !converged {
-            solver.unconverged += 1;
+            self.unconverged += 1;
         }
     }
+}
+
+/// Preconditioned conjugate gradients from the rows' x, r = b − A x and z = P r with p = z,
+/// `rr` = |r|² and `rz` = r·z, until |r| ≤ `tol` or `max_iterations`; `apply(p, q)` sets q = A p
+/// and returns p·q. Returns the iterations and whether it converged.
+#[allow(clippy::too_many_arguments)]
+fn conjugate_gradients(
+    par: bool,
+    rows: &mut [CgRow],
+    p: &mut [V3],
+    q: &mut [V3],
+    pc: &[Sym],
+    rr: f64,
+    mut rz: f64,
+    tol: f64,
+    max_iterations: usize,
+    apply: impl Fn(&[V3], &mut [V3]) -> f64,
+) -> (u64, bool) {
+    let mut iterations = 0u64;
+    let mut converged = rr.sqrt() <= tol;
+    if !converged {
+        while iterations < max_iterations as u64 {
+            let pq = apply(p, q);
+            if pq <= 0.0 {
+                break;
+            }
+            let alpha = rz / pq;
+            // x += α p, r −= α q, z = P r (used only if not converged).
+            let (rr, rz_new) = {
+                let (p, q) = (&*p, &*q);
+                sum2_each(par, rows, |i, row| {
+                    row.x += p[i] * alpha;
+                    row.r -= q[i] * alpha;
+                    row.z = sym_mul(&pc[i], &row.r);
+                    (row.r.norm_squared(), row.r.dot(&row.z))
+                })
+            };
+            iterations += 1;
+            if rr.sqrt() <= tol {
+                converged = true;
+                break;
+            }
+            let beta = rz_new / rz;
+            rz = rz_new;
+            let rows = &*rows;
+            each(par, p, |i, pi| *pi = rows[i].z + *pi * beta);
+        }
+    }
+    (iterations, converged)
 }

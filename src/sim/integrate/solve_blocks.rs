@@ -10,8 +10,9 @@
 //! steps do (`corrected_drag::fixed_point_block`). Solved steps thread from
 //! `PARALLEL_MIN_PAIRS_SOLVED` pairs.
 
+use super::drag_split::split;
 use super::explicit_drag::ExplicitBlock;
-use super::pair_cache::{LubConst, LubPair};
+use super::pair_cache::{ExplicitConst, LubConst, LubPair};
 use super::solve::drag_term;
 use super::sym3::{sym_add, sym_outer, Sym};
 use super::V3;
@@ -21,8 +22,15 @@ use crate::sim::neighbours::NeighbourList;
 pub(super) struct Setup<'a> {
     pub nl: &'a NeighbourList,
     pub laws: &'a [LubConst],
+    /// dt/m* per pair.
+    pub extra: &'a [ExplicitConst],
     /// The positions predicted for mid-step, where the pairs' weights are taken.
     pub midpoint: &'a [V3],
+    /// The velocities the drag acts on (the gap's change over the step, for the split).
+    pub velocity: &'a [V3],
+    /// The drag split around the drift (`drag_split.rs`): the weights of the part before the
+    /// drift and of the part after it; else the whole step's (after-drift weight 0).
+    pub split: bool,
     /// The solve's starting guess x₀, on which the drag is first applied.
     pub start: &'a [V3],
     pub mass: &'a [f64],
@@ -32,17 +40,24 @@ pub(super) struct Setup<'a> {
 }
 
 impl Setup<'_> {
-    /// The weight and separation of pair k, centres `d` apart with |d|² = `dist2` inside its
-    /// reach; lubricated if w > 0.
+    /// The weights (before the drift, after it) and separation of pair k = (i, j), centres `d`
+    /// apart with |d|² = `dist2` inside its reach; lubricated if the first is > 0.
     #[inline(always)]
-    fn weight(&self, k: usize, d: V3, dist2: f64) -> (f64, V3) {
+    fn weight(&self, k: usize, i: usize, j: usize, d: V3, dist2: f64) -> (f64, f64, V3) {
         let l = &self.laws[k];
-        let gap = dist2.sqrt() - l.sum_radius_m;
-        // Coincident centres have no line of centres; any unit vector will do.
+        let dist = dist2.sqrt();
+        let gap = dist - l.sum_radius_m;
+        if self.split {
+            // Coincident centres have no line of centres; any unit vector will do.
+            let (n, scale) = if dist2 > 0.0 { (d, 1.0 / dist2) } else { (V3::z(), 1.0) };
+            let along = if dist2 > 0.0 { n.dot(&(self.velocity[i] - self.velocity[j])) / dist } else { 0.0 };
+            let s = split(&l.law, gap, self.dt * along, self.extra[k].step_over_reduced_mass);
+            return (s.before * scale, s.after * scale, n);
+        }
         if dist2 > 0.0 {
-            (l.law.weight_over_distance2(gap, dist2), d)
+            (l.law.weight_over_distance2(gap, dist2), 0.0, d)
         } else {
-            (l.law.coefficient(gap), V3::z())
+            (l.law.coefficient(gap), 0.0, V3::z())
         }
     }
 
@@ -58,7 +73,7 @@ impl Setup<'_> {
         precond: &mut [Sym],
         q: &mut [V3],
     ) -> bool {
-        let Setup { nl, laws, midpoint: xm, start: p0, mass, dt, refresh } = *self;
+        let Setup { nl, laws, midpoint: xm, start: p0, mass, dt, refresh, .. } = *self;
         let ExplicitBlock { rows, near, active, active_start, crossing: leaving, .. } = scratch;
         // Serially (one block from row 0) the offsets vanish at compile time.
         let (lo, hi) = (if BLOCKED { rows.start } else { 0 }, rows.end);
@@ -77,7 +92,7 @@ impl Setup<'_> {
             if dist2 >= laws[k].reach2_m2 {
                 continue;
             }
-            let (w, d) = self.weight(k, d, dist2);
+            let (w, _, d) = self.weight(k, i, j, d, dist2);
             if w > 0.0 {
                 if refresh {
                     sym_add(&mut precond[j - lo], &sym_outer(&d, dt * w));
@@ -109,12 +124,12 @@ impl Setup<'_> {
             for &(k, d, dist2) in &near[..found] {
                 let k = k as usize;
                 let j = nl.half_index[k] as usize;
-                let (w, d) = self.weight(k, d, dist2);
+                let (w, w_after, d) = self.weight(k, i, j, d, dist2);
                 if w > 0.0 {
                     if BLOCKED && j >= hi {
                         leaving.push((i as u32, active.len() as u32));
                     }
-                    active.push(LubPair { j: j as u32, w, d });
+                    active.push(LubPair { j: j as u32, w, w_after, d });
                     if refresh {
                         let o = sym_outer(&d, dt * w);
                         sym_add(&mut bi, &o);

@@ -303,6 +303,8 @@ fn assert_camera_counts_the_projected_blobs(view: View, seed: u64) {
     );
 }
 
+/// Seed 6: a splash seen from the side (10 particles, 5 blobs); which seeds splash visibly is
+/// chaotic in the drag's numerics (seed 2 ejects one particle that the drop hides).
 #[test]
 fn a_simulated_splash_filmed_from_the_side_counts_the_simulations_projected_blobs() {
     assert_camera_counts_the_projected_blobs(View::Side, 6);

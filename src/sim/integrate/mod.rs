@@ -4,16 +4,20 @@
 //!
 //! [`Simulation::step`] is the pipeline, one call per phase:
 //! 1. half kick   v ← v + (dt/2) F(x, v)/m (`kick.rs`);
-//! 2. drag        v ← the drag's backward Euler over the step, by the scheme the last force pass
-//!    chose (`drag_scheme.rs`): solved over all pairs (`solve.rs`: (M + dt C(x + (dt/2) v)) v′
-//!    = M v by conjugate gradients with a 3×3 block-Jacobi preconditioner, `sym3.rs`), each
-//!    pair's own backward Euler (`explicit_drag.rs`), or that corrected by fixed-point steps of
-//!    the coupled one (`corrected_drag.rs`). M + dt C is symmetric positive definite for any
-//!    μ ≥ 0 and dt > 0 and the kinetic energy can only fall (v′ᵀMv′ ≤ v′ᵀMv ≤ |v′|_M |v|_M), so
-//!    the solved drag never limits the time step; its time constant m*/c may be a hundred times
-//!    shorter than dt, and backward Euler then damps the relative velocity as the physical drag
-//!    would (to 1/(1 + dt c/m*) instead of e^{−dt c/m*} per step);
-//! 3. drift       x ← x + dt v (in the same pass as the drag's booking, `kick.rs`);
+//! 2. drag, before the drift: the step's drag split around the drift (`drag_split.rs`,
+//!    `lubrication::drag_split`): for each pair of load z = dt c/m* (c with the cut-off crossing
+//!    located inside the step, `Law::step_coefficient`) the part p of z, by the scheme the last
+//!    force pass chose (`drag_scheme.rs`): solved over all pairs (`solve.rs`: (M + dt C_p) v_b =
+//!    M v_a with c_p = p/τ, τ = dt/m*, by conjugate gradients with a 3×3 block-Jacobi
+//!    preconditioner, `sym3.rs`), each pair's own part as if alone (`explicit_drag.rs`), or that
+//!    corrected by fixed-point steps of the coupled one (`corrected_drag.rs`). M + dt C is
+//!    symmetric positive definite for any μ ≥ 0 and dt > 0, so the solved drag never limits the
+//!    time step;
+//! 3. drift       x ← x + dt v_b (`kick.rs`), then the drag's part q = z − p after it, by the same
+//!    scheme ((M + dt C_q′) v = M v_b, c_q′ = q/((1 − q) τ)). For one pair u_b = u_a/(1 + p) and
+//!    u ← (1 − q) u_b, exact for a constant drag and force (a pressed pair creeps at F/c),
+//!    second order, and L-stable; the step's impulse J = M (v_a − v) is booked as dissipated at
+//!    the drift's velocity, v_b·J (the solve's as sums of squares of the drag), never negative;
 //! 4. neighbours  rebuild the Verlet list if a particle moved more than skin/2, and the pair
 //!    constants with it (`pair_cache.rs`);
 //! 5. forces      F(x, v) with the new positions and the half-step velocities: the contacts, the
@@ -21,7 +25,8 @@
 //!    then the hooks; the pass also decides how the next step takes the drag;
 //! 6. half kick   v ← v + (dt/2) F/m.
 //!
-//! With `numerics.drag_after_kick = false` the drag comes before step 1, and the explicit
+//! With `numerics.drag_after_kick = false` the whole step's drag (backward Euler, no split, no
+//! located crossing) comes before step 1, and the explicit
 //! schemes take the drag the force pass computed from its own velocities; the drift then moves
 //! with a velocity the drag has not seen, and a pressed pair creeps (1 + load/2) times too fast
 //! under the solve, (1 + load) under each pair's drag.

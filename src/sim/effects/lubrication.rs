@@ -159,40 +159,6 @@ impl Law {
     }
 }
 
-/// 1/(n + 2)! for n = 0..12: the series of [`drag_split`]'s q′/z.
-const SPLIT_SERIES: [f64; 13] = {
-    let mut out = [0.0; 13];
-    let (mut factorial, mut n) = (2.0, 0);
-    while n < 13 {
-        out[n] = 1.0 / factorial;
-        factorial *= (n + 3) as f64;
-        n += 1;
-    }
-    out
-};
-
-/// The split of a step's drag impulse around the drift for a drag of load z = dt c/m* ≥ 0:
-/// (p, q′) with the relative velocity u_a → u_b = u_a/(1 + p) before the drift and
-/// u_b → u_b/(1 + q′) = (1 − q) u_b after it, p + q = z, so that the whole step's impulse is
-/// dt c u_b: exact for a constant drag and force (a pressed pair creeps at F/c), and second
-/// order. The exponential integrator's split, 1 − q = z/(e^z − 1) (q′ = (e^z − 1 − z)/z,
-/// p ≈ z/2 + z²/12), up to q′ = z (z ≈ 1.79), then q′ = z and p = z²/(1 + z): no after-drift
-/// part is then stiffer than the whole step's backward Euler, and a free relative velocity
-/// still decays by 1/(1 + z + z²) per step (L-stable).
-#[inline]
-pub fn drag_split(z: f64) -> (f64, f64) {
-    // q′/z = Σ_{n≥0} zⁿ/(n + 2)!, by Horner below z = 0.5 (terms to 0.5¹²/14!, 3e-15), the
-    // closed form above (no cancellation there).
-    let q_prime = if z < 0.5 {
-        SPLIT_SERIES.iter().rev().fold(0.0, |s, c| s * z + c) * z
-    } else {
-        z.exp_m1() / z - 1.0
-    }
-    .min(z);
-    let q = q_prime / (1.0 + q_prime);
-    ((z - q).max(0.0), q_prime)
-}
-
 /// The closed form of two particles closing under lubrication alone, for either gap law:
 /// m* dv/ds = c(s), so v(s) = v₀ − (1/m*) ∫ₛ^{s₀} c. For spheres (MODEL.md)
 /// v(s) = v₀ − (6π μ R_eff² / m*) ln((s₀ + R_l)/(s + R_l)); for cylinders c = N (s + R_l)^(-3/2)

@@ -2,12 +2,12 @@
 //! coupled backward Euler v′ = v − dt M⁻¹C v′ over the lubricated pairs the force pass kept
 //! (two after the kick, one before); see `explicit_drag.rs` for the scheme's accuracy.
 
-use super::drag_split::split;
+use super::drag_split::{split, SDIRK_GAMMA};
 use super::explicit_drag::{ExplicitBlock, PairDrag};
 use super::pair_cache::{ExplicitConst, LubConst};
 use super::row_blocks::blocks_of;
 use super::solve::drag_term;
-use super::sums::{each, each2, sum2_each};
+use super::sums::{each, each2, sum2_each, sum2_each3};
 use super::{Simulation, V3};
 use crate::sim::team;
 use std::ops::Range;
@@ -38,8 +38,8 @@ pub(super) fn corrected_drag(
             let per_d = along / dist2m;
             let inv_d2 = 1.0 / dist2m;
             return (
-                (dm * (-s.alone_before * per_d), dm * (-s.alone_after * per_d), s.c),
-                (s.before * inv_d2, s.after * inv_d2),
+                (dm * (-s.alone_stage * per_d), dm * (-s.alone_stage2 * per_d), s.c),
+                (s.stage * inv_d2, s.stage * inv_d2),
                 dm,
             );
         }
@@ -152,38 +152,59 @@ impl Simulation {
     /// The explicit schemes after the half kick (`Numerics::drag_after_kick`), from the
     /// predictor v₁ = v + dt D/m in `st.p` ([`Self::kick_and_predict_drag`] or
     /// [`Self::predict_drag`]), D the last force pass's per-pair drag, taken at the velocities
-    /// that pass predicted for after this kick (`explicit_pass`): the per-pair scheme takes v₁,
-    /// the corrected scheme two fixed-point steps of the coupled backward Euler from it, each
-    /// multiplying the predictor's error by −dt M⁻¹C (module doc). The result is left in `st.p`,
-    /// for `kick_drag_drift` to take and book.
-    pub(super) fn apply_explicit_drag_after_kick(&mut self, corrected: bool) {
-        if corrected {
-            self.fixed_point_step(true, false);
-            self.fixed_point_step(false, false);
+    /// that pass predicted for after this kick (`explicit_pass`): the per-pair scheme's v_b is
+    /// v₁. The corrected scheme's v₁ predicts the solve's first stage (`drag_split.rs`),
+    /// y₁ = v_a − dt M⁻¹C_γ y₁, and two fixed-point steps improve it (each multiplying its
+    /// error by −dt M⁻¹C_γ); the second stage y₂ = y₁ − dt M⁻¹C_γ y₂ takes two more from its
+    /// per-pair predictor v_a + dt D₂/m (both exact for a particle or pair alone). Then v_b = γ y₁ + (1 − γ) y₂ in `st.p` for
+    /// `kick_drag_drift` to take, the step's end (1 + √2) y₂ − √2 y₁ in `st.q`, and v_a in
+    /// `st.kicked` for the booking.
+    pub(super) fn apply_explicit_drag_after_kick(&mut self, corrected: bool, par: bool) {
+        if !corrected {
+            return;
         }
+        self.fixed_point_step(true, false);
+        self.fixed_point_step(false, false);
+        {
+            let dt = self.model.dt_s;
+            let st = self.lub.as_mut().expect("lubrication state");
+            let (d2, inv_m) = (&self.drag_after_force, &self.inverse_mass);
+            let v = &mut self.particles.velocity_m_s;
+            sum2_each3(par, v, &mut st.kicked, &mut st.p, |i, v, kicked, p| {
+                let y1 = *p;
+                *kicked = *v;
+                *p = *v + d2[i] * (dt * inv_m[i]);
+                *v = y1;
+                (0.0, 0.0)
+            });
+        }
+        self.fixed_point_step(true, true);
+        self.fixed_point_step(false, true);
+        let (g, r2) = (SDIRK_GAMMA, std::f64::consts::SQRT_2);
+        let st = self.lub.as_mut().expect("lubrication state");
+        let y1 = &self.particles.velocity_m_s;
+        each2(par, &mut st.p, &mut st.q, |i, p, q| {
+            let y2 = *p;
+            *p = y1[i] * g + y2 * (1.0 - g);
+            *q = y2 * (1.0 + r2) - y1[i] * r2;
+        });
     }
 
-    /// The explicit schemes' drag after the drift (`drag_split.rs`), from the drift's velocities
-    /// v_b (the particles'): the predictor v₁ = v_b + dt D_B/m with D_B the last force pass's
-    /// per-pair after-drift drag, and for the corrected scheme two fixed-point steps of the
-    /// coupled (M + dt C_q′) v = M v_b from it. Then v ← the result and the step's drag impulse
-    /// booked as dissipated: Σ m v_b·(v_a − v), v_a the kicked velocities before the drag
-    /// (`LubState::kicked`), the work of the drag's impulse at the drift's velocity (for one
-    /// pair dt c u_b², never negative).
+    /// The explicit schemes' drag after the drift, from the drift's velocities v_b (the
+    /// particles'): the per-pair scheme's v = v_b + dt D_B/m with D_B the last force pass's
+    /// per-pair after-drift drag, the corrected scheme's the step's end it kept in `st.q`. Then
+    /// v ← the result and the step's drag impulse booked as dissipated: Σ m v_b·(v_a − v), v_a
+    /// the kicked velocities before the drag (`LubState::kicked`), the work of the drag's
+    /// impulse at the drift's velocity (for one pair dt c u_b², never negative).
     pub(super) fn drag_after_drift_explicit(&mut self, corrected: bool, par: bool) {
         let dt = self.model.dt_s;
-        {
-            let st = self.lub.as_mut().expect("lubrication state");
+        let st = self.lub.as_mut().expect("lubrication state");
+        if !corrected {
             let (d, inv_m, v) = (&self.drag_after_force, &self.inverse_mass, &self.particles.velocity_m_s);
-            each(par, &mut st.p, |i, v1| *v1 = v[i] + d[i] * (dt * inv_m[i]));
+            each(par, &mut st.q, |i, end| *end = v[i] + d[i] * (dt * inv_m[i]));
         }
-        if corrected {
-            self.fixed_point_step(true, true);
-            self.fixed_point_step(false, true);
-        }
-        let Simulation { particles, lub, dissipated_lubrication_j, .. } = self;
-        let st = lub.as_mut().expect("lubrication state");
-        let (mass, result, kicked) = (&particles.mass_kg, &st.p, &st.kicked);
+        let Simulation { particles, dissipated_lubrication_j, .. } = self;
+        let (mass, result, kicked) = (&particles.mass_kg, &st.q, &st.kicked);
         let (work, _) = sum2_each(par, &mut particles.velocity_m_s, |i, v| {
             let v_b = *v;
             *v = result[i];

@@ -233,7 +233,7 @@ impl Inputs<'_> {
             if self.split {
                 let s = w.split(i);
                 if CORRECTED {
-                    (*wc, *wca) = (s.before, s.after);
+                    (*wc, *wca) = (s.stage, s.stage);
                 }
                 w.add_split(i, &s, CORRECTED, f, g, ga, c);
             } else {
@@ -429,8 +429,14 @@ impl WallPass<'_> {
         let tau = self.dt * self.inverse_mass[i];
         let vz = self.vd[i].z;
         f.z += fz;
-        fg.z -= s.alone_before * vz;
-        fga.z -= s.alone_after * vz;
+        // The corrected scheme predicts the solve's stages instead.
+        if corrected {
+            fg.z -= s.alone_stage * vz;
+            fga.z -= s.alone_stage2 * vz;
+        } else {
+            fg.z -= s.alone_before * vz;
+            fga.z -= s.alone_after * vz;
+        }
         *load = tau * (2.0 * *load + if corrected { s.c } else { s.c / (1.0 + s.c * tau) });
     }
 

@@ -131,9 +131,10 @@ impl Simulation {
             if !fused {
                 self.predict_drag(par);
             }
-            self.apply_explicit_drag_after_kick(scheme == DragScheme::Corrected);
+            self.apply_explicit_drag_after_kick(scheme == DragScheme::Corrected, par);
         } else {
             self.solve_lubrication(par);
+            self.solve_second_stage(par);
             self.last_solve_step = Some(self.steps);
         }
         let t2 = Instant::now();
@@ -142,11 +143,14 @@ impl Simulation {
         let st = lub.as_mut().expect("lubrication state");
         let Particles { velocity_m_s: v, position_m: x, .. } = particles;
         if explicit {
-            // The explicit schemes' v_b is in `p`: it replaces v_a, kept for the booking, in
-            // the drift's pass.
+            // The explicit schemes' v_b is in `p`: it replaces v_a, kept for the booking (by the
+            // corrected scheme already), in the drift's pass.
             let v_b = &st.p;
+            let keep = scheme != DragScheme::Corrected;
             sum2_each3(par, v, x, &mut st.kicked, |i, v, x, kicked| {
-                *kicked = *v;
+                if keep {
+                    *kicked = *v;
+                }
                 *v = v_b[i];
                 *x += *v * dt;
                 (0.0, 0.0)
@@ -160,7 +164,7 @@ impl Simulation {
         if explicit {
             self.drag_after_drift_explicit(scheme == DragScheme::Corrected, par);
         } else {
-            self.solve_after_drift(par);
+            self.end_solved_step(par);
         }
         let t4 = Instant::now();
         self.timing.lubrication_s += (t4 - t3).as_secs_f64();

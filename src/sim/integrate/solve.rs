@@ -3,9 +3,9 @@
 
 use super::corrected_drag::blocks_product;
 use super::drag_scheme::LubState;
-use super::drag_split::split;
+use super::drag_split::{split, SDIRK_GAMMA};
 use super::solve_blocks;
-use super::sums::{dot, each, each2, sum, sum2_each, sum2_each2, sum2_each3, SUM_CHUNK};
+use super::sums::{dot, each, each2, sum2_each, sum2_each2, sum2_each3, SUM_CHUNK};
 use super::sym3::{sym_inverse, sym_mul, Sym};
 use super::{explicit_drag, row_blocks, Simulation, SolverStats, V3};
 use crate::sim::team;
@@ -156,7 +156,7 @@ impl Simulation {
             let v = &particles.velocity_m_s;
             each2(par, wall_c, wall_c_after, |i, wc, wca| {
                 let s = split(&wall_law[i], xm[i].z - rad[i], dt * v[i].z, dt / mass[i]);
-                (*wc, *wca) = (s.before, s.after);
+                (*wc, *wca) = (s.stage, s.stage);
             });
         } else {
             each(par, wall_c, |i, wc| *wc = wall_law[i].coefficient(xm[i].z - rad[i]));
@@ -247,17 +247,17 @@ impl Simulation {
         solver.count(iterations, converged);
     }
 
-    /// The drag's part after the drift (`drag_split.rs`): (M + dt C_q′) v = M v_b by the same
-    /// conjugate gradients over the pairs and wall the solve before the drift kept, with its
+    /// The solve's second stage (`drag_split::SDIRK_GAMMA`): (M + dt C_γ) y₂ = M y₁ by the same
+    /// conjugate gradients over the pairs and wall the first stage kept, with its
     /// preconditioner (any symmetric positive definite one leaves the solution as it is), from
-    /// v_b + the last step's correction. Then the step's drag impulse booked as dissipated at
-    /// the drift's velocity, v_b·J with J = M (v_a − v): at the solves' exact solutions
-    /// J = dt (C_p v_b + C_q′ v) and v_bᵀC_q′ v = vᵀC_q′ v + dt |M^{-1/2} C_q′ v|², so the
-    /// booking dt (v_bᵀC_p v_b + vᵀC_q′ v + dt |M^{-1/2} C_q′ v|²) is that (for one pair
-    /// dt c u_b²), a sum of squares, never negative, and free of the solves' residuals, which
-    /// are relative to ‖M v‖ and so to the drop's whole motion: booked as M (v_a − v) they made
-    /// the dissipation fall by 6e-5 E0 in a 2D drop's free flight at the default tolerance.
-    pub(super) fn solve_after_drift(&mut self, par: bool) {
+    /// y₁ + the last step's correction. Then v = v_b = γ y₁ + (1 − γ) y₂ for the drift, the
+    /// step's end (1 + √2) y₂ − √2 y₁ kept for [`Simulation::end_solved_step`], and the drag booked
+    /// as dissipated at the drift's velocity: at the stages' exact solutions the impulse is
+    /// M (v_a − v) = dt C v_b, so the booking dt v_bᵀC v_b is a sum of squares, never negative,
+    /// and free of the solves' residuals, which are relative to ‖M v‖ and so to the drop's whole
+    /// motion (booked as M (v_a − v) they made the dissipation fall by 6e-5 E0 in a 2D drop's
+    /// free flight at the default tolerance).
+    pub(super) fn solve_second_stage(&mut self, par: bool) {
         let Simulation { model, particles, lub, solver, dissipated_lubrication_j, .. } = self;
         let st = lub.as_mut().expect("lubrication state");
         if !st.solved_any {
@@ -266,7 +266,7 @@ impl Simulation {
         let lm = model.lubrication.as_ref().expect("lubrication on");
         let dt = model.dt_s;
         let mass = &particles.mass_kg;
-        let LubState { blocks: kept, wall_c, wall_c_after, precond, rows, p, q, kicked, .. } = st;
+        let LubState { blocks: kept, wall_c, precond, rows, p, q, kicked, .. } = st;
         let b_norm2 = {
             let v = &particles.velocity_m_s;
             sum2_each2(par, rows, p, |i, row, pi| {
@@ -278,7 +278,7 @@ impl Simulation {
             })
             .0
         };
-        let (wc, kept) = (&*wall_c_after, &*kept);
+        let (wc, kept) = (&*wall_c, &*kept);
         let finish = |i: usize, pi: &V3, pair_part: V3| -> V3 {
             let mut acc = pair_part;
             acc.z += wc[i] * pi.z;
@@ -310,26 +310,34 @@ impl Simulation {
             lm.numerics.solver_max_iterations,
             apply,
         );
-        // v_b kept (in `kicked`, v_a is no longer needed) for the booking.
+        let (g, r2) = (SDIRK_GAMMA, std::f64::consts::SQRT_2);
         let v = &mut particles.velocity_m_s;
-        sum2_each3(par, rows, v, kicked, |_, row, vi, k| {
-            *k = *vi;
-            row.correction_after = row.x - *vi;
-            *vi = row.x;
+        sum2_each3(par, rows, v, kicked, |_, row, vi, end| {
+            let (y1, y2) = (*vi, row.x);
+            row.correction_after = y2 - y1;
+            *vi = y1 * g + y2 * (1.0 - g);
+            *end = y2 * (1.0 + r2) - y1 * r2;
             (0.0, 0.0)
         });
-        let (v_b, v) = (&*kicked, &particles.velocity_m_s);
-        let (wall_p, wall_q) = (&*wall_c, wc);
-        let c_p = |i: usize, pi: &V3, pair_part: V3| -> V3 { pair_part + V3::z() * (wall_p[i] * pi.z) };
-        let c_q = |i: usize, pi: &V3, pair_part: V3| -> V3 { pair_part + V3::z() * (wall_q[i] * pi.z) };
-        let before = pair_product(par, kept, false, v_b, q, c_p);
-        let after = pair_product(par, kept, true, v, q, c_q);
-        let q = &*q;
-        let coupled = sum(par, q.len(), |i| q[i].norm_squared() / mass[i]);
-        *dissipated_lubrication_j += dt * (before + after + dt * coupled);
-        // The step was counted by its first solve; its iterations are both solves'.
+        let v_b = &particles.velocity_m_s;
+        let c_gamma = |i: usize, pi: &V3, pair_part: V3| -> V3 { pair_part + V3::z() * (wc[i] * pi.z) };
+        let quadratic = pair_product(par, kept, false, v_b, q, c_gamma);
+        *dissipated_lubrication_j += dt * quadratic / g;
+        // The step was counted by its first solve; its iterations are both stages'.
         solver.count(iterations, converged);
         solver.solves -= 1;
+    }
+
+    /// After the drift with v_b: the solved step's end velocity, kept by
+    /// [`Simulation::solve_second_stage`].
+    pub(super) fn end_solved_step(&mut self, par: bool) {
+        let Simulation { particles, lub, .. } = self;
+        let st = lub.as_mut().expect("lubrication state");
+        if !st.solved_any {
+            return;
+        }
+        let end = &st.kicked;
+        each(par, &mut particles.velocity_m_s, |i, v| *v = end[i]);
     }
 }
 

@@ -52,7 +52,7 @@ impl Setup<'_> {
             let (n, scale) = if dist2 > 0.0 { (d, 1.0 / dist2) } else { (V3::z(), 1.0) };
             let along = if dist2 > 0.0 { n.dot(&(self.velocity[i] - self.velocity[j])) / dist } else { 0.0 };
             let s = split(&l.law, gap, self.dt * along, self.extra[k].step_over_reduced_mass);
-            return (s.before * scale, s.after * scale, n);
+            return (s.stage * scale, s.stage * scale, n);
         }
         if dist2 > 0.0 {
             (l.law.weight_over_distance2(gap, dist2), 0.0, d)

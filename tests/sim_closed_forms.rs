@@ -217,9 +217,9 @@ fn approach_law_with(geometry: Geometry, (scheme, explicit_limit, corrected_limi
         if corrected_limit <= explicit_limit {
             assert_eq!(st.corrected_steps, 0);
         }
-        // The fastest case takes 19 steps: the split drag's step-end speed decays by
-        // (1 − q)/(1 + p) ≈ e^{−dt c/m*} per step, as the law does, where the whole step's
-        // backward Euler (1/(1 + dt c/m*)) lagged and took 20.
+        // The fastest case takes 19 steps: the stages' step-end speed decays by
+        // (1 + (1 − √2) z)/(1 + γz)² ≈ e^{−z} per step (z = dt c/m*), as the law does, where the
+        // whole step's backward Euler (1/(1 + z)) lagged and took 20.
         assert!(checked >= 19, "μ = {mu}: only {checked} steps");
     }
 }

@@ -4,7 +4,8 @@
 //! within 1 % in the contact's restitution e where e ≥ 0.005. At St_w = 2 (the sphere reaches
 //! the wall at half of U) that
 //! needs the drag's switch-on at the cut-off located inside the step
-//! (`Law::step_coefficient`) and its split around the drift (`lubrication::drag_split`).
+//! (`Law::step_coefficient`) and a second-order drag (the stages of
+//! `sim::integrate::drag_stages`).
 
 mod ode_reference;
 

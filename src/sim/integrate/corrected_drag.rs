@@ -2,7 +2,7 @@
 //! coupled backward Euler v′ = v − dt M⁻¹C v′ over the lubricated pairs the force pass kept
 //! (two after the kick, one before); see `explicit_drag.rs` for the scheme's accuracy.
 
-use super::drag_split::{split, SDIRK_GAMMA};
+use super::drag_stages::{split, SDIRK_GAMMA};
 use super::explicit_drag::{ExplicitBlock, PairDrag};
 use super::pair_cache::{ExplicitConst, LubConst};
 use super::row_blocks::blocks_of;
@@ -13,10 +13,10 @@ use crate::sim::team;
 use std::ops::Range;
 
 /// One pair's drag for the corrected scheme: the per-pair drag (the predictor; before and after
-/// the drift with `split`, `explicit_drag::split_drag`, else the whole step's before it), with
+/// the drift with `split_on`, the stages' predictors, else the whole step's before it), with
 /// the plain coefficient c in place of the load (the load of the correction, whose contraction it
-/// bounds), and the pair's weights w = c/|d|² (0 beyond the cut-off; with `split` those of the
-/// parts before and after the drift, c_p/|d|² and c_q′/|d|², `drag_split.rs`) and line of centres
+/// bounds), and the pair's weights w = c/|d|² (0 beyond the cut-off; with `split_on` both
+/// stages' γc/|d|², `drag_stages.rs`) and line of centres
 /// at mid-step `dm`, kept for the correction.
 #[inline(always)]
 pub(super) fn corrected_drag(
@@ -57,7 +57,7 @@ pub(super) fn corrected_drag(
 /// Block b's part `out` (indexed from its first row) of a fixed-point step from `p`: the kept
 /// pairs that cross into it from earlier blocks, then its rows, each pair's term added to i and
 /// subtracted from j as it goes, each row finished by `finish(i, p_i, its pair sum)`: the serial
-/// product's order (`pair_product`, `row_blocks.rs`). With `after`, by the pairs' after-drift
+/// product's order (`pair_product`, `row_blocks.rs`). With `after`, by the pairs' second-stage
 /// weights (`LubPair::w_after`).
 pub(super) fn fixed_point_block<const BLOCKED: bool>(
     blocks: &[ExplicitBlock],
@@ -153,7 +153,7 @@ impl Simulation {
     /// predictor v₁ = v + dt D/m in `st.p` ([`Self::kick_and_predict_drag`] or
     /// [`Self::predict_drag`]), D the last force pass's per-pair drag, taken at the velocities
     /// that pass predicted for after this kick (`explicit_pass`): the per-pair scheme's v_b is
-    /// v₁. The corrected scheme's v₁ predicts the solve's first stage (`drag_split.rs`),
+    /// v₁. The corrected scheme's v₁ predicts the solve's first stage (`drag_stages.rs`),
     /// y₁ = v_a − dt M⁻¹C_γ y₁, and two fixed-point steps improve it (each multiplying its
     /// error by −dt M⁻¹C_γ); the second stage y₂ = y₁ − dt M⁻¹C_γ y₂ takes two more from its
     /// per-pair predictor v_a + dt D₂/m (both exact for a particle or pair alone). Then v_b = γ y₁ + (1 − γ) y₂ in `st.p` for
@@ -216,7 +216,7 @@ impl Simulation {
     /// One fixed-point step of the coupled backward Euler, v″ = v − dt M⁻¹C v′ with the drag of
     /// the kept pairs and the wall at v′: from `st.p` into `st.q` (`from_p`), or back; by the
     /// explicit pass's blocks (threaded when it was), the same bits. With `after`, the drag's
-    /// after-drift part (`drag_split.rs`).
+    /// second stage (`drag_stages.rs`).
     fn fixed_point_step(&mut self, from_p: bool, after: bool) {
         let dt = self.model.dt_s;
         let Simulation { particles, lub, inverse_mass, .. } = self;

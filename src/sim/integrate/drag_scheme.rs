@@ -37,11 +37,12 @@ pub(super) struct LubState {
     /// Per particle: the wall's law and its coefficient this step.
     pub(super) wall_law: Vec<lubrication::Law>,
     pub(super) wall_c: Vec<f64>,
-    /// The wall's after-drift coefficient this step (`drag_split.rs`; 0 without the split).
+    /// The wall's second-stage coefficient this step (`drag_stages.rs`; 0 without the stages).
     pub(super) wall_c_after: Vec<f64>,
-    /// The kicked velocities v_a, before the drag (the dissipation's booking, `kick.rs`).
+    /// The kicked velocities v_a, before the drag (the dissipation's booking, `kick.rs`); the
+    /// solve's step end from its second stage to after the drift.
     pub(super) kicked: Vec<V3>,
-    /// Whether the last solve found any lubricated pair or wall (else its after-drift part is
+    /// Whether the last solve found any lubricated pair or wall (else its second stage is
     /// skipped too).
     pub(super) solved_any: bool,
     /// Positions predicted for mid-step.

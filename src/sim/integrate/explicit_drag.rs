@@ -37,7 +37,7 @@
 //! (`tests/sim_closed_forms.rs`).
 
 use super::corrected_drag::corrected_drag;
-use super::drag_split::{split, Split};
+use super::drag_stages::{split, Split};
 use super::pair_cache::{ExplicitConst, LubConst, LubPair, WallConst};
 use super::row_blocks::blocks_of;
 use super::sums::each;
@@ -71,8 +71,9 @@ fn drag(d: V3, dv: V3, l: &LubConst, e: &ExplicitConst, half_dt: f64) -> (V3, f6
     }
 }
 
-/// One pair's drag on i split around the drift (`drag_split.rs`), the pair taken alone: the
-/// before-drift part D_A and the after-drift part D_B, both on the kicked velocities u_a, and the
+/// One pair's drag on i by the stages (`drag_stages.rs`), the pair taken alone: the part D_A
+/// before the drift (u_a → u_b) and D_B after it (u_b → the step's end), both on the kicked
+/// velocities u_a, and the
 /// load c/(1 + dt c/m*) of the whole step's coefficient (the cut-off crossing located inside the
 /// step). `dt` = 2 `half_dt`.
 #[inline(always)]
@@ -126,8 +127,8 @@ impl ExplicitBlock {
 
 /// A block's per-particle outputs, indexed from its first row: the forces, the dashpot's
 /// share (empty without the dry limit), the drag before the drift and after it (the latter
-/// zero without the split), the coefficient sum then load, and the wall's plain drag
-/// coefficients before and after the drift (the corrected scheme's).
+/// zero without the stages), the coefficient sum then load, and the wall's plain drag
+/// coefficients of the two stages (the corrected scheme's).
 pub(super) struct BlockOut<'a> {
     force: &'a mut [V3],
     damping: &'a mut [V3],
@@ -149,7 +150,7 @@ struct Inputs<'a> {
     laws: &'a [LubConst],
     extra: &'a [ExplicitConst],
     half_dt: f64,
-    /// The drag split around the drift (after the kick), else the whole step's before it.
+    /// The drag by the stages (after the kick, `drag_stages.rs`), else the whole step's before it.
     split: bool,
     wall: WallPass<'a>,
 }
@@ -403,15 +404,15 @@ impl WallPass<'_> {
         self.wall_law[i].coefficient(self.half_step_gap(i))
     }
 
-    /// The wall's drag on particle i over the step, split around the drift (`drag_split.rs`).
+    /// The wall's drag on particle i over the step by the stages (`drag_stages.rs`).
     #[inline(always)]
     fn split(&self, i: usize) -> Split {
         let tau = self.dt * self.inverse_mass[i];
         split(&self.wall_law[i], self.half_step_gap(i), self.dt * self.vd[i].z, tau)
     }
 
-    /// [`Self::add`] with the drag split: the before-drift drag to `fg`, the after-drift one to
-    /// `fga`; the load from the step's coefficient (c/(1 + dt c/m) for each pair's scheme, c for
+    /// [`Self::add`] with the stages: the before-drift drag to `fg`, the after-drift one to
+    /// `fga` (the corrected scheme's predictors of the two stages); the load from the step's coefficient (c/(1 + dt c/m) for each pair's scheme, c for
     /// the corrected one's, as unsplit).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]

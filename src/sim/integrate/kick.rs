@@ -105,14 +105,14 @@ impl Simulation {
         t3
     }
 
-    /// A step's first half with the drag after the kick (`Numerics::drag_after_kick`), split
-    /// around the drift (`drag_split.rs`): the half kick to v_a, the drag's part before the drift
-    /// to v_b (by `scheme`), the drift with v_b, and the drag's part after the drift. The step's
-    /// drag impulse J = M (v_a − v) is booked as dissipated at the drift's velocity, v_b·J (for
-    /// one pair dt c u_b², the solve's is a sum of two quadratic forms of C_p and C_q′): never
-    /// negative, and the kinetic + elastic + dissipated energy then closes as velocity Verlet's
-    /// does (a pair pressed at a steady F creeps at u_b = F/c and the drag books F u_b dt, the
-    /// work of F along the drift). Returns when the drift ended (`t` is the step's start).
+    /// A step's first half with the drag after the kick (`Numerics::drag_after_kick`), by the
+    /// stages of `drag_stages.rs`: the half kick to v_a, the drag to the drift's velocity v_b (by
+    /// `scheme`), the drift with v_b, and v ← the step's end. The step's drag impulse
+    /// J = M (v_a − v) is booked as dissipated at the drift's velocity (for one pair dt c u_b²,
+    /// the solve's dt v_bᵀC v_b): never negative, and the kinetic + elastic + dissipated energy
+    /// then closes as velocity Verlet's does (a pair pressed at a steady F creeps at u_b = F/c and
+    /// the drag books F u_b dt, the work of F along the drift). Returns when the drift ended (`t`
+    /// is the step's start).
     pub(super) fn kick_drag_drift(&mut self, scheme: DragScheme, par: bool, t: Instant) -> Instant {
         let dt = self.model.dt_s;
         let h = 0.5 * dt;

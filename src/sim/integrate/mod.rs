@@ -4,20 +4,21 @@
 //!
 //! [`Simulation::step`] is the pipeline, one call per phase:
 //! 1. half kick   v ← v + (dt/2) F(x, v)/m (`kick.rs`);
-//! 2. drag, before the drift: the step's drag split around the drift (`drag_split.rs`,
-//!    `lubrication::drag_split`): for each pair of load z = dt c/m* (c with the cut-off crossing
-//!    located inside the step, `Law::step_coefficient`) the part p of z, by the scheme the last
-//!    force pass chose (`drag_scheme.rs`): solved over all pairs (`solve.rs`: (M + dt C_p) v_b =
-//!    M v_a with c_p = p/τ, τ = dt/m*, by conjugate gradients with a 3×3 block-Jacobi
-//!    preconditioner, `sym3.rs`), each pair's own part as if alone (`explicit_drag.rs`), or that
-//!    corrected by fixed-point steps of the coupled one (`corrected_drag.rs`). M + dt C is
-//!    symmetric positive definite for any μ ≥ 0 and dt > 0, so the solved drag never limits the
-//!    time step;
-//! 3. drift       x ← x + dt v_b (`kick.rs`), then the drag's part q = z − p after it, by the same
-//!    scheme ((M + dt C_q′) v = M v_b, c_q′ = q/((1 − q) τ)). For one pair u_b = u_a/(1 + p) and
-//!    u ← (1 − q) u_b, exact for a constant drag and force (a pressed pair creeps at F/c),
-//!    second order, and L-stable; the step's impulse J = M (v_a − v) is booked as dissipated at
-//!    the drift's velocity, v_b·J (the solve's as sums of squares of the drag), never negative;
+//! 2. drag, before the drift: the step's drag by a two-stage L-stable SDIRK (`drag_stages.rs`,
+//!    γ = 1 − 1/√2), each pair's coefficient c taken at the gap predicted for mid-step with the
+//!    cut-off crossing located inside the step (`Law::step_coefficient`), by the scheme the last
+//!    force pass chose (`drag_scheme.rs`): solved over all pairs (`solve.rs`: both stages
+//!    (M + dt γC) y₁ = M v_a and (M + dt γC) y₂ = M y₁ by conjugate gradients with a 3×3
+//!    block-Jacobi preconditioner, `sym3.rs`), each stage by fixed-point steps from per-pair
+//!    predictors (`corrected_drag.rs`), or each pair alone in closed form (`explicit_drag.rs`).
+//!    M + dt γC is symmetric positive definite for any μ ≥ 0 and dt > 0, so the solved drag never
+//!    limits the time step. The drift velocity is v_b = γ y₁ + (1 − γ) y₂ and the step's end
+//!    (1 + √2) y₂ − √2 y₁: per mode of load Z, v_b = (1 + γ²Z)/(1 + γZ)² v_a and the end
+//!    (1 + (1 − √2)Z)/(1 + γZ)² v_a, second order, decaying as Z → ∞ (L-stable), and
+//!    v_a − v = Z v_b exactly, so that every mode of a pressed drop creeps at F/c;
+//! 3. drift       x ← x + dt v_b (`kick.rs`), then v ← the step's end. The step's impulse
+//!    J = M (v_a − v) = dt C v_b is booked as dissipated at the drift's velocity, dt v_bᵀC v_b
+//!    (each explicit scheme's as v_b·J), never negative;
 //! 4. neighbours  rebuild the Verlet list if a particle moved more than skin/2, and the pair
 //!    constants with it (`pair_cache.rs`);
 //! 5. forces      F(x, v) with the new positions and the half-step velocities: the contacts, the
@@ -25,7 +26,7 @@
 //!    then the hooks; the pass also decides how the next step takes the drag;
 //! 6. half kick   v ← v + (dt/2) F/m.
 //!
-//! With `numerics.drag_after_kick = false` the whole step's drag (backward Euler, no split, no
+//! With `numerics.drag_after_kick = false` the whole step's drag (backward Euler, no stages, no
 //! located crossing) comes before step 1, and the explicit
 //! schemes take the drag the force pass computed from its own velocities; the drift then moves
 //! with a velocity the drag has not seen, and a pressed pair creeps (1 + load/2) times too fast
@@ -60,7 +61,7 @@ type V3 = Vector3<f64>;
 mod contacts;
 mod corrected_drag;
 mod drag_scheme;
-mod drag_split;
+mod drag_stages;
 mod explicit_drag;
 mod kick;
 mod observables;
@@ -200,7 +201,8 @@ pub struct Simulation {
     /// The explicit drag D of the last force pass (particles and wall; not part of `force`),
     /// used by the next step if it is explicit; empty when lubrication is off.
     drag_force: Vec<V3>,
-    /// The explicit drag after the drift (`drag_split.rs`) of the last force pass; empty when
+    /// The per-pair drag after the drift, or the corrected scheme's predictor of the second stage
+    /// (`drag_stages.rs`), of the last force pass; empty when
     /// lubrication is off, zero with the drag before the kick.
     drag_after_force: Vec<V3>,
     /// Per particle: Σ_j c_ij of the explicit pass, then its drag load (scratch).

@@ -74,9 +74,9 @@ pub(super) struct ExplicitConst {
 pub(super) struct LubPair {
     /// The partner j > i.
     pub(super) j: u32,
-    /// w = c/|d|² (with the drag split around the drift, the before-drift part's c_p).
+    /// w = c/|d|² (with the stages, `drag_stages.rs`, the first stage's γc/|d|²).
     pub(super) w: f64,
-    /// The after-drift part's c_q′/|d|² (0 without the split).
+    /// The second stage's γc/|d|² (0 without the stages).
     pub(super) w_after: f64,
     /// x_i − x_j at mid-step.
     pub(super) d: V3,
@@ -86,7 +86,7 @@ pub(super) struct LubPair {
 const REACH_OVER_CUTOFF: f64 = 1.1;
 
 impl LubPair {
-    /// The weight of the drag's part after the drift (`after`) or of the part before it.
+    /// The second stage's weight (`after`) or the first's.
     #[inline(always)]
     pub(super) fn weight(&self, after: bool) -> f64 {
         if after {

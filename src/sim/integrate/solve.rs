@@ -1,9 +1,10 @@
-//! The solved drag: backward Euler over all lubricated pairs and the wall, (M + dt C) v′ = M v,
-//! by preconditioned conjugate gradients.
+//! The solved drag over all lubricated pairs and the wall, by preconditioned conjugate
+//! gradients: the two SDIRK stages (M + dt γC) y = M y_prev after the kick (`drag_stages.rs`),
+//! or backward Euler (M + dt C) v′ = M v with the drag before the kick.
 
 use super::corrected_drag::blocks_product;
 use super::drag_scheme::LubState;
-use super::drag_split::{split, SDIRK_GAMMA};
+use super::drag_stages::{split, SDIRK_GAMMA};
 use super::solve_blocks;
 use super::sums::{dot, each, each2, sum2_each, sum2_each2, sum2_each3, SUM_CHUNK};
 use super::sym3::{sym_inverse, sym_mul, Sym};
@@ -30,7 +31,7 @@ pub(super) struct CgRow {
     pub(super) z: V3,
     /// The solve's correction v′ − v, kept as the next step's starting guess.
     pub(super) correction: V3,
-    /// The same for the drag's part after the drift (`drag_split.rs`).
+    /// The same for the second stage (`drag_stages.rs`).
     pub(super) correction_after: V3,
 }
 
@@ -44,7 +45,7 @@ pub(super) fn drag_term(c: f64, n: &V3, dp: V3) -> V3 {
 /// pair part of C p), and Σ p·out chunked as [`sum`]. Over the pairs the solve's set-up kept in
 /// `blocks` (`solve_blocks.rs`): serially one block, its p·out summed as it goes; threaded, a
 /// block per thread as the fixed-point steps (`explicit_drag::blocks_product`). The same bits.
-/// With `after`, by the pairs' after-drift weights.
+/// With `after`, by the pairs' second weights (the second stage's).
 #[inline]
 pub(super) fn pair_product(
     par: bool,
@@ -127,7 +128,7 @@ impl Simulation {
             ..
         } = st;
         if split_on {
-            // v_a, for the booking after the drag's part after the drift.
+            // v_a, kept while the stages run.
             let v = &particles.velocity_m_s;
             each(par, kicked, |i, k| *k = v[i]);
         }
@@ -239,7 +240,7 @@ impl Simulation {
             *vi = row.x;
             (0.5 * mass[i] * vi.norm_squared(), 0.0)
         });
-        // With the split the drag is booked after its second part (`solve_after_drift`).
+        // With the stages the drag is booked after the second (`solve_second_stage`).
         if !split_on {
             *dissipated_lubrication_j += ke_before - ke_after;
         }
@@ -247,7 +248,7 @@ impl Simulation {
         solver.count(iterations, converged);
     }
 
-    /// The solve's second stage (`drag_split::SDIRK_GAMMA`): (M + dt C_γ) y₂ = M y₁ by the same
+    /// The solve's second stage (`drag_stages::SDIRK_GAMMA`): (M + dt C_γ) y₂ = M y₁ by the same
     /// conjugate gradients over the pairs and wall the first stage kept, with its
     /// preconditioner (any symmetric positive definite one leaves the solution as it is), from
     /// y₁ + the last step's correction. Then v = v_b = γ y₁ + (1 − γ) y₂ for the drift, the

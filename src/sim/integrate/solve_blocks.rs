@@ -10,7 +10,7 @@
 //! steps do (`corrected_drag::fixed_point_block`). Solved steps thread from
 //! `PARALLEL_MIN_PAIRS_SOLVED` pairs.
 
-use super::drag_split::split;
+use super::drag_stages::split;
 use super::explicit_drag::ExplicitBlock;
 use super::pair_cache::{ExplicitConst, LubConst, LubPair};
 use super::solve::drag_term;
@@ -26,10 +26,10 @@ pub(super) struct Setup<'a> {
     pub extra: &'a [ExplicitConst],
     /// The positions predicted for mid-step, where the pairs' weights are taken.
     pub midpoint: &'a [V3],
-    /// The velocities the drag acts on (the gap's change over the step, for the split).
+    /// The velocities the drag acts on (the gap's change over the step, for the stages).
     pub velocity: &'a [V3],
-    /// The drag split around the drift (`drag_split.rs`): the weights of the part before the
-    /// drift and of the part after it; else the whole step's (after-drift weight 0).
+    /// The drag by the stages (`drag_stages.rs`): both weights γc/|d|², the cut-off crossing
+    /// located; else the whole step's backward Euler (second weight 0).
     pub split: bool,
     /// The solve's starting guess x₀, on which the drag is first applied.
     pub start: &'a [V3],

@@ -114,6 +114,26 @@ impl Law {
         self.weight_over_step(gap_m, 1.0, tau_s_per_kg)
     }
 
+    /// The coefficient over a step in which the gap moves linearly by `gap_change_m` about
+    /// `mid_gap_m` (its value at mid-step): c at the middle of the part of the step spent inside
+    /// the cut-off, times that part's fraction of the step. Where the whole step is inside it is
+    /// c(`mid_gap_m`), the midpoint rule; a step that crosses the cut-off takes its drag from the
+    /// crossing on, so the drag's switch-on is located inside the step and the impulse stays
+    /// second order in dt (c itself jumps from 0 at the cut-off).
+    #[inline]
+    pub fn step_coefficient(&self, mid_gap_m: f64, gap_change_m: f64) -> f64 {
+        let half = 0.5 * gap_change_m.abs();
+        let (low, high) = (mid_gap_m - half, mid_gap_m + half);
+        if high < self.cutoff_gap_m {
+            return self.numerator / self.denominator(mid_gap_m);
+        }
+        if low >= self.cutoff_gap_m {
+            return 0.0;
+        }
+        let inside = (self.cutoff_gap_m - low) / (high - low);
+        inside * self.numerator / self.denominator(0.5 * (low + self.cutoff_gap_m))
+    }
+
     /// The gap beyond which the drag is off (m).
     pub fn cutoff_gap_m(&self) -> f64 {
         self.cutoff_gap_m

@@ -293,8 +293,8 @@ pub fn bracket(levels: &[SpeedLevel]) -> (Option<f64>, Option<f64>, Option<Strin
 
 /// The `onsets.csv` header: units in the names.
 pub const ONSETS_HEADER: &str = "particle,liquid,radius_m,particle_density_kg_m3,viscosity_pa_s,surface_tension_n_m,\
-stokes_per_speed_s_m,u_star_m_s,u_low_m_s,u_high_m_s,we_p_star,we_p_low,we_p_high,st_star,st_low,st_high,\
-logistic_u50_m_s,logistic_u50_low_m_s,logistic_u50_high_m_s,logistic_we_p50,logistic_we_p50_low,logistic_we_p50_high,\
+stokes_per_speed_s_m,u_star_m_s,u_low_m_s,u_high_m_s,particle_weber_star,particle_weber_low,particle_weber_high,stokes_star,stokes_low,stokes_high,\
+logistic_u50_m_s,logistic_u50_low_m_s,logistic_u50_high_m_s,logistic_particle_weber50,logistic_particle_weber50_low,logistic_particle_weber50_high,\
 logistic_method,n_runs,n_splashed,note";
 
 fn opt(v: Option<f64>) -> String {

@@ -4,8 +4,8 @@ use super::scene_kind::{self, SceneKind};
 use crate::cli::CheckArgs;
 use splashlab::config::Override;
 use splashlab::materials::Materials;
-use splashlab::physics::HERTZ_RANGE_OVERLAP_OVER_RADIUS;
 use splashlab::sim::feasibility::Estimate;
+use splashlab::sim::overlap_limits::{beyond_hertz_range, HERTZ_RANGE_OVERLAP_OVER_RADIUS};
 use splashlab::sim::scene::load_scene;
 
 pub fn run(a: CheckArgs) -> anyhow::Result<()> {
@@ -25,7 +25,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
         eprintln!("warning: {}", super::naming_flags_in(note));
     }
     let overlap = Estimate::of(&scene).peak_overlap_over_radius;
-    if overlap > HERTZ_RANGE_OVERLAP_OVER_RADIUS {
+    if beyond_hertz_range(overlap) {
         eprintln!(
             "warning: contacts will overlap up to {:.0} % of a radius at the closing speed, beyond the {:.0} % up \
              to which the Hertz law holds: the run extrapolates the contact law (a lower speed or a stiffer \

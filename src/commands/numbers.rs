@@ -3,9 +3,8 @@
 use crate::cli::NumbersArgs;
 use splashlab::config::Checker;
 use splashlab::materials::{Materials, Origin};
-use splashlab::physics::{
-    ImpactNumbers, CLOSE_PACKING_3D, DEFAULT_STEPS_PER_CONTACT, HERTZ_RANGE_OVERLAP_OVER_RADIUS,
-};
+use splashlab::physics::{ImpactNumbers, CLOSE_PACKING_3D, DEFAULT_STEPS_PER_CONTACT};
+use splashlab::sim::overlap_limits::{beyond_hertz_range, HERTZ_RANGE_OVERLAP_OVER_RADIUS};
 use splashlab::Error;
 use std::path::Path;
 
@@ -48,7 +47,7 @@ pub fn run(a: NumbersArgs) -> anyhow::Result<()> {
     let n = ImpactNumbers::compute(radius_m, density, viscosity, sigma, a.speed_m_s, a.beta, a.phi, youngs);
     let mut warnings = Vec::new();
     let overlap_over_radius = n.hertz_peak_overlap_m / radius_m;
-    if overlap_over_radius > HERTZ_RANGE_OVERLAP_OVER_RADIUS {
+    if beyond_hertz_range(overlap_over_radius) {
         warnings.push(format!(
             "the peak overlap is {:.0} % of r_p, beyond the {:.0} % up to which the Hertz law holds: the contact \
              time and the time step extrapolate the law (a lower speed or a stiffer E keeps it in range)",

@@ -44,7 +44,8 @@ pub struct Estimate {
     pub threads: usize,
     /// Wall time on all of them at [`PARTICLE_STEPS_PER_S_PER_THREAD`] (s).
     pub wall_time_s: f64,
-    /// Peak overlap of a contact at the closing speed, in radii.
+    /// Peak overlap of a contact at the closing speed (`sim::overlap_limits::closing_speed_m_s`),
+    /// in radii.
     pub peak_overlap_over_radius: f64,
     /// Bound of the drag's load dt·Z·c/m at contact (0 without lubrication).
     pub drag_load: f64,
@@ -59,7 +60,7 @@ impl Estimate {
         let p = &scene.particle;
         let r = p.min_radius_m();
         let m = physics::sphere_mass_kg(r, p.density_kg_m3);
-        let v = scene.drop.impact_speed_m_s * scene.numerics.closing_speed_over_impact_speed;
+        let v = crate::sim::overlap_limits::closing_speed_m_s(scene);
         let overlap = |reduced_mass: f64, r_eff: f64| {
             physics::hertz_peak_overlap_m(
                 reduced_mass,
@@ -123,7 +124,7 @@ pub fn check(c: &Checker, scene: &ResolvedScene, run: &RunSpec, viscosity_field:
                 "at a closing speed of {:.4e} m/s two particles with E = {:.4e} Pa overlap {:.3} radii at the \
                  deepest, beyond the {LARGEST_OVERLAP_OVER_RADIUS} the Hertz contact law can describe: lower \
                  the speed or raise particle.youngs_modulus_pa",
-                scene.drop.impact_speed_m_s * scene.numerics.closing_speed_over_impact_speed,
+                crate::sim::overlap_limits::closing_speed_m_s(scene),
                 scene.particle.youngs_modulus_pa,
                 e.peak_overlap_over_radius
             ),

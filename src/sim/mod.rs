@@ -9,6 +9,7 @@
 //! - [`effects`]: one file per force law, and the time-step rule;
 //! - [`integrate`]: velocity Verlet with implicit lubrication;
 //! - [`observe`]: timeseries rows;
+//! - [`overlap_limits`]: the overlaps a run warns or stops at, and the fastest closing speed;
 //! - [`ejection`]: the splash rule shared with the video analysis;
 //! - [`surface`]: surface detection; [`effects::capillary`]: the capillary bridges;
 //! - [`render`]: PNG snapshots and filming a run through the synthetic camera;
@@ -23,6 +24,7 @@ pub mod integrate;
 pub mod neighbours;
 pub mod numerics;
 pub mod observe;
+pub mod overlap_limits;
 pub mod packing;
 pub mod particles;
 pub mod preset;

@@ -102,14 +102,17 @@ pub trait ForceHook: Send + Sync {
 }
 
 /// The time step from the effects that are on: the Hertz contact time of the smallest particle at
-/// the highest expected closing speed (pair or wall, whichever is shorter) divided by
-/// `numerics.steps_per_contact`. Implicit lubrication is listed with the explicit limit it avoids.
+/// the fastest closing speed the scene can reach (pair or wall, whichever is shorter) divided by
+/// `numerics.steps_per_contact`. That speed is `numerics.closing_speed_over_impact_speed` times
+/// the speed the drop meets the wall at, gravity's gain over its fall included
+/// (`sim::overlap_limits::closing_speed_m_s`). Implicit lubrication is listed with the explicit
+/// limit it avoids.
 pub fn time_step(scene: &ResolvedScene) -> (f64, String, Vec<TimeStepLimit>) {
     let p = &scene.particle;
     let n = &scene.numerics;
     let r = p.min_radius_m();
     let m = crate::physics::sphere_mass_kg(r, p.density_kg_m3);
-    let v = scene.drop.impact_speed_m_s * n.closing_speed_over_impact_speed;
+    let v = crate::sim::overlap_limits::closing_speed_m_s(scene);
     let tc_pair = hertz::contact_time_s(0.5 * m, 0.5 * r, p.youngs_modulus_pa, v);
     let tc_wall = hertz::contact_time_s(m, r, p.youngs_modulus_pa, v);
     let tc = tc_pair.min(tc_wall);

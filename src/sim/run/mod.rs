@@ -32,6 +32,7 @@ use crate::sim::effects::{self, dry_restitution, Effect};
 use crate::sim::ejection::{EjectionRule, EjectionTracker};
 use crate::sim::integrate::{LubricationModel, Model, Simulation};
 use crate::sim::observe::{self, Row};
+use crate::sim::overlap_limits::{self, DeepestContact};
 use crate::sim::packing::{self, PackingReport};
 use crate::sim::particles::Particles;
 use crate::sim::render;
@@ -176,6 +177,12 @@ fn vertical_momentum_and_finite(velocity_m_s: &[Vector3<f64>], mass_kg: &[f64]) 
     (momentum_z, zero == 0.0)
 }
 
+/// The deepest overlap of a particle with the wall, over its radius (≤ 0 while none touches it):
+/// one pass over the positions each step, which also dates the impact.
+fn deepest_wall_overlap_over_radius(position_m: &[Vector3<f64>], radius_m: &[f64]) -> f64 {
+    position_m.iter().zip(radius_m).fold(f64::NEG_INFINITY, |d, (x, r)| d.max(1.0 - x.z / r))
+}
+
 fn simulate_here(
     scene: &ResolvedScene,
     options: &RunOptions,
@@ -229,6 +236,10 @@ fn simulate_here(
     let row_every = ((scene.output_interval_s / scene.dt_s).round() as u64).max(1);
     let mut impact_time = None;
     let mut max_up = 0.0_f64;
+    // The deepest contact: with the wall at every step (a particle sinking through it is stopped
+    // at once), between particles too at every timeseries row.
+    let mut deepest = DeepestContact::default();
+    deepest.meet(rows[0].max_overlap_over_radius, 0.0);
     let picture_times = match &options.snapshot_times {
         Some(t) => render::parse_snapshot_times(t, scene.t0_s)?,
         None => Vec::new(),
@@ -269,9 +280,20 @@ fn simulate_here(
         for _ in 0..steps {
             sim.step();
             let p = &sim.particles;
-            if impact_time.is_none() && p.position_m.iter().zip(&p.radius_m).any(|(x, r)| x.z < *r) {
+            let wall_overlap = deepest_wall_overlap_over_radius(&p.position_m, &p.radius_m);
+            if impact_time.is_none() && wall_overlap > 0.0 {
                 impact_time = Some(sim.time_s);
             }
+            if let Some(e) = overlap_limits::passed_through_error(
+                wall_overlap,
+                "with the wall",
+                sim.time_s,
+                scene.t0_s,
+                sim.steps,
+            ) {
+                return Err(e);
+            }
+            deepest.meet(wall_overlap, sim.time_s);
             let (momentum_z, finite) = vertical_momentum_and_finite(&p.velocity_m_s, &p.mass_kg);
             if impact_time.is_some() {
                 max_up = max_up.max(momentum_z / total_mass);
@@ -298,6 +320,17 @@ fn simulate_here(
                 let t = Instant::now();
                 if due_row {
                     let (b, w) = record(&sim, &mut rows);
+                    let overlap = rows.last().map_or(0.0, |r| r.max_overlap_over_radius);
+                    if let Some(e) = overlap_limits::passed_through_error(
+                        overlap,
+                        "in the drop or with the wall",
+                        sim.time_s,
+                        scene.t0_s,
+                        sim.steps,
+                    ) {
+                        return Err(e);
+                    }
+                    deepest.meet(overlap, sim.time_s);
                     observe_ejection(&sim, &mut tracker);
                     max_err = max_err.max((b - e0).abs() / (e0.abs() + w.abs()).max(f64::MIN_POSITIVE));
                 }
@@ -348,8 +381,9 @@ fn simulate_here(
     let ejected = ejection.ejected_count;
     let restored = (max_up / u0).powi(2);
     let n_num = &scene.numbers;
-    let warnings =
+    let mut warnings =
         solver_warnings(&sim.solver, scene.numerics.solver_tolerance, scene.numerics.solver_max_iterations);
+    warnings.extend(deepest.warning(scene.t0_s));
     let summary = Summary {
         status: if warnings.is_empty() { ok_status() } else { "warnings".into() },
         warnings,

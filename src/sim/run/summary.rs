@@ -41,7 +41,8 @@ pub struct EnergyBudget {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// `"ok"`, or `"warnings"` when the run finished but [`warnings`](Summary::warnings) says
-    /// where its results may not be what the scene asked (a drag solve stopped unconverged).
+    /// where its results may not be what the scene asked (a drag solve stopped unconverged, a
+    /// contact overlapped beyond the range of the Hertz law, `sim::overlap_limits`).
     #[serde(default = "ok_status")]
     pub status: String,
     /// What the run could not do as asked, one sentence each (the command prints them).

@@ -1,0 +1,139 @@
+//! How far a run may push the Hertz contact law before its results stop meaning anything, and
+//! the fastest closing speed the time step must resolve.
+//!
+//! Hertz's law is a small-overlap law: up to [`HERTZ_RANGE_OVERLAP_OVER_RADIUS`] (0.1 r_p) it
+//! describes elastic spheres. Beyond that a run goes on, but its contacts are outside the law's
+//! range, and `summary.json` says so in `warnings` (`check` and `numbers` warn of the same range
+//! before a run, from the predicted peak overlap). Past [`PASSED_THROUGH_OVER_RADIUS`] (r_p) a
+//! particle's centre is inside its neighbour or below the wall: the drop has passed through
+//! itself or through the wall, and whatever the run would report afterwards (a bounce, a restored
+//! energy) is an artefact, so the run stops with an error and writes nothing.
+
+use crate::error::Error;
+use crate::readable;
+use crate::sim::effects::Effect;
+use crate::sim::scene::ResolvedScene;
+
+pub use crate::physics::HERTZ_RANGE_OVERLAP_OVER_RADIUS;
+
+/// The overlap (in radii) beyond which a particle has passed into its neighbour or the wall.
+pub const PASSED_THROUGH_OVER_RADIUS: f64 = 1.0;
+
+/// Whether an overlap (in radii) is beyond the range the Hertz law describes; `simulate`,
+/// `check` and `numbers` all decide with this.
+pub fn beyond_hertz_range(overlap_over_radius: f64) -> bool {
+    overlap_over_radius > HERTZ_RANGE_OVERLAP_OVER_RADIUS
+}
+
+/// The height the drop falls before its lowest particle touches the wall (m): the starting gap
+/// (`drop.initial_gap_over_radius` r_p, as the packing places it).
+pub fn fall_height_m(scene: &ResolvedScene) -> f64 {
+    scene.drop.initial_gap_over_radius * scene.particle.radius_m
+}
+
+/// The speed at which the drop meets the wall (m/s): every particle starts at U₀ downwards and
+/// the wall is at rest, so it is U₀ without gravity and √(U₀² + 2 g H) with it, H the fall of
+/// the drop's lowest point ([`fall_height_m`]).
+pub fn fastest_fall_speed_m_s(scene: &ResolvedScene) -> f64 {
+    let u = scene.drop.impact_speed_m_s;
+    if !scene.has(Effect::Gravity) {
+        return u;
+    }
+    (u * u + 2.0 * scene.gravity_m_s2.max(0.0) * fall_height_m(scene)).sqrt()
+}
+
+/// The fastest closing speed of a contact the time step and the overlap checks resolve (m/s):
+/// `numerics.closing_speed_over_impact_speed` times [`fastest_fall_speed_m_s`] (a particle
+/// thrown back up meets one still coming down).
+pub fn closing_speed_m_s(scene: &ResolvedScene) -> f64 {
+    fastest_fall_speed_m_s(scene) * scene.numerics.closing_speed_over_impact_speed
+}
+
+/// An overlap in radii as a percentage of a radius, to three figures (`23.4 %`).
+pub fn percent_of_radius(overlap_over_radius: f64) -> String {
+    format!("{} %", readable::sig(100.0 * overlap_over_radius, 3))
+}
+
+/// The deepest contact a run met, and when.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DeepestContact {
+    /// The overlap over the particle's radius.
+    pub overlap_over_radius: f64,
+    /// When (s).
+    pub time_s: f64,
+}
+
+impl DeepestContact {
+    /// Keep `overlap_over_radius` at `time_s` if it is deeper.
+    pub fn meet(&mut self, overlap_over_radius: f64, time_s: f64) {
+        if overlap_over_radius > self.overlap_over_radius {
+            *self = DeepestContact { overlap_over_radius, time_s };
+        }
+    }
+
+    /// The warning for a run whose deepest contact went beyond Hertz's range (None within it);
+    /// `t0_s` is t₀, the time unit a person reads the run in.
+    pub fn warning(&self, t0_s: f64) -> Option<String> {
+        beyond_hertz_range(self.overlap_over_radius).then(|| {
+            format!(
+                "a contact overlapped {} of a radius (at t = {} t₀), beyond the {} up to which the Hertz \
+                 law holds: the contacts are softer than the law at this speed, so forces and contact \
+                 times there extrapolate it (a lower drop.impact_speed_m_s or a stiffer \
+                 particle.youngs_modulus_pa keeps them in range)",
+                percent_of_radius(self.overlap_over_radius),
+                readable::sig(self.time_s / t0_s, 3),
+                percent_of_radius(HERTZ_RANGE_OVERLAP_OVER_RADIUS)
+            )
+        })
+    }
+}
+
+/// The error for a run in which a particle passed into its neighbour or through the wall (None
+/// while every overlap is within a radius); `what` says which contact ("with the wall", "between
+/// two particles").
+pub fn passed_through_error(
+    overlap_over_radius: f64,
+    what: &str,
+    time_s: f64,
+    t0_s: f64,
+    step: u64,
+) -> Option<Error> {
+    (overlap_over_radius > PASSED_THROUGH_OVER_RADIUS).then(|| {
+        Error::Failed(format!(
+            "at t = {} t₀ (step {step}) a contact {what} overlapped more than a whole radius ({} of \
+             it): particles passed into each other or through the wall, so the run's outcome would \
+             mean nothing; it was stopped and nothing was written (a lower drop.impact_speed_m_s, a \
+             stiffer particle.youngs_modulus_pa or more numerics.steps_per_contact)",
+            readable::sig(time_s / t0_s, 3),
+            percent_of_radius(overlap_over_radius)
+        ))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_deepest_contact_warns_past_the_hertz_range_only() {
+        let mut d = DeepestContact::default();
+        d.meet(0.05, 1e-3);
+        d.meet(0.02, 2e-3);
+        assert_eq!(d, DeepestContact { overlap_over_radius: 0.05, time_s: 1e-3 });
+        assert!(d.warning(1e-4).is_none());
+        d.meet(0.234, 3e-3);
+        let w = d.warning(1e-4).expect("beyond 0.1 r_p");
+        assert!(w.contains("23.4 % of a radius (at t = 30.0 t₀)") && w.contains("beyond the 10.0 %"), "{w}");
+    }
+
+    #[test]
+    fn passing_a_radius_is_an_error_of_the_run() {
+        assert!(passed_through_error(0.99, "with the wall", 1e-3, 1e-4, 10).is_none());
+        let e = passed_through_error(2.95, "with the wall", 1e-3, 1e-4, 10).expect("past a radius");
+        assert!(!e.is_bad_input());
+        assert!(
+            e.to_string().contains("with the wall overlapped more than a whole radius (295 % of it)"),
+            "{e}"
+        );
+    }
+}

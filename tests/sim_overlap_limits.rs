@@ -7,7 +7,7 @@
 use assert_cmd::Command;
 use predicates::prelude::*;
 use splashlab::physics::{hertz_contact_time_s, hertz_peak_overlap_m, hertz_stiffness, sphere_mass_kg};
-use splashlab::sim::overlap_limits::{closing_speed_m_s, fastest_fall_speed_m_s};
+use splashlab::sim::overlap_limits::{closing_speed_m_s, drop_height_m, fastest_fall_speed_m_s};
 use splashlab::sim::scene::scene_from_toml;
 use std::path::Path;
 
@@ -81,15 +81,17 @@ snapshot_interval_t0 = 0
 }
 
 /// The step is the contact time at closing × √(U₀² + 2 g H) over the steps per contact, H the
-/// fall of the drop's lowest point; without gravity U₀ alone.
+/// farthest a particle falls to the wall (from the lowest point of the drop's highest particle);
+/// without gravity U₀ alone.
 #[test]
 fn time_step_follows_the_fastest_fall_speed() {
     let text = |g: f64| disc(0.05, g, 50e6, 4.0).replace("[run]", "initial_gap_over_radius = 40.0\n[run]");
     let with = scene_from_toml(&text(9.81), &[]).unwrap();
     let without = scene_from_toml(&text(0.0), &[]).unwrap();
     assert_eq!(fastest_fall_speed_m_s(&without), 0.05);
-    // 40 radii of 138 µm at 9.81 m/s²: 0.3315 m/s, 6.6 times U₀.
-    let fall = (0.05f64.powi(2) + 2.0 * 9.81 * 40.0 * 138e-6).sqrt();
+    // The highest particle's lowest point: the 40 radii of 138 µm of the gap plus the 2 mm disc
+    // less a particle's diameter, 7.3 mm; at 9.81 m/s² 0.38 m/s, 7.6 times U₀.
+    let fall = (0.05f64.powi(2) + 2.0 * 9.81 * (40.0 * 138e-6 + 2.0e-3 - 2.0 * 138e-6)).sqrt();
     let fastest = fastest_fall_speed_m_s(&with);
     assert!((fastest / fall - 1.0).abs() < 1e-12, "fastest {fastest} m/s, the fall gives {fall}");
     let r = with.particle.min_radius_m();
@@ -108,6 +110,27 @@ fn time_step_follows_the_fastest_fall_speed() {
     let ratio = without.dt_s / with.dt_s;
     let expected = (fastest / 0.05).powf(0.2);
     assert!((ratio / expected - 1.0).abs() < 1e-9, "ratio {ratio} vs {expected}");
+}
+
+/// A drop given by its particle count is as high as one given by the diameter that holds as
+/// many: a sphere, a disc and a syringe drop (round bottom, cylinder and tip).
+#[test]
+fn a_drop_by_count_is_as_high_as_by_diameter() {
+    let sphere = "dimensions = 3\n[particle]\nname = \"P2\"\n[drop]\nshape = \"sphere\"\nSIZE\nimpact_speed_m_s = 1.0\n";
+    let disc = sphere.replace("3", "2").replace("sphere", "disc");
+    let syringe = sphere.replace("sphere", "syringe") + "cylinder_height_m = 3.0e-3\n";
+    for (text, diameter, height) in
+        [(sphere.to_string(), 2.0e-3, 2.0e-3), (disc, 2.0e-3, 2.0e-3), (syringe, 2.0e-3, 5.0e-3)]
+    {
+        let by_diameter =
+            scene_from_toml(&text.replace("SIZE", &format!("diameter_m = {diameter}")), &[]).unwrap();
+        assert!((drop_height_m(&by_diameter) / height - 1.0).abs() < 1e-12, "{text}");
+        let n = splashlab::sim::packing::expected_count(&by_diameter);
+        let by_count = scene_from_toml(&text.replace("SIZE", &format!("particle_count = {n}")), &[]).unwrap();
+        let h = drop_height_m(&by_count);
+        // The count is rounded: within a particle's share of the height.
+        assert!((h / height - 1.0).abs() < 2e-3, "{n} particles: {h} m against {height} m\n{text}");
+    }
 }
 
 /// A 1 m/s sphere falling 300 radii (4.1 cm) meets the wall at 1.35 m/s; stepped at the scene's

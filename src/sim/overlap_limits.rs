@@ -12,7 +12,8 @@
 use crate::error::Error;
 use crate::readable;
 use crate::sim::effects::Effect;
-use crate::sim::scene::ResolvedScene;
+use crate::sim::scene::{ResolvedScene, Shape};
+use std::f64::consts::PI;
 
 pub use crate::physics::HERTZ_RANGE_OVERLAP_OVER_RADIUS;
 
@@ -25,15 +26,65 @@ pub fn beyond_hertz_range(overlap_over_radius: f64) -> bool {
     overlap_over_radius > HERTZ_RANGE_OVERLAP_OVER_RADIUS
 }
 
-/// The height the drop falls before its lowest particle touches the wall (m): the starting gap
-/// (`drop.initial_gap_over_radius` r_p, as the packing places it).
-pub fn fall_height_m(scene: &ResolvedScene) -> f64 {
-    scene.drop.initial_gap_over_radius * scene.particle.radius_m
+/// The height of the drop's shape (m): its diameter (a sphere or a disc), the round bottom,
+/// cylinder and tip of a syringe drop, one particle's diameter. A drop given by its particle count
+/// fills its shape at the packing fraction with particles of the mean radius, as the packing
+/// sizes it (the packing's compaction can only make it lower).
+pub fn drop_height_m(scene: &ResolvedScene) -> f64 {
+    let d = &scene.drop;
+    let r_p = scene.particle.radius_m;
+    let two_d = scene.dimensions == 2;
+    // The shape's measure at a diameter (area in 2D, volume in 3D), and its height.
+    let shape = |diameter: f64| {
+        let radius = 0.5 * diameter;
+        match d.shape {
+            Shape::Syringe => {
+                let (cylinder, tip) =
+                    (d.cylinder_height_m.unwrap_or(radius), d.tip_height_m.unwrap_or(radius));
+                (PI * radius * radius * (2.0 / 3.0 * radius + cylinder + tip / 3.0), radius + cylinder + tip)
+            }
+            _ if two_d => (PI * radius * radius, diameter),
+            _ => (PI / 6.0 * diameter.powi(3), diameter),
+        }
+    };
+    match (d.shape, d.diameter_m, d.particle_count) {
+        (Shape::Single, _, _) => 2.0 * r_p,
+        (_, Some(diameter), _) => shape(diameter).1,
+        (_, None, n) => {
+            let particle = if two_d { PI * r_p * r_p } else { 4.0 / 3.0 * PI * r_p.powi(3) };
+            let need = n.unwrap_or(1) as f64 * particle / d.packing_fraction;
+            // The measure grows with the diameter: bisect for the one that holds `need`.
+            let (mut lo, mut hi) = (0.0, 2.0 * r_p);
+            while shape(hi).0 < need {
+                hi *= 2.0;
+            }
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if shape(mid).0 < need {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            shape(hi).1
+        }
+    }
 }
 
-/// The speed at which the drop meets the wall (m/s): every particle starts at U₀ downwards and
-/// the wall is at rest, so it is U₀ without gravity and √(U₀² + 2 g H) with it, H the fall of
-/// the drop's lowest point ([`fall_height_m`]).
+/// The farthest a particle falls to the wall (m): from the lowest point of the drop's highest
+/// particle, `drop.initial_gap_over_radius` r_p above the wall plus the drop's height less a
+/// particle's diameter. The whole drop falls at U₀ until it touches; then its upper particles
+/// go on falling onto the ones stopped below (in a dry 4.7 mm disc at 0.1 m/s the deepest
+/// contact comes 2 t₀ after the impact, 33 % deeper than the Hertz peak overlap at twice U₀), so
+/// the fall of the highest particle bounds the speed gravity adds.
+pub fn fall_height_m(scene: &ResolvedScene) -> f64 {
+    let r_p = scene.particle.radius_m;
+    scene.drop.initial_gap_over_radius * r_p + (drop_height_m(scene) - 2.0 * r_p).max(0.0)
+}
+
+/// The fastest a particle meets the wall falling (m/s): every particle starts at U₀ downwards
+/// and the wall is at rest, so it is U₀ without gravity and √(U₀² + 2 g H) with it, H the
+/// farthest fall ([`fall_height_m`]).
 pub fn fastest_fall_speed_m_s(scene: &ResolvedScene) -> f64 {
     let u = scene.drop.impact_speed_m_s;
     if !scene.has(Effect::Gravity) {

@@ -74,8 +74,10 @@ numerics! {
     /// Verlet then keeps a collision's energy to about 1e-4). From 5 to 1e6.
     steps_per_contact: f64 = physics::DEFAULT_STEPS_PER_CONTACT,
         check |c, f, v| c.within(f, v, 5.0, 1e6).map(drop);
-    /// The highest closing speed the time step must resolve, in units of U₀ (default 2: a
-    /// particle rebounding from the wall meets one still coming down). From 1 to 100.
+    /// The highest closing speed the time step must resolve, in units of the fastest a particle
+    /// meets the wall falling (U₀, with gravity √(U₀² + 2 g H) over the farthest fall H;
+    /// `sim::overlap_limits`) (default 2: a particle rebounding from the wall meets one still
+    /// coming down). From 1 to 100.
     closing_speed_over_impact_speed: f64 = 2.0,
         check |c, f, v| c.within(f, v, 1.0, 100.0).map(drop);
     /// Verlet-list skin, in r_p (default 0.2): the list holds pairs within range + skin and is

@@ -384,6 +384,9 @@ pub enum SweepCommand {
     Collect(SweepCollectArgs),
     /// Measure the simulated splash onset of a calibration file's scene at a given α and s_c.
     Onset(SweepOnsetArgs),
+    /// The restored energy and bounces of a finished simulator sweep, point by point over the
+    /// seeds (median, range, bounced runs, D/d): OUT/NAME.csv and a plot against --x, OUT/NAME.svg.
+    Map(SweepMapArgs),
 }
 
 /// `splashlab sweep plan`.
@@ -414,6 +417,26 @@ pub struct SweepRunArgs {
 pub struct SweepCollectArgs {
     /// The sweep folder.
     pub dir: PathBuf,
+}
+
+/// `splashlab sweep map`.
+#[derive(Debug, Args)]
+pub struct SweepMapArgs {
+    /// The sweep folder (every planned case finished).
+    pub dir: PathBuf,
+    /// The swept parameter on the plot's x axis (a dotted scene path, e.g. liquid.stokes); the
+    /// other parameters make one line each.
+    #[arg(long)]
+    pub x: String,
+    /// Output folder (other files in it stay).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// File name stem: OUT/NAME.csv and OUT/NAME.svg.
+    #[arg(long, default_value = "bounce_map")]
+    pub name: String,
+    /// The plot's title (default: the base scene's file name and the sweep folder's name).
+    #[arg(long)]
+    pub title: Option<String>,
 }
 
 /// `splashlab sweep onset`.

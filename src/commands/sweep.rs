@@ -1,13 +1,13 @@
 //! `splashlab sweep plan|run|collect|onset`.
 
-use crate::cli::{SweepCollectArgs, SweepCommand, SweepOnsetArgs, SweepPlanArgs, SweepRunArgs};
+use crate::cli::{SweepCollectArgs, SweepCommand, SweepMapArgs, SweepOnsetArgs, SweepPlanArgs, SweepRunArgs};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use splashlab::calibrate::Calibration;
 use splashlab::fsutil::{self, StagedDir};
 use splashlab::sweep::onset::{self, Executor};
 use splashlab::sweep::run::{is_finished, CaseOutcome};
-use splashlab::sweep::{self, runner_for, Manifest, RunSettings, Shard};
+use splashlab::sweep::{self, bounce_map, runner_for, Manifest, RunSettings, Shard};
 use splashlab::Error;
 
 pub fn run(c: SweepCommand, quiet: bool) -> anyhow::Result<()> {
@@ -16,6 +16,7 @@ pub fn run(c: SweepCommand, quiet: bool) -> anyhow::Result<()> {
         SweepCommand::Run(a) => run_share(a, quiet),
         SweepCommand::Collect(a) => collect(a, quiet),
         SweepCommand::Onset(a) => measure_onset(a, quiet),
+        SweepCommand::Map(a) => map(a, quiet),
     }
 }
 
@@ -126,6 +127,39 @@ fn collect(a: SweepCollectArgs, quiet: bool) -> anyhow::Result<()> {
             msg.push_str(&format!("\nfailed: {id}: {m}"));
         }
         anyhow::bail!(msg);
+    }
+    Ok(())
+}
+
+fn map(a: SweepMapArgs, quiet: bool) -> anyhow::Result<()> {
+    let manifest = Manifest::read(&a.dir)?;
+    let c = sweep::collect::read(&a.dir, &manifest)?;
+    // A map of part of the cases would show medians of fewer seeds than planned: refuse it.
+    if !c.is_complete() {
+        anyhow::bail!(
+            "{} of {} cases of {} have no result (run `splashlab sweep run` on it first; `sweep collect` names them)",
+            c.planned - c.finished,
+            c.planned,
+            a.dir.display()
+        );
+    }
+    if a.name.is_empty() || a.name.contains(['/', '\\']) {
+        return Err(Error::usage("--name", "expected a file name stem without a folder").into());
+    }
+    let points = bounce_map::build(&a.dir, &c.rows)?;
+    let title = a.title.clone().unwrap_or_else(|| {
+        let scene = manifest.scene.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let dir = a.dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        format!("Restored energy against {}: {scene}, sweep {dir}", a.x)
+    });
+    bounce_map::write(&a.out, &a.name, &manifest.parameters, &points, &a.x, &title)?;
+    if !quiet {
+        eprintln!(
+            "{} points ({} cases) -> {} and .svg",
+            points.len(),
+            c.finished,
+            a.out.join(format!("{}.csv", a.name)).display()
+        );
     }
     Ok(())
 }

@@ -11,9 +11,13 @@
 //!    case is recorded without stopping the others.
 //! 3. [`collect()`]: the summaries become `results.csv`, naming any case that is missing or failed.
 //!
+//! [`bounce_map`] takes a finished simulator sweep point by point over its seeds (restored energy,
+//! bounces).
+//!
 //! What runs a case is a [`CaseRunner`]: the simulator, or the [`synthetic`] model with a known
 //! splash onset that the tests and the calibration's own checks use.
 
+pub mod bounce_map;
 pub mod claim;
 pub mod collect;
 pub mod manifest;

@@ -6,10 +6,9 @@ use serde::{Deserialize, Serialize};
 
 /// The restored-energy ratio above which a drop that did not splash counts as bounced:
 /// (largest upward centre-of-mass speed / U₀)² ≥ 1e-3, an upward speed of 3 % of U₀. The paper
-/// counts "any upward motion after the impact"; drops that do not bounce here never move upward
-/// at all (their largest upward speed is ≤ 0: `data/scenes/bounce-2d.toml`), while the 2D
-/// bounces restore from 1e-3 up to about 0.45 (the restored energy spans two and a half decades
-/// across Stokes numbers, sizes and packings).
+/// counts "any upward motion after the impact"; below the threshold a 2D drop at most drifts up
+/// (up to 9e-4, most often under 1e-4 or not at all), while the 2D bounces restore from 1e-3 up
+/// to about 0.9 on the smallest discs (the map over St, D/d and seeds: `reports/bounce-2d`).
 pub const BOUNCE_RATIO: f64 = 1e-3;
 
 /// One timeseries row (the CSV columns, units in the names).

@@ -54,7 +54,7 @@ fn small(duration_t0: f64, diameter_m: f64) -> Vec<String> {
 /// Drop diameter of the 3D runs (m): about 190 P2 particles at φ = 0.59.
 pub const DROP_3D_DIAMETER_M: f64 = 1.9e-3;
 /// Disc diameter of the 2D runs (m): data/scenes/bounce-2d.toml's 2 mm, about 42 P2 particles at
-/// φ = 0.8 (larger discs bounce at lower St; the scene file has the measurements).
+/// φ = 0.8 (larger discs bounce at lower St: the map over St and D/d is `reports/bounce-2d`).
 pub const DROP_2D_DIAMETER_M: f64 = 2.0e-3;
 /// Stokes numbers and wall drags β of the 2D restored-energy runs: the paper's 2D figure shows
 /// St = 0.25 (a bounce), St = 2 (all motion dissipated) and higher St (fragmentation).

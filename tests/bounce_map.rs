@@ -149,8 +149,8 @@ fn the_map_is_the_median_range_and_count_of_its_cases() {
         assert_eq!(seeds, e.seeds);
         assert_eq!(num(row, "stokes"), key.0.parse::<f64>().unwrap());
     }
-    // The plot: one line per drop size (4 points each... 2 here) and the threshold.
+    // The plot: one line per drop size (2 points each) and the threshold.
     let svg = fs::read_to_string(out.join("m.svg")).unwrap();
     assert_eq!(svg.matches("data-origin=\"simulated\"").count(), 2, "two drop sizes");
-    assert_eq!(svg.matches("bounced ").count() >= 4, true, "each point labelled with its count");
+    assert!(svg.matches("bounced ").count() >= 4, "each point labelled with its count");
 }

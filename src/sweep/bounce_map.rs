@@ -107,13 +107,15 @@ fn run_values(dir: &Path, row: &Row) -> Result<RunValues> {
     })
 }
 
+/// One point's swept values and its runs (seed, values).
+type Group = (BTreeMap<String, toml::Value>, Vec<(u64, RunValues)>);
+
 /// The map of a sweep's finished cases `rows` (as [`collect::read`](crate::sweep::collect::read)
 /// gives them; `dir` is the sweep folder, named in errors): one [`MapPoint`] per point of the
 /// plan that has a finished case, in plan order.
 pub fn build(dir: &Path, rows: &[Row]) -> Result<Vec<MapPoint>> {
     let mut order: Vec<String> = Vec::new();
-    let mut groups: BTreeMap<String, (BTreeMap<String, toml::Value>, Vec<(u64, RunValues)>)> =
-        BTreeMap::new();
+    let mut groups: BTreeMap<String, Group> = BTreeMap::new();
     for row in rows {
         let key = describe(&row.case.values);
         let run = run_values(dir, row)?;

@@ -70,13 +70,14 @@ fn expected_from_cases(sweep: &Path) -> BTreeMap<(String, String), Expected> {
 fn the_map_is_the_median_range_and_count_of_its_cases() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = root().join("data/scenes/bounce-2d.toml");
-    // St = 0.1 bounces these small discs in most packings, St = 2 in few: the counts differ.
+    // St = 0.25 bounces these small discs in most packings, St = 2 in some: the counts differ,
+    // and some bounces restore little (1e-3 to 1e-2).
     fs::write(
         tmp.path().join("sweep.toml"),
         format!(
             "scene = {:?}\nmodel = \"simulate\"\nseeds = {{ first = 1, count = 4 }}\n\
              [fixed]\n\"run.duration_t0\" = 20\n\"run.snapshot_interval_t0\" = 0\n\
-             [grid]\n\"liquid.stokes\" = [0.1, 2.0]\n\"drop.diameter_m\" = [1.1e-3, 1.5e-3]\n",
+             [grid]\n\"liquid.stokes\" = [0.25, 2.0]\n\"drop.diameter_m\" = [1.1e-3, 1.8e-3]\n",
             scene.to_str().unwrap()
         ),
     )
@@ -120,6 +121,10 @@ fn the_map_is_the_median_range_and_count_of_its_cases() {
     assert!(
         expected.values().any(|e| e.restored.iter().any(|&r| r != e.restored[0])),
         "every seed restored the same energy: the median and range are not tested"
+    );
+    assert!(
+        expected.values().any(|e| e.bounced > 0 && e.bounced < e.seeds.len()),
+        "no point has both bounced and other runs: the count is not tested"
     );
 
     let mut r = csv::Reader::from_path(out.join("m.csv")).unwrap();

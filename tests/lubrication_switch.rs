@@ -1,5 +1,5 @@
 //! A drop whose drag's load crosses an explicit limit during the impact: its steps switch
-//! between an explicit drag (each pair's backward Euler, or the corrected scheme) and the solve. The run
+//! between an explicit drag (each pair alone in closed form, or the corrected scheme) and the solve. The run
 //! must close its energy balance as tightly as one that always solves, and differ from it only by
 //! a step error: one that halves with the step (per pair), or one below the solve's own (corrected).
 
@@ -18,7 +18,7 @@ fn scene_text() -> String {
 
 /// A viscosity at which the corrected scheme's load (of the plain coefficients, higher than the per-pair
 /// scheme's) crosses 1 during the impact.
-const MU_CORRECTED: &str = "0.11";
+const MU_CORRECTED: &str = "0.12";
 
 /// The run with the drag's limits (`explicit_drag_limit`, `corrected_drag_limit`) at a step.
 fn run_at(
@@ -40,21 +40,20 @@ fn run_at(
 
 #[test]
 fn switching_between_per_pair_explicit_and_solved_drag_agrees_with_always_solving() {
-    // Each pair's own backward Euler is not the coupled solve where loads near 1: first order in
-    // dt, like the solve, with a larger constant (measured: 2.2e-3 m/s at 40 steps per contact,
-    // 1.4e-3 at 80, against the solve's own 1.7e-4 between the two steps).
+    // Each pair alone is not the coupled drag where loads near 1: its error misses the pairs'
+    // coupling, first order in dt (measured: 1.1e-3 m/s at 40 steps per contact, 7.0e-4 at 80,
+    // against the solve's own 2.1e-4 between the two steps).
     switching_agrees_with_always_solving("0.14", ("1", "0"), 5e-3);
 }
 
 #[test]
 fn switching_between_corrected_and_solved_drag_agrees_with_always_solving() {
     // The correction couples the pairs: the run is as far from a fine solved run as the solve
-    // at the same step, and much closer to the solved run at its own step than that is to
-    // itself at dt/2 (measured at μ = 0.11 Pa·s, where the load peaks at 1.0002 and 576 of
-    // 1,639 steps are solved: against 320 steps per contact 8.0e-5 m/s against the solve's
-    // 9.4e-5 at 40 steps per contact, 5.3e-5 against 4.4e-5 at 80; from the solved run 1.4e-5,
-    // the solve from itself at dt/2 1.4e-4. With the drag before the kick and one fixed-point
-    // step: 9.7e-5 and 6.3e-5 against 320 steps).
+    // at the same step, converges at second order, and is much closer to the solved run at its
+    // own step than that is to itself at dt/2 (measured at μ = 0.12 Pa·s, where the load peaks
+    // at 1.088 and 832 of 1,644 steps are solved: against 320 steps per contact 1.46e-4 m/s
+    // against the solve's 1.49e-4 at 40 steps per contact, 3.0e-5 against 1.5e-5 at 80; from
+    // the solved run 3.3e-6, the solve from itself at dt/2 1.6e-4).
     switching_agrees_with_always_solving(MU_CORRECTED, ("0", "1"), 1e-3);
 }
 
@@ -100,16 +99,19 @@ fn switching_agrees_with_always_solving(
             "{dcom:.3e} m/s from the solved run, which is {own:.3e} from itself at dt/2"
         );
         // Against a fine solved run (8× the steps), the switching run's error is the solve's own
-        // at either step, within a factor 2. (The solved steps take the drag after the half
-        // kick, and so do the explicit ones.)
+        // at the default step, within a factor 2, and falls at second order (more than 3× per
+        // halving; the solve's own fell 10× here, past its order, which a factor to it would not
+        // survive). (The solved steps take the drag after the half kick, and so do the explicit
+        // ones.)
         let reference = com(&run_at(viscosity, ("0", "0"), 320.0).particles);
         let err = |p: &splashlab::sim::particles::Particles| (com(p) - reference).norm();
         let (em, es) = (err(pm), err(ps));
         let (em_fine, es_fine) = (err(&mixed_fine.particles), err(&solved_fine.particles));
         println!("against 320 steps per contact: switching {em:.3e} and {em_fine:.3e} at dt/2, solved {es:.3e} and {es_fine:.3e}");
+        assert!(em < 2.0 * es, "beyond twice the solve's own step error: {em:.3e} against {es:.3e}");
         assert!(
-            em < 2.0 * es && em_fine < 2.0 * es_fine,
-            "beyond twice the solve's own step error: {em:.3e} against {es:.3e}, {em_fine:.3e} against {es_fine:.3e} at dt/2"
+            em_fine < em / 3.0,
+            "not second order: {em:.3e}, then {em_fine:.3e} at dt/2 (the solve's {es_fine:.3e})"
         );
     } else {
         assert!(

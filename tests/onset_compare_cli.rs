@@ -37,7 +37,10 @@ fn onset_writes_brackets_fits_probabilities_and_plots() {
     let f = |k: &str| water[k].parse::<f64>().unwrap();
     assert_eq!((f("u_star_m_s"), f("u_low_m_s"), f("u_high_m_s")), (1.3, 1.0, 1.6));
     // We_p = 3840 · 138e-6 · U² / 0.072; St = (2/9) · 3840 · 138e-6 · U / 1e-3.
-    assert!((f("particle_weber_low") - 7.36).abs() < 1e-9 && (f("particle_weber_high") - 7.36 * 2.56).abs() < 1e-9);
+    assert!(
+        (f("particle_weber_low") - 7.36).abs() < 1e-9
+            && (f("particle_weber_high") - 7.36 * 2.56).abs() < 1e-9
+    );
     assert!((f("stokes_star") - 117.76 * 1.3).abs() < 1e-9);
     assert!(f("logistic_u50_m_s") > 1.0 && f("logistic_u50_m_s") < 1.6);
     assert!(

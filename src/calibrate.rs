@@ -92,6 +92,10 @@ pub struct CalibrationFile {
     /// The onsets to reach.
     #[serde(default = "default_targets")]
     pub target: Vec<Target>,
+    /// When a run counts as a splash: `{ min_ejected = 1, min_ejected_fraction = 0.0 }`, the
+    /// paper's one particle, by default (`sweep::splash_rule`).
+    #[serde(default)]
+    pub splash: crate::sweep::splash_rule::SplashRule,
 }
 
 /// One onset to reach.
@@ -267,6 +271,7 @@ impl Calibration {
             );
         }
         c.positive("alpha_tolerance", spec.alpha_tolerance)?;
+        spec.splash.check(&c, "splash")?;
         let knob_path = match &spec.knob_path {
             Some(p) => p.clone(),
             None => runner.knob_path(spec.we_p_via).ok_or_else(|| {
@@ -320,6 +325,7 @@ impl Calibration {
             knob_path: self.knob_path.clone(),
             we_p: self.we_p.clone(),
             seeds: seeds.to_vec(),
+            splash: self.spec.splash,
         }
     }
 

@@ -158,6 +158,8 @@ pub struct EjectionTracker {
     labels: Vec<usize>,
     /// Clusters moving away from the main one at the last observation.
     leaving_clusters: usize,
+    /// The main cluster's label, weighted centre and velocity at the last observation.
+    main: (usize, [f64; 3], [f64; 3]),
 }
 
 impl EjectionTracker {
@@ -171,6 +173,7 @@ impl EjectionTracker {
             leaving: vec![false; n],
             labels: (0..n).collect(),
             leaving_clusters: 0,
+            main: (0, [0.0; 3], [0.0; 3]),
         }
     }
 
@@ -239,6 +242,7 @@ impl EjectionTracker {
         }
         self.leaving_clusters = (0..n).filter(|&l| l != main && sizes[l] > 0 && away(&x[l], &v[l])).count();
         self.labels = labels;
+        self.main = (main, x[main], v[main]);
         ClusterObservation {
             main_cluster_count: sizes[main],
             separated_count: separated,
@@ -246,6 +250,21 @@ impl EjectionTracker {
             cluster_count,
             leaving_clusters: self.leaving_clusters,
         }
+    }
+
+    /// Whether particle `i` was in the main cluster at the last observation.
+    pub fn in_main_cluster(&self, i: usize) -> bool {
+        self.labels[i] == self.main.0
+    }
+
+    /// When particle `i` last left the main cluster (s); None while in it.
+    pub fn left_at_s(&self, i: usize) -> Option<f64> {
+        self.left_at[i]
+    }
+
+    /// The main cluster's weighted centre (m) and velocity (m/s) at the last observation.
+    pub fn main_centre_and_velocity(&self) -> ([f64; 3], [f64; 3]) {
+        (self.main.1, self.main.2)
     }
 
     /// Whether particle `i` counts as ejected if the run ended now.

@@ -10,6 +10,7 @@
 //! - [`integrate`]: velocity Verlet with implicit lubrication;
 //! - [`observe`]: timeseries rows;
 //! - [`ejection`]: the splash rule shared with the video analysis;
+//! - [`escapes`]: where the particles the rule ejects come from (`summary.json`'s `escapes`);
 //! - [`surface`]: surface detection; [`effects::capillary`]: the capillary bridges;
 //! - [`render`]: PNG snapshots and filming a run through the synthetic camera;
 //! - [`vtp`]: ParaView snapshots;
@@ -18,6 +19,7 @@
 
 pub mod effects;
 pub mod ejection;
+pub mod escapes;
 pub mod feasibility;
 pub mod integrate;
 pub mod neighbours;

@@ -24,6 +24,7 @@ pub mod runner;
 pub mod shard;
 pub mod sim_runner;
 pub mod slurm;
+pub mod splash_rule;
 pub mod synthetic;
 
 pub use collect::{collect, Collected};

@@ -19,6 +19,7 @@ use crate::sweep::plan::{plan, PlanRequest};
 use crate::sweep::run::{run, RunSettings};
 use crate::sweep::runner::{CaseRunner, ImpactScales, Model};
 use crate::sweep::shard::Shard;
+use crate::sweep::splash_rule::SplashRule;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -53,6 +54,8 @@ pub struct OnsetRequest {
     pub we_p: Vec<f64>,
     /// The seeds, each run at every We_p.
     pub seeds: Vec<u64>,
+    /// When a run counts as a splash (default: the paper's one particle).
+    pub splash: SplashRule,
 }
 
 /// Where the cases run.
@@ -236,8 +239,12 @@ pub fn measure(
             .or_else(|| row.case.tags.get("we_p"))
             .copied()
             .ok_or_else(|| Error::Failed("case without a particle_weber tag".into()))?;
-        let s = row.splashed().ok_or_else(|| {
-            Error::Failed(format!("case {}: summary.json has no boolean `splashed`", row.case.id))
+        let s = request.splash.splashed(&row.summary).ok_or_else(|| {
+            Error::Failed(format!(
+                "case {}: summary.json has no boolean `splashed` (or no `ejected_count` and `particles` for \
+                 the splash rule)",
+                row.case.id
+            ))
         })?;
         x.push(we);
         splashed.push(s);
@@ -368,6 +375,7 @@ mod tests {
             knob_path: "liquid.surface_tension_n_m".into(),
             we_p: crate::sweep::plan::spaced(8.0, 20.0, 13, crate::sweep::plan::Spacing::Linear),
             seeds: (1..=12).collect(),
+            splash: SplashRule::default(),
         };
         let r = measure(
             &tmp.path().join("onset"),

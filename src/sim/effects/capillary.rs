@@ -594,6 +594,10 @@ impl ForceHook for CapillaryHook {
         self.effect.bridges.formation_energy_j
     }
 
+    fn bridge_view(&self) -> Option<super::BridgeView<'_>> {
+        Some(super::BridgeView { is_surface: &self.effect.surface.is_surface, bridges: &self.effect.bridges })
+    }
+
     fn columns(&self, particles: &Particles) -> Vec<(String, f64)> {
         vec![
             ("surface_particle_count".into(), self.effect.surface_count() as f64),

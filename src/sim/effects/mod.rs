@@ -99,6 +99,20 @@ pub trait ForceHook: Send + Sync {
     fn columns(&self, _particles: &Particles) -> Vec<(String, f64)> {
         Vec::new()
     }
+    /// The surface flags and bridges of a capillary effect (for the escape diagnostic,
+    /// `sim::escapes`); None for effects without bridges.
+    fn bridge_view(&self) -> Option<BridgeView<'_>> {
+        None
+    }
+}
+
+/// What the capillary effect knows about each particle now.
+#[derive(Debug, Clone, Copy)]
+pub struct BridgeView<'a> {
+    /// Surface flags from the last re-flag.
+    pub is_surface: &'a [bool],
+    /// The bridges.
+    pub bridges: &'a capillary::Bridges,
 }
 
 /// The time step from the effects that are on: the Hertz contact time of the smallest particle at

@@ -30,6 +30,7 @@ use crate::fsutil::{write_json_atomic, StagedDir};
 use crate::materials::Materials;
 use crate::sim::effects::{self, dry_restitution, Effect};
 use crate::sim::ejection::{EjectionRule, EjectionTracker};
+use crate::sim::escapes::{write_escapes, Escape, EscapeLog};
 use crate::sim::integrate::{LubricationModel, Model, Simulation};
 use crate::sim::observe::{self, Row};
 use crate::sim::packing::{self, PackingReport};
@@ -74,6 +75,8 @@ pub struct Outcome {
     pub pictures: Vec<PictureState>,
     /// The film's states, when [`RunOptions::render`] asked for one.
     pub film: Option<FilmRecord>,
+    /// The ejected particles, where each came from (`sim::escapes`; `escapes.csv`).
+    pub escapes: Vec<Escape>,
 }
 
 /// The force model a scene asks for.
@@ -176,6 +179,11 @@ fn vertical_momentum_and_finite(velocity_m_s: &[Vector3<f64>], mass_kg: &[f64]) 
     (momentum_z, zero == 0.0)
 }
 
+/// The capillary effect's surface flags and bridges, if it is on.
+fn bridge_view(sim: &Simulation) -> Option<effects::BridgeView<'_>> {
+    sim.hooks.iter().find_map(|h| h.bridge_view())
+}
+
 fn simulate_here(
     scene: &ResolvedScene,
     options: &RunOptions,
@@ -263,6 +271,9 @@ fn simulate_here(
         tracker.observe(sim.time_s, &x, &v, &p.radius_m);
     };
     observe_ejection(&sim, &mut tracker);
+    // Where the ejected particles come from (`sim::escapes`), observed with the splash rule.
+    let mut escapes = EscapeLog::new(&xyz_of(&sim.particles), &sim.particles.radius_m, bridge_view(&sim));
+    escapes.observe(sim.time_s, &tracker, bridge_view(&sim));
     // The loop's passes on the run's threads (`team.rs`: workers that spin between passes);
     // packing above used rayon's pool, which the spinning workers would have slowed.
     let (looped, team_note) = team::install(threads, || -> Result<()> {
@@ -299,6 +310,7 @@ fn simulate_here(
                 if due_row {
                     let (b, w) = record(&sim, &mut rows);
                     observe_ejection(&sim, &mut tracker);
+                    escapes.observe(sim.time_s, &tracker, bridge_view(&sim));
                     max_err = max_err.max((b - e0).abs() / (e0.abs() + w.abs()).max(f64::MIN_POSITIVE));
                 }
                 if due_snap {
@@ -346,6 +358,14 @@ fn simulate_here(
     let last = rows.last().cloned().expect("at least the first row");
     let ejection = tracker.summary();
     let ejected = ejection.ejected_count;
+    let (escape_tally, escapes) = escapes.report(
+        &tracker,
+        &xyz_of(&sim.particles),
+        &sim.particles.velocity_m_s.iter().map(|v| [v.x, v.y, v.z]).collect::<Vec<_>>(),
+        &sim.particles.radius_m,
+        scene.t0_s,
+        u0,
+    );
     let restored = (max_up / u0).powi(2);
     let n_num = &scene.numbers;
     let warnings =
@@ -379,6 +399,7 @@ fn simulate_here(
         ejected_blobs_bottom: blobs_bottom,
         splashed: ejection.splashed,
         first_ejection_time_s: ejection.first_ejection_time_s,
+        escapes: escape_tally,
         bounced: ejected == 0 && restored >= observe::BOUNCE_RATIO,
         ejection_rule: format!(
             "outside the main cluster (links: gap < {} r), moving away from it, not back by the end \
@@ -410,7 +431,7 @@ fn simulate_here(
         threads,
         seed: scene.seed,
     };
-    Ok(Outcome { summary, timeseries: rows, particles: sim.particles, pictures, film })
+    Ok(Outcome { summary, timeseries: rows, particles: sim.particles, pictures, film, escapes })
 }
 
 /// Load, run and write a scene file: `out_dir/summary.json`, `timeseries.csv`, `scene.json`
@@ -480,6 +501,7 @@ pub fn write_outputs(
         write_film(f, scene.dimensions as usize, &dir.join(&r.file_name))?;
     }
     write_timeseries(&dir.join("timeseries.csv"), &outcome.timeseries)?;
+    write_escapes(&dir.join("escapes.csv"), &outcome.escapes)?;
     write_json_atomic(&dir.join("scene.json"), scene)?;
     outcome.summary.timing.output_s += t.elapsed().as_secs_f64();
     write_json_atomic(&dir.join("summary.json"), &outcome.summary)

@@ -101,6 +101,10 @@ pub struct Summary {
     pub splashed: bool,
     /// When the first ejected particle last left the drop (s), null without a splash.
     pub first_ejection_time_s: Option<f64>,
+    /// Where the ejected particles come from, counted (`sim::escapes`; the run folder's
+    /// `escapes.csv` has them one by one).
+    #[serde(default)]
+    pub escapes: crate::sim::escapes::EscapeTally,
     /// Not splashed and the centre of mass rose with (v/U₀)² ≥ observe::BOUNCE_RATIO.
     pub bounced: bool,
     /// Which ejection rule counted.

@@ -55,7 +55,7 @@ fn a_calibration_file_carries_its_splash_rule_and_refuses_a_bad_one() {
     std::fs::write(&scene, example_scene_text(1.0, 0.0, 2.8, 0.3)).unwrap();
     let file = |splash: &str| {
         format!(
-            "scene = \"scene.toml\"\nmodel = \"synthetic\"\nwe_p = {{ from = 8.0, to = 20.0, count = 4 }}\n\
+            "scene = \"scene.toml\"\nmodel = \"synthetic\"\nparticle_weber = {{ from = 8.0, to = 20.0, count = 4 }}\n\
              seeds = {{ count = 2 }}\n{splash}\n"
         )
     };

@@ -190,6 +190,35 @@ fn weighted_centre(positions: &[[f64; 3]], radii: &[f64]) -> [f64; 3] {
     c.map(|x| x / m.max(f64::MIN_POSITIVE))
 }
 
+/// Write `escapes.csv`: one row per ejected particle, the columns of [`Escape`] (an empty cell for
+/// a missing value); the header alone when nothing was ejected.
+pub fn write_escapes(path: &std::path::Path, escapes: &[Escape]) -> crate::error::Result<()> {
+    let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
+    let fail = |e: csv::Error| crate::error::Error::Failed(format!("{}: {e}", path.display()));
+    w.write_record(ESCAPE_COLUMNS).map_err(fail)?;
+    for e in escapes {
+        w.serialize(e).map_err(fail)?;
+    }
+    let bytes = w.into_inner().map_err(|e| crate::error::Error::Failed(e.to_string()))?;
+    crate::fsutil::write_atomic(path, &bytes)
+}
+
+/// The header of `escapes.csv`, in [`Escape`]'s field order.
+pub const ESCAPE_COLUMNS: [&str; 12] = [
+    "particle",
+    "initial_depth_over_r",
+    "surface_at_start",
+    "bridges_at_start",
+    "ever_bridged",
+    "last_in_drop_t0",
+    "bridges_when_last_in_drop",
+    "surface_when_last_in_drop",
+    "left_t0",
+    "speed_over_u0",
+    "height_over_r",
+    "gap_to_drop_over_r",
+];
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -243,32 +272,3 @@ mod tests {
         assert_eq!(a.height_over_r, 1.0);
     }
 }
-
-/// Write `escapes.csv`: one row per ejected particle, the columns of [`Escape`] (an empty cell for
-/// a missing value); the header alone when nothing was ejected.
-pub fn write_escapes(path: &std::path::Path, escapes: &[Escape]) -> crate::error::Result<()> {
-    let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(Vec::new());
-    let fail = |e: csv::Error| crate::error::Error::Failed(format!("{}: {e}", path.display()));
-    w.write_record(ESCAPE_COLUMNS).map_err(fail)?;
-    for e in escapes {
-        w.serialize(e).map_err(fail)?;
-    }
-    let bytes = w.into_inner().map_err(|e| crate::error::Error::Failed(e.to_string()))?;
-    crate::fsutil::write_atomic(path, &bytes)
-}
-
-/// The header of `escapes.csv`, in [`Escape`]'s field order.
-pub const ESCAPE_COLUMNS: [&str; 12] = [
-    "particle",
-    "initial_depth_over_r",
-    "surface_at_start",
-    "bridges_at_start",
-    "ever_bridged",
-    "last_in_drop_t0",
-    "bridges_when_last_in_drop",
-    "surface_when_last_in_drop",
-    "left_t0",
-    "speed_over_u0",
-    "height_over_r",
-    "gap_to_drop_over_r",
-];

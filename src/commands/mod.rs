@@ -37,6 +37,7 @@ const FLAGS: &[(&str, &str)] = &[
     ("scale_um_per_px", "--scale-um-per-px"),
     ("threshold", "--threshold"),
     ("show", "--show"),
+    ("x", "--x"),
 ];
 
 /// How the library names a setting in a message (the name Python and the batch manifest use,

@@ -11,6 +11,7 @@
 //! - [`observe`]: timeseries rows;
 //! - [`overlap_limits`]: the overlaps a run warns or stops at, and the fastest closing speed;
 //! - [`ejection`]: the splash rule shared with the video analysis;
+//! - [`escapes`]: where the particles the rule ejects come from (`summary.json`'s `escapes`);
 //! - [`surface`]: surface detection; [`effects::capillary`]: the capillary bridges;
 //! - [`render`]: PNG snapshots and filming a run through the synthetic camera;
 //! - [`vtp`]: ParaView snapshots;
@@ -19,6 +20,7 @@
 
 pub mod effects;
 pub mod ejection;
+pub mod escapes;
 pub mod feasibility;
 pub mod integrate;
 pub mod neighbours;

@@ -222,14 +222,14 @@ const MARKERS: [Marker; 6] =
 pub fn plot(parameters: &[String], points: &[MapPoint], x: &str, title: &str) -> Result<Plot> {
     if !parameters.iter().any(|p| p == x) {
         return Err(Error::usage(
-            "--x",
+            "x",
             format!("{x} is not a swept parameter of this sweep (it sweeps {})", parameters.join(", ")),
         ));
     }
     let mut xs: Vec<f64> = Vec::new();
     for p in points {
         let v = p.values.get(x).and_then(value_number).ok_or_else(|| {
-            Error::usage("--x", format!("{x} takes a value that is not a number at {}", describe(&p.values)))
+            Error::usage("x", format!("{x} takes a value that is not a number at {}", describe(&p.values)))
         })?;
         xs.push(v);
     }

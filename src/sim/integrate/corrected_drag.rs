@@ -15,9 +15,9 @@ use std::ops::Range;
 /// One pair's drag for the corrected scheme: the per-pair drag (the predictor; before and after
 /// the drift with `split_on`, the stages' predictors, else the whole step's before it), with
 /// the plain coefficient c in place of the load (the load of the correction, whose contraction it
-/// bounds), and the pair's weights w = c/|d|² (0 beyond the cut-off; with `split_on` both
-/// stages' γc/|d|², `drag_stages.rs`) and line of centres
-/// at mid-step `dm`, kept for the correction.
+/// bounds), and the pair's weight w = c/|d|² (0 beyond the cut-off; with `split_on` both
+/// stages' γc/|d|², `drag_stages.rs`) and line of centres at mid-step `dm`, kept for the
+/// correction.
 #[inline(always)]
 pub(super) fn corrected_drag(
     d: V3,
@@ -26,7 +26,7 @@ pub(super) fn corrected_drag(
     e: &ExplicitConst,
     half_dt: f64,
     split_on: bool,
-) -> (PairDrag, (f64, f64), V3) {
+) -> (PairDrag, f64, V3) {
     let dm = d + dv * half_dt;
     let dist2m = dm.norm_squared();
     if dist2m > 0.0 {
@@ -39,30 +39,28 @@ pub(super) fn corrected_drag(
             let inv_d2 = 1.0 / dist2m;
             return (
                 (dm * (-s.alone_stage * per_d), dm * (-s.alone_stage2 * per_d), s.c),
-                (s.stage * inv_d2, s.stage * inv_d2),
+                s.stage * inv_d2,
                 dm,
             );
         }
         if gap >= l.law.cutoff_gap_m() {
-            return ((V3::zeros(), V3::zeros(), 0.0), (0.0, 0.0), dm);
+            return ((V3::zeros(), V3::zeros(), 0.0), 0.0, dm);
         }
         let w = l.law.weight_over_distance2(gap, dist2m);
         let w_step = l.law.weight_over_step(gap, dist2m, e.step_over_reduced_mass);
-        ((dm * (-w_step * dm.dot(&dv)), V3::zeros(), w * dist2m), (w, 0.0), dm)
+        ((dm * (-w_step * dm.dot(&dv)), V3::zeros(), w * dist2m), w, dm)
     } else {
-        ((V3::zeros(), V3::zeros(), f64::INFINITY), (0.0, 0.0), dm)
+        ((V3::zeros(), V3::zeros(), f64::INFINITY), 0.0, dm)
     }
 }
 
 /// Block b's part `out` (indexed from its first row) of a fixed-point step from `p`: the kept
 /// pairs that cross into it from earlier blocks, then its rows, each pair's term added to i and
 /// subtracted from j as it goes, each row finished by `finish(i, p_i, its pair sum)`: the serial
-/// product's order (`pair_product`, `row_blocks.rs`). With `after`, by the pairs' second-stage
-/// weights (`LubPair::w_after`).
+/// product's order (`pair_product`, `row_blocks.rs`).
 pub(super) fn fixed_point_block<const BLOCKED: bool>(
     blocks: &[ExplicitBlock],
     b: usize,
-    after: bool,
     p: &[V3],
     out: &mut [V3],
     finish: &(impl Fn(usize, &V3, V3) -> V3 + Sync),
@@ -76,7 +74,7 @@ pub(super) fn fixed_point_block<const BLOCKED: bool>(
             let pair = &earlier.active[a as usize];
             let j = pair.j as usize;
             if rows.contains(&j) {
-                out[j - lo] -= drag_term(pair.weight(after), &pair.d, p[i as usize] - p[j]);
+                out[j - lo] -= drag_term(pair.w, &pair.d, p[i as usize] - p[j]);
             }
         }
     }
@@ -85,7 +83,7 @@ pub(super) fn fixed_point_block<const BLOCKED: bool>(
         let mut acc = out[i - lo];
         for a in &active[active_start[i - lo] as usize..active_start[i - lo + 1] as usize] {
             let j = a.j as usize;
-            let t = drag_term(a.weight(after), &a.d, pi - p[j]);
+            let t = drag_term(a.w, &a.d, pi - p[j]);
             acc += t;
             if let Some(o) = out.get_mut(j - lo) {
                 *o -= t;
@@ -100,7 +98,6 @@ pub(super) fn fixed_point_block<const BLOCKED: bool>(
 /// threaded solve's A p).
 pub(super) fn blocks_product(
     blocks: &[ExplicitBlock],
-    after: bool,
     p: &[V3],
     out: &mut [V3],
     finish: &(impl Fn(usize, &V3, V3) -> V3 + Sync),
@@ -108,9 +105,9 @@ pub(super) fn blocks_product(
     let ranges: Vec<Range<usize>> = blocks.iter().map(|b| b.rows.clone()).collect();
     let parts: Vec<_> = blocks_of(&ranges, out).into_iter().enumerate().collect();
     if parts.len() == 1 {
-        parts.into_iter().for_each(|(b, out)| fixed_point_block::<false>(blocks, b, after, p, out, finish));
+        parts.into_iter().for_each(|(b, out)| fixed_point_block::<false>(blocks, b, p, out, finish));
     } else {
-        team::for_each_part(parts, |(b, out)| fixed_point_block::<true>(blocks, b, after, p, out, finish));
+        team::for_each_part(parts, |(b, out)| fixed_point_block::<true>(blocks, b, p, out, finish));
     }
 }
 
@@ -122,7 +119,7 @@ impl Simulation {
     /// energy this removes is booked as dissipated (as the solve's).
     pub(super) fn apply_corrected_drag(&mut self, par: bool) {
         self.predict_drag(par);
-        self.fixed_point_step(true, false);
+        self.fixed_point_step(true);
         self.commit_drag(par);
     }
 
@@ -163,8 +160,8 @@ impl Simulation {
         if !corrected {
             return;
         }
-        self.fixed_point_step(true, false);
-        self.fixed_point_step(false, false);
+        self.fixed_point_step(true);
+        self.fixed_point_step(false);
         {
             let dt = self.model.dt_s;
             let st = self.lub.as_mut().expect("lubrication state");
@@ -178,8 +175,8 @@ impl Simulation {
                 (0.0, 0.0)
             });
         }
-        self.fixed_point_step(true, true);
-        self.fixed_point_step(false, true);
+        self.fixed_point_step(true);
+        self.fixed_point_step(false);
         let (g, r2) = (SDIRK_GAMMA, std::f64::consts::SQRT_2);
         let st = self.lub.as_mut().expect("lubrication state");
         let y1 = &self.particles.velocity_m_s;
@@ -215,13 +212,13 @@ impl Simulation {
 
     /// One fixed-point step of the coupled backward Euler, v″ = v − dt M⁻¹C v′ with the drag of
     /// the kept pairs and the wall at v′: from `st.p` into `st.q` (`from_p`), or back; by the
-    /// explicit pass's blocks (threaded when it was), the same bits. With `after`, the drag's
-    /// second stage (`drag_stages.rs`).
-    fn fixed_point_step(&mut self, from_p: bool, after: bool) {
+    /// explicit pass's blocks (threaded when it was), the same bits. The drag's two stages
+    /// (`drag_stages.rs`) take the same steps, whose matrix they share.
+    fn fixed_point_step(&mut self, from_p: bool) {
         let dt = self.model.dt_s;
         let Simulation { particles, lub, inverse_mass, .. } = self;
         let st = lub.as_mut().expect("lubrication state");
-        let wall_c = if after { &st.wall_c_after } else { &st.wall_c };
+        let wall_c = &st.wall_c;
         let (inv_m, v) = (&*inverse_mass, &particles.velocity_m_s);
         let (from, to) = if from_p { (&st.p, &mut st.q) } else { (&st.q, &mut st.p) };
         // D = −C v′, the wall's −c_w v′_z included.
@@ -230,7 +227,7 @@ impl Simulation {
             d.z -= wall_c[i] * v1.z;
             v[i] + d * (dt * inv_m[i])
         };
-        blocks_product(&st.blocks, after, from, to, &finish);
+        blocks_product(&st.blocks, from, to, &finish);
     }
 
     /// The velocities ← the corrected scheme's result before the kick (in `st.q`), the kinetic

@@ -2,7 +2,7 @@
 //! pair's backward Euler while the drag's load is within `numerics.explicit_drag_limit`, the
 //! corrected scheme up to `numerics.corrected_drag_limit`, the solve above.
 
-use super::solve::CgRow;
+use super::solve::{CgRow, WarmStart};
 use super::sym3::Sym;
 use super::{explicit_drag, Simulation, V3};
 use crate::sim::effects::lubrication;
@@ -37,8 +37,6 @@ pub(super) struct LubState {
     /// Per particle: the wall's law and its coefficient this step.
     pub(super) wall_law: Vec<lubrication::Law>,
     pub(super) wall_c: Vec<f64>,
-    /// The wall's second-stage coefficient this step (`drag_stages.rs`; 0 without the stages).
-    pub(super) wall_c_after: Vec<f64>,
     /// The kicked velocities v_a, before the drag (the dissipation's booking, `kick.rs`); the
     /// solve's step end from its second stage to after the drift.
     pub(super) kicked: Vec<V3>,
@@ -51,6 +49,8 @@ pub(super) struct LubState {
     pub(super) precond: Vec<Sym>,
     /// CG vectors: those of each particle together, then the search direction and A p.
     pub(super) rows: Vec<CgRow>,
+    /// The last solved step's corrections, the next one's starting guesses.
+    pub(super) warm: Vec<WarmStart>,
     pub(super) p: Vec<V3>,
     pub(super) q: Vec<V3>,
 }

@@ -128,7 +128,7 @@ impl ExplicitBlock {
 /// A block's per-particle outputs, indexed from its first row: the forces, the dashpot's
 /// share (empty without the dry limit), the drag before the drift and after it (the latter
 /// zero without the stages), the coefficient sum then load, and the wall's plain drag
-/// coefficients of the two stages (the corrected scheme's).
+/// coefficient (the corrected scheme's; both stages', with them).
 pub(super) struct BlockOut<'a> {
     force: &'a mut [V3],
     damping: &'a mut [V3],
@@ -136,7 +136,6 @@ pub(super) struct BlockOut<'a> {
     drag_after: &'a mut [V3],
     load: &'a mut [f64],
     wall_c: &'a mut [f64],
-    wall_c_after: &'a mut [f64],
 }
 
 /// What the explicit pass reads: the particles, the list and its pair constants, the wall.
@@ -196,7 +195,7 @@ impl Inputs<'_> {
         scratch: &mut ExplicitBlock,
         out: BlockOut,
     ) -> f64 {
-        let BlockOut { force, damping, drag: drag_out, drag_after, load, wall_c, wall_c_after } = out;
+        let BlockOut { force, damping, drag: drag_out, drag_after, load, wall_c } = out;
         // Serially (one block from row 0) the offsets vanish at compile time.
         let lo = if BLOCKED { scratch.rows.start } else { 0 };
         force.iter_mut().for_each(|f| *f = V3::zeros());
@@ -229,12 +228,12 @@ impl Inputs<'_> {
             .zip(drag_out.iter_mut())
             .zip(drag_after.iter_mut())
             .zip(load.iter_mut())
-            .zip(wall_c.iter_mut().zip(wall_c_after.iter_mut()));
-        for (i, ((((f, g), ga), c), (wc, wca))) in scratch.rows.clone().zip(outs) {
+            .zip(wall_c.iter_mut());
+        for (i, ((((f, g), ga), c), wc)) in scratch.rows.clone().zip(outs) {
             if self.split {
                 let s = w.split(i);
                 if CORRECTED {
-                    (*wc, *wca) = (s.stage, s.stage);
+                    *wc = s.stage;
                 }
                 w.add_split(i, &s, CORRECTED, f, g, ga, c);
             } else {
@@ -313,14 +312,14 @@ fn rows<const DAMPED: bool, const CORRECTED: bool, const BLOCKED: bool>(
         for (&(k, d, _), out) in near[..found].iter().zip(drags.iter_mut()) {
             let j = nl.half_index[k as usize] as usize;
             if CORRECTED {
-                let (g, (w, w_after), dm) =
+                let (g, w, dm) =
                     corrected_drag(d, vdi - vd[j], &laws[k as usize], &extra[k as usize], half_dt, split_on);
                 *out = g;
                 if w > 0.0 {
                     if BLOCKED && j >= hi {
                         crossing.push((i as u32, active.len() as u32));
                     }
-                    active.push(LubPair { j: j as u32, w, w_after, d: dm });
+                    active.push(LubPair { j: j as u32, w, d: dm });
                 }
             } else if split_on {
                 *out = split_drag(d, vdi - vd[j], &laws[k as usize], &extra[k as usize], half_dt);
@@ -551,15 +550,13 @@ impl Simulation {
             .zip(blocks_of(&ranges, drag_after_force))
             .zip(blocks_of(&ranges, drag_load))
             .zip(blocks_of(&ranges, &mut st.wall_c))
-            .zip(blocks_of(&ranges, &mut st.wall_c_after))
-            .map(|((((((force, damping), drag), drag_after), load), wall_c), wall_c_after)| BlockOut {
+            .map(|(((((force, damping), drag), drag_after), load), wall_c)| BlockOut {
                 force,
                 damping,
                 drag,
                 drag_after,
                 load,
                 wall_c,
-                wall_c_after,
             });
         let parts: Vec<_> = st.blocks.iter_mut().zip(outs).enumerate().collect();
         let largest = if par {

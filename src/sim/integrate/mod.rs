@@ -78,7 +78,7 @@ pub use observables::Observables;
 use drag_scheme::{DragScheme, LubState};
 use pair_cache::{PairCache, WallConst};
 use row_blocks::RowBlocks;
-use solve::CgRow;
+use solve::{CgRow, WarmStart};
 
 /// Fewer particles than this run every loop serially even on several threads: the team's
 /// dispatch (a few µs a pass, about ten passes a step, `team.rs`), the crossing pairs that both
@@ -263,12 +263,12 @@ impl Simulation {
                 })
                 .collect(),
             wall_c: vec![0.0; n],
-            wall_c_after: vec![0.0; n],
             kicked: vec![V3::zeros(); n],
             solved_any: false,
             midpoint: vec![V3::zeros(); n],
             precond: vec![[0.0; 6]; n],
             rows: vec![CgRow::default(); n],
+            warm: vec![WarmStart::default(); n],
             p: vec![V3::zeros(); n],
             q: vec![V3::zeros(); n],
         });

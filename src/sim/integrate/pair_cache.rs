@@ -69,33 +69,20 @@ pub(super) struct ExplicitConst {
 }
 
 /// A lubricated pair this step (c > 0), for the serial passes. Its dashpot c n nᵀ is stored as
-/// w d dᵀ (w = c/|d|²), which needs no unit vector.
+/// w d dᵀ (w = c/|d|²), which needs no unit vector. The drag's two stages (`drag_stages.rs`)
+/// solve with the same matrix, so one weight serves both.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct LubPair {
     /// The partner j > i.
     pub(super) j: u32,
-    /// w = c/|d|² (with the stages, `drag_stages.rs`, the first stage's γc/|d|²).
+    /// w = c/|d|² (with the stages, `drag_stages.rs`, both stages' γc/|d|²).
     pub(super) w: f64,
-    /// The second stage's γc/|d|² (0 without the stages).
-    pub(super) w_after: f64,
     /// x_i − x_j at mid-step.
     pub(super) d: V3,
 }
 
 /// The lubrication reach, in units of the cut-off gap, beyond the contact distance.
 const REACH_OVER_CUTOFF: f64 = 1.1;
-
-impl LubPair {
-    /// The second stage's weight (`after`) or the first's.
-    #[inline(always)]
-    pub(super) fn weight(&self, after: bool) -> f64 {
-        if after {
-            self.w_after
-        } else {
-            self.w
-        }
-    }
-}
 
 impl Simulation {
     /// The per-pair constants of the list just built.

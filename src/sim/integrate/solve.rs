@@ -6,7 +6,7 @@ use super::corrected_drag::blocks_product;
 use super::drag_scheme::LubState;
 use super::drag_stages::{split, SDIRK_GAMMA};
 use super::solve_blocks;
-use super::sums::{dot, each, each2, sum2_each, sum2_each2, sum2_each3, SUM_CHUNK};
+use super::sums::{dot, each, sum2_each, sum2_each2, sum2_each3, SUM_CHUNK};
 use super::sym3::{sym_inverse, sym_mul, Sym};
 use super::{explicit_drag, row_blocks, Simulation, SolverStats, V3};
 use crate::sim::team;
@@ -17,22 +17,27 @@ use crate::sim::team;
 /// work. The drag of a pair changes by at most ~20 % a step (its gap against R_l at 1 m/s).
 pub(super) const PRECONDITIONER_REFRESH_SOLVES: u64 = 8;
 
-/// A particle's vectors of the conjugate-gradient solve, side by side (each pass over particles
-/// reads and writes several of them).
+/// A particle's vectors of the conjugate-gradient iterations, side by side (each iteration's
+/// pass over particles reads and writes all of them). The right-hand side M v is formed where it
+/// is read, and the starting guesses are kept apart ([`WarmStart`]), so that the iterations
+/// stream only what they use.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct CgRow {
-    /// The right-hand side M v.
-    pub(super) b: V3,
     /// The iterate.
     pub(super) x: V3,
     /// The residual b − A x.
     pub(super) r: V3,
     /// The preconditioned residual.
     pub(super) z: V3,
-    /// The solve's correction v′ − v, kept as the next step's starting guess.
-    pub(super) correction: V3,
-    /// The same for the second stage (`drag_stages.rs`).
-    pub(super) correction_after: V3,
+}
+
+/// A particle's corrections of the last solved step, the next step's starting guesses.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct WarmStart {
+    /// The first stage's y₁ − v_a (backward Euler's v′ − v).
+    pub(super) first: V3,
+    /// The second stage's y₂ − y₁ (`drag_stages.rs`).
+    pub(super) second: V3,
 }
 
 /// The lubrication term of one pair in A p: c n (n · (p_i − p_j)).
@@ -45,12 +50,10 @@ pub(super) fn drag_term(c: f64, n: &V3, dp: V3) -> V3 {
 /// pair part of C p), and Σ p·out chunked as [`sum`]. Over the pairs the solve's set-up kept in
 /// `blocks` (`solve_blocks.rs`): serially one block, its p·out summed as it goes; threaded, a
 /// block per thread as the fixed-point steps (`explicit_drag::blocks_product`). The same bits.
-/// With `after`, by the pairs' second weights (the second stage's).
 #[inline]
 pub(super) fn pair_product(
     par: bool,
     blocks: &[explicit_drag::ExplicitBlock],
-    after: bool,
     p: &[V3],
     out: &mut [V3],
     finish: impl Fn(usize, &V3, V3) -> V3 + Sync + Send,
@@ -61,27 +64,27 @@ pub(super) fn pair_product(
         out.iter_mut().for_each(|o| *o = V3::zeros());
         // Row i's value is final once its row is done (later rows touch only j > i), so p·out
         // is summed as it goes, in `sum`'s chunks.
-        let (mut total, mut chunk) = (0.0, 0.0);
-        for i in 0..n {
-            let pi = p[i];
-            let mut acc = out[i];
-            for a in &act[active_start[i] as usize..active_start[i + 1] as usize] {
-                let j = a.j as usize;
-                let t = drag_term(a.weight(after), &a.d, pi - p[j]);
-                acc += t;
-                out[j] -= t;
+        let mut total = 0.0;
+        for start in (0..n).step_by(SUM_CHUNK) {
+            let mut chunk = 0.0;
+            for i in start..(start + SUM_CHUNK).min(n) {
+                let pi = p[i];
+                let mut acc = out[i];
+                for a in &act[active_start[i] as usize..active_start[i + 1] as usize] {
+                    let j = a.j as usize;
+                    let t = drag_term(a.w, &a.d, pi - p[j]);
+                    acc += t;
+                    out[j] -= t;
+                }
+                let qi = finish(i, &pi, acc);
+                out[i] = qi;
+                chunk += pi.dot(&qi);
             }
-            let qi = finish(i, &pi, acc);
-            out[i] = qi;
-            chunk += pi.dot(&qi);
-            if (i + 1) % SUM_CHUNK == 0 || i + 1 == n {
-                total += chunk;
-                chunk = 0.0;
-            }
+            total += chunk;
         }
         total
     } else {
-        blocks_product(blocks, after, p, out, &finish);
+        blocks_product(blocks, p, out, &finish);
         dot(par, p, out)
     }
 }
@@ -117,10 +120,10 @@ impl Simulation {
             blocks: kept,
             wall_law,
             wall_c,
-            wall_c_after,
             midpoint: xm,
             precond,
             rows,
+            warm,
             p,
             q,
             kicked,
@@ -132,14 +135,13 @@ impl Simulation {
             let v = &particles.velocity_m_s;
             each(par, kicked, |i, k| *k = v[i]);
         }
-        // b = M v; start from x₀ = v + the last correction (p = x₀, the vector A is first
+        // Start from x₀ = v + the last correction (p = x₀, the vector A is first
         // applied to); the kinetic energy and ‖b‖ on the way.
         let (ke_before, b_norm2) = {
             let v = &particles.velocity_m_s;
-            sum2_each2(par, rows, p, |i, row, pi| {
+            sum2_each3(par, rows, p, warm, |i, row, pi, w| {
                 let vi = v[i];
-                row.b = vi * mass[i];
-                row.x = vi + row.correction;
+                row.x = vi + w.first;
                 *pi = row.x;
                 (0.5 * mass[i] * vi.norm_squared(), mass[i] * mass[i] * vi.norm_squared())
             })
@@ -155,9 +157,8 @@ impl Simulation {
         let xm = &*xm;
         if split_on {
             let v = &particles.velocity_m_s;
-            each2(par, wall_c, wall_c_after, |i, wc, wca| {
-                let s = split(&wall_law[i], xm[i].z - rad[i], dt * v[i].z, dt / mass[i]);
-                (*wc, *wca) = (s.stage, s.stage);
+            each(par, wall_c, |i, wc| {
+                *wc = split(&wall_law[i], xm[i].z - rad[i], dt * v[i].z, dt / mass[i]).stage;
             });
         } else {
             each(par, wall_c, |i, wc| *wc = wall_law[i].coefficient(xm[i].z - rad[i]));
@@ -192,14 +193,11 @@ impl Simulation {
             parts.into_iter().map(|(b, ((s, pc), q))| setup.block::<false>(&crossing[b], s, pc, q)).collect()
         };
         if !lubricated.contains(&true) && !wall_c.iter().any(|&c| c > 0.0) {
-            rows.iter_mut().for_each(|r| {
-                r.correction = V3::zeros();
-                r.correction_after = V3::zeros();
-            });
+            warm.iter_mut().for_each(|w| *w = WarmStart::default());
             *solved_any = false;
             return;
         }
-        let (wc, kept, q_pairs) = (&*wall_c, &*kept, &*q);
+        let (wc, kept, q_pairs, v) = (&*wall_c, &*kept, &*q, &particles.velocity_m_s);
         // A p = M p + dt (C p + the wall's β μ term), from the pair part of C p.
         let finish = |i: usize, pi: &V3, pair_part: V3| -> V3 {
             let mut acc = pair_part;
@@ -215,12 +213,12 @@ impl Simulation {
                 let m = mass[i];
                 *pc = sym_inverse(&bi, || [1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]);
             }
-            row.r = row.b - finish(i, &row.x, pair_part);
+            row.r = v[i] * mass[i] - finish(i, &row.x, pair_part);
             row.z = sym_mul(pc, &row.r);
             *pi = row.z;
             (row.r.norm_squared(), row.r.dot(&row.z))
         });
-        let apply = |p: &[V3], out: &mut [V3]| -> f64 { pair_product(par, kept, false, p, out, finish) };
+        let apply = |p: &[V3], out: &mut [V3]| -> f64 { pair_product(par, kept, p, out, finish) };
         let tol = lm.numerics.solver_tolerance * b_norm2.sqrt();
         let (iterations, converged) = conjugate_gradients(
             par,
@@ -235,8 +233,8 @@ impl Simulation {
             apply,
         );
         let v = &mut particles.velocity_m_s;
-        let (ke_after, _) = sum2_each2(par, rows, v, |i, row, vi| {
-            row.correction = row.x - *vi;
+        let (ke_after, _) = sum2_each3(par, rows, v, warm, |i, row, vi, w| {
+            w.first = row.x - *vi;
             *vi = row.x;
             (0.5 * mass[i] * vi.norm_squared(), 0.0)
         });
@@ -267,13 +265,12 @@ impl Simulation {
         let lm = model.lubrication.as_ref().expect("lubrication on");
         let dt = model.dt_s;
         let mass = &particles.mass_kg;
-        let LubState { blocks: kept, wall_c, precond, rows, p, q, kicked, .. } = st;
+        let LubState { blocks: kept, wall_c, precond, rows, warm, p, q, kicked, .. } = st;
         let b_norm2 = {
             let v = &particles.velocity_m_s;
-            sum2_each2(par, rows, p, |i, row, pi| {
+            sum2_each3(par, rows, p, warm, |i, row, pi, w| {
                 let vi = v[i];
-                row.b = vi * mass[i];
-                row.x = vi + row.correction_after;
+                row.x = vi + w.second;
                 *pi = row.x;
                 (mass[i] * mass[i] * vi.norm_squared(), 0.0)
             })
@@ -286,18 +283,18 @@ impl Simulation {
             pi * mass[i] + acc * dt
         };
         // r = b − A x₀, z = P r, p = z.
-        pair_product(par, kept, true, p, q, finish);
+        pair_product(par, kept, p, q, finish);
         let pc = &*precond;
         let (rr, rz) = {
-            let q = &*q;
+            let (q, v) = (&*q, &particles.velocity_m_s);
             sum2_each2(par, rows, p, |i, row, pi| {
-                row.r = row.b - q[i];
+                row.r = v[i] * mass[i] - q[i];
                 row.z = sym_mul(&pc[i], &row.r);
                 *pi = row.z;
                 (row.r.norm_squared(), row.r.dot(&row.z))
             })
         };
-        let apply = |p: &[V3], out: &mut [V3]| -> f64 { pair_product(par, kept, true, p, out, finish) };
+        let apply = |p: &[V3], out: &mut [V3]| -> f64 { pair_product(par, kept, p, out, finish) };
         let tol = lm.numerics.solver_tolerance * b_norm2.sqrt();
         let (iterations, converged) = conjugate_gradients(
             par,
@@ -312,17 +309,20 @@ impl Simulation {
             apply,
         );
         let (g, r2) = (SDIRK_GAMMA, std::f64::consts::SQRT_2);
+        {
+            let (rows, v) = (&*rows, &particles.velocity_m_s);
+            each(par, warm, |i, w| w.second = rows[i].x - v[i]);
+        }
         let v = &mut particles.velocity_m_s;
         sum2_each3(par, rows, v, kicked, |_, row, vi, end| {
             let (y1, y2) = (*vi, row.x);
-            row.correction_after = y2 - y1;
             *vi = y1 * g + y2 * (1.0 - g);
             *end = y2 * (1.0 + r2) - y1 * r2;
             (0.0, 0.0)
         });
         let v_b = &particles.velocity_m_s;
         let c_gamma = |i: usize, pi: &V3, pair_part: V3| -> V3 { pair_part + V3::z() * (wc[i] * pi.z) };
-        let quadratic = pair_product(par, kept, false, v_b, q, c_gamma);
+        let quadratic = pair_product(par, kept, v_b, q, c_gamma);
         *dissipated_lubrication_j += dt * quadratic / g;
         // The step was counted by its first solve; its iterations are both stages'.
         solver.count(iterations, converged);

@@ -28,8 +28,8 @@ pub(super) struct Setup<'a> {
     pub midpoint: &'a [V3],
     /// The velocities the drag acts on (the gap's change over the step, for the stages).
     pub velocity: &'a [V3],
-    /// The drag by the stages (`drag_stages.rs`): both weights γc/|d|², the cut-off crossing
-    /// located; else the whole step's backward Euler (second weight 0).
+    /// The drag by the stages (`drag_stages.rs`): the weight γc/|d|², the cut-off crossing
+    /// located; else the whole step's backward Euler.
     pub split: bool,
     /// The solve's starting guess x₀, on which the drag is first applied.
     pub start: &'a [V3],
@@ -40,10 +40,10 @@ pub(super) struct Setup<'a> {
 }
 
 impl Setup<'_> {
-    /// The weights (before the drift, after it) and separation of pair k = (i, j), centres `d`
-    /// apart with |d|² = `dist2` inside its reach; lubricated if the first is > 0.
+    /// The weight (both stages', with them) and separation of pair k = (i, j), centres `d`
+    /// apart with |d|² = `dist2` inside its reach; lubricated if the weight is > 0.
     #[inline(always)]
-    fn weight(&self, k: usize, i: usize, j: usize, d: V3, dist2: f64) -> (f64, f64, V3) {
+    fn weight(&self, k: usize, i: usize, j: usize, d: V3, dist2: f64) -> (f64, V3) {
         let l = &self.laws[k];
         let dist = dist2.sqrt();
         let gap = dist - l.sum_radius_m;
@@ -52,12 +52,12 @@ impl Setup<'_> {
             let (n, scale) = if dist2 > 0.0 { (d, 1.0 / dist2) } else { (V3::z(), 1.0) };
             let along = if dist2 > 0.0 { n.dot(&(self.velocity[i] - self.velocity[j])) / dist } else { 0.0 };
             let s = split(&l.law, gap, self.dt * along, self.extra[k].step_over_reduced_mass);
-            return (s.stage * scale, s.stage * scale, n);
+            return (s.stage * scale, n);
         }
         if dist2 > 0.0 {
-            (l.law.weight_over_distance2(gap, dist2), 0.0, d)
+            (l.law.weight_over_distance2(gap, dist2), d)
         } else {
-            (l.law.coefficient(gap), 0.0, V3::z())
+            (l.law.coefficient(gap), V3::z())
         }
     }
 
@@ -92,7 +92,7 @@ impl Setup<'_> {
             if dist2 >= laws[k].reach2_m2 {
                 continue;
             }
-            let (w, _, d) = self.weight(k, i, j, d, dist2);
+            let (w, d) = self.weight(k, i, j, d, dist2);
             if w > 0.0 {
                 if refresh {
                     sym_add(&mut precond[j - lo], &sym_outer(&d, dt * w));
@@ -124,12 +124,12 @@ impl Setup<'_> {
             for &(k, d, dist2) in &near[..found] {
                 let k = k as usize;
                 let j = nl.half_index[k] as usize;
-                let (w, w_after, d) = self.weight(k, i, j, d, dist2);
+                let (w, d) = self.weight(k, i, j, d, dist2);
                 if w > 0.0 {
                     if BLOCKED && j >= hi {
                         leaving.push((i as u32, active.len() as u32));
                     }
-                    active.push(LubPair { j: j as u32, w, w_after, d });
+                    active.push(LubPair { j: j as u32, w, d });
                     if refresh {
                         let o = sym_outer(&d, dt * w);
                         sym_add(&mut bi, &o);

@@ -49,8 +49,10 @@ pub(super) struct LubState {
     pub(super) precond: Vec<Sym>,
     /// CG vectors: those of each particle together, then the search direction and A p.
     pub(super) rows: Vec<CgRow>,
-    /// The last solved step's corrections, the next one's starting guesses.
+    /// The last two solved steps' corrections, the next one's starting guesses.
     pub(super) warm: Vec<WarmStart>,
+    /// Solved steps in a row up to the last (the warm start extrapolates from the second on).
+    pub(super) consecutive_solves: u64,
     pub(super) p: Vec<V3>,
     pub(super) q: Vec<V3>,
 }

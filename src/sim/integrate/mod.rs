@@ -269,6 +269,7 @@ impl Simulation {
             precond: vec![[0.0; 6]; n],
             rows: vec![CgRow::default(); n],
             warm: vec![WarmStart::default(); n],
+            consecutive_solves: 0,
             p: vec![V3::zeros(); n],
             q: vec![V3::zeros(); n],
         });

@@ -31,13 +31,34 @@ pub(super) struct CgRow {
     pub(super) z: V3,
 }
 
-/// A particle's corrections of the last solved step, the next step's starting guesses.
+/// A particle's corrections of the last two solved steps, from which the next step's stages
+/// start ([`WarmStart::guess`]).
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct WarmStart {
-    /// The first stage's y₁ − v_a (backward Euler's v′ − v).
+    /// The first stage's y₁ − v_a (backward Euler's v′ − v), last solve.
     pub(super) first: V3,
-    /// The second stage's y₂ − y₁ (`drag_stages.rs`).
+    /// The second stage's y₂ − y₁ (`drag_stages.rs`), last solve.
     pub(super) second: V3,
+    /// The same, the solve before.
+    pub(super) first_earlier: V3,
+    pub(super) second_earlier: V3,
+}
+
+impl WarmStart {
+    /// A stage's starting correction from its `last` and `earlier` ones: their linear
+    /// extrapolation to this step when both come from the two steps just before
+    /// (`extrapolate`), else the last. The drag's correction follows the drop's motion
+    /// smoothly while the same pairs stay lubricated: from the extrapolation a packed drop at
+    /// 10 Pa·s took 5,676 iterations over its 926 two-stage steps against 10,140 from the last
+    /// correction (`docs/performance-log.md`).
+    #[inline(always)]
+    fn guess(last: V3, earlier: V3, extrapolate: bool) -> V3 {
+        if extrapolate {
+            last + (last - earlier)
+        } else {
+            last
+        }
+    }
 }
 
 /// The lubrication term of one pair in A p: c n (n · (p_i − p_j)).
@@ -96,7 +117,8 @@ impl Simulation {
     /// first product A x₀ (it reads every pair once instead of twice), and the passes over
     /// particles are fused (each computes every per-particle value it can from what it reads).
     pub(super) fn solve_lubrication(&mut self, par: bool) {
-        // After explicit steps the preconditioner belongs to positions long gone.
+        // After explicit steps the preconditioner and the corrections belong to positions long
+        // gone.
         let stale = self.last_solve_step.is_none_or(|s| s + 1 != self.steps);
         let Simulation {
             model,
@@ -124,6 +146,7 @@ impl Simulation {
             precond,
             rows,
             warm,
+            consecutive_solves,
             p,
             q,
             kicked,
@@ -135,13 +158,15 @@ impl Simulation {
             let v = &particles.velocity_m_s;
             each(par, kicked, |i, k| *k = v[i]);
         }
-        // Start from x₀ = v + the last correction (p = x₀, the vector A is first
-        // applied to); the kinetic energy and ‖b‖ on the way.
+        // Start from x₀ = v + the correction guessed from the last two (p = x₀, the vector A
+        // is first applied to); the kinetic energy and ‖b‖ on the way.
+        *consecutive_solves = if stale { 0 } else { *consecutive_solves + 1 };
+        let extrapolate = *consecutive_solves >= 2;
         let (ke_before, b_norm2) = {
             let v = &particles.velocity_m_s;
             sum2_each3(par, rows, p, warm, |i, row, pi, w| {
                 let vi = v[i];
-                row.x = vi + w.first;
+                row.x = vi + WarmStart::guess(w.first, w.first_earlier, extrapolate);
                 *pi = row.x;
                 (0.5 * mass[i] * vi.norm_squared(), mass[i] * mass[i] * vi.norm_squared())
             })
@@ -234,6 +259,7 @@ impl Simulation {
         );
         let v = &mut particles.velocity_m_s;
         let (ke_after, _) = sum2_each3(par, rows, v, warm, |i, row, vi, w| {
+            w.first_earlier = w.first;
             w.first = row.x - *vi;
             *vi = row.x;
             (0.5 * mass[i] * vi.norm_squared(), 0.0)
@@ -249,8 +275,9 @@ impl Simulation {
     /// The solve's second stage (`drag_stages::SDIRK_GAMMA`): (M + dt C_γ) y₂ = M y₁ by the same
     /// conjugate gradients over the pairs and wall the first stage kept, with its
     /// preconditioner (any symmetric positive definite one leaves the solution as it is), from
-    /// y₁ + the last step's correction. Then v = v_b = γ y₁ + (1 − γ) y₂ for the drift, the
-    /// step's end (1 + √2) y₂ − √2 y₁ kept for [`Simulation::end_solved_step`], and the drag booked
+    /// y₁ + the correction guessed from the last two steps' ([`WarmStart::guess`]). Then
+    /// v = v_b = γ y₁ + (1 − γ) y₂ for the drift, the step's end (1 + √2) y₂ − √2 y₁ kept for
+    /// [`Simulation::end_solved_step`], and the drag booked
     /// as dissipated at the drift's velocity: at the stages' exact solutions the impulse is
     /// M (v_a − v) = dt C v_b, so the booking dt v_bᵀC v_b is a sum of squares, never negative,
     /// and free of the solves' residuals, which are relative to ‖M v‖ and so to the drop's whole
@@ -265,12 +292,13 @@ impl Simulation {
         let lm = model.lubrication.as_ref().expect("lubrication on");
         let dt = model.dt_s;
         let mass = &particles.mass_kg;
-        let LubState { blocks: kept, wall_c, precond, rows, warm, p, q, kicked, .. } = st;
+        let LubState { blocks: kept, wall_c, precond, rows, warm, consecutive_solves, p, q, kicked, .. } = st;
+        let extrapolate = *consecutive_solves >= 2;
         let b_norm2 = {
             let v = &particles.velocity_m_s;
             sum2_each3(par, rows, p, warm, |i, row, pi, w| {
                 let vi = v[i];
-                row.x = vi + w.second;
+                row.x = vi + WarmStart::guess(w.second, w.second_earlier, extrapolate);
                 *pi = row.x;
                 (mass[i] * mass[i] * vi.norm_squared(), 0.0)
             })
@@ -311,7 +339,10 @@ impl Simulation {
         let (g, r2) = (SDIRK_GAMMA, std::f64::consts::SQRT_2);
         {
             let (rows, v) = (&*rows, &particles.velocity_m_s);
-            each(par, warm, |i, w| w.second = rows[i].x - v[i]);
+            each(par, warm, |i, w| {
+                w.second_earlier = w.second;
+                w.second = rows[i].x - v[i];
+            });
         }
         let v = &mut particles.velocity_m_s;
         sum2_each3(par, rows, v, kicked, |_, row, vi, end| {

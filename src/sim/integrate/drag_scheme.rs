@@ -2,7 +2,7 @@
 //! pair's backward Euler while the drag's load is within `numerics.explicit_drag_limit`, the
 //! corrected scheme up to `numerics.corrected_drag_limit`, the solve above.
 
-use super::solve::{CgRow, WarmStart};
+use super::solve::{CgRow, WarmChoice, WarmStart};
 use super::sym3::Sym;
 use super::{explicit_drag, Simulation, V3};
 use crate::sim::effects::lubrication;
@@ -51,8 +51,8 @@ pub(super) struct LubState {
     pub(super) rows: Vec<CgRow>,
     /// The last two solved steps' corrections, the next one's starting guesses.
     pub(super) warm: Vec<WarmStart>,
-    /// Solved steps in a row up to the last (the warm start extrapolates from the second on).
-    pub(super) consecutive_solves: u64,
+    /// Which stages start from the extrapolated corrections.
+    pub(super) warm_choice: WarmChoice,
     pub(super) p: Vec<V3>,
     pub(super) q: Vec<V3>,
 }

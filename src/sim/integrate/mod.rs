@@ -78,7 +78,7 @@ pub use observables::Observables;
 use drag_scheme::{DragScheme, LubState};
 use pair_cache::{PairCache, WallConst};
 use row_blocks::RowBlocks;
-use solve::{CgRow, WarmStart};
+use solve::{CgRow, WarmChoice, WarmStart};
 
 /// Fewer particles than this run every loop serially even on several threads: the team's
 /// dispatch (a few µs a pass, about ten passes a step, `team.rs`), the crossing pairs that both
@@ -269,7 +269,7 @@ impl Simulation {
             precond: vec![[0.0; 6]; n],
             rows: vec![CgRow::default(); n],
             warm: vec![WarmStart::default(); n],
-            consecutive_solves: 0,
+            warm_choice: WarmChoice::default(),
             p: vec![V3::zeros(); n],
             q: vec![V3::zeros(); n],
         });

@@ -46,11 +46,12 @@ pub(super) struct WarmStart {
 
 impl WarmStart {
     /// A stage's starting correction from its `last` and `earlier` ones: their linear
-    /// extrapolation to this step when both come from the two steps just before
-    /// (`extrapolate`), else the last. The drag's correction follows the drop's motion
-    /// smoothly while the same pairs stay lubricated: from the extrapolation a packed drop at
-    /// 10 Pa·s took 5,676 iterations over its 926 two-stage steps against 10,140 from the last
-    /// correction (`docs/performance-log.md`).
+    /// extrapolation to this step (`extrapolate`), else the last. The drag's correction follows
+    /// the drop's motion smoothly while the same pairs stay lubricated: from the extrapolation a
+    /// packed drop at 10 Pa·s took about half the iterations over its two-stage steps; where
+    /// pairs come and go every few steps (a 2D drop of 43 discs resting on the wall) the last
+    /// is the closer (`docs/performance-log.md`), so each stage takes the guess that was closer
+    /// at its last solve ([`WarmStart::extrapolation_gain`]).
     #[inline(always)]
     fn guess(last: V3, earlier: V3, extrapolate: bool) -> V3 {
         if extrapolate {
@@ -59,6 +60,25 @@ impl WarmStart {
             last
         }
     }
+
+    /// How much closer to a stage's solved correction `solved` the extrapolated guess came than
+    /// the last correction, m |c − c_last|² − m |c − c_extrapolated|² (summed over particles:
+    /// above 0 when the extrapolation was the better start), for a particle of mass `m`.
+    #[inline(always)]
+    fn extrapolation_gain(solved: V3, last: V3, earlier: V3, m: f64) -> f64 {
+        m * ((solved - last).norm_squared() - (solved - Self::guess(last, earlier, true)).norm_squared())
+    }
+}
+
+/// The warm start's choice per stage: whether each stage extrapolates (`WarmStart::guess`).
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct WarmChoice {
+    /// Solved steps in a row up to the last: the corrections extrapolate from the second on.
+    pub(super) consecutive_solves: u64,
+    /// The first stage's last solve was closer to the extrapolated guess than to the last.
+    pub(super) first: bool,
+    /// The same for the second stage.
+    pub(super) second: bool,
 }
 
 /// The lubrication term of one pair in A p: c n (n · (p_i − p_j)).
@@ -146,7 +166,7 @@ impl Simulation {
             precond,
             rows,
             warm,
-            consecutive_solves,
+            warm_choice: choice,
             p,
             q,
             kicked,
@@ -160,8 +180,10 @@ impl Simulation {
         }
         // Start from x₀ = v + the correction guessed from the last two (p = x₀, the vector A
         // is first applied to); the kinetic energy and ‖b‖ on the way.
-        *consecutive_solves = if stale { 0 } else { *consecutive_solves + 1 };
-        let extrapolate = *consecutive_solves >= 2;
+        choice.consecutive_solves = if stale { 0 } else { choice.consecutive_solves + 1 };
+        // The guesses can be compared once both corrections are the two last steps'.
+        let comparable = choice.consecutive_solves >= 2;
+        let extrapolate = comparable && choice.first;
         let (ke_before, b_norm2) = {
             let v = &particles.velocity_m_s;
             sum2_each3(par, rows, p, warm, |i, row, pi, w| {
@@ -258,12 +280,15 @@ impl Simulation {
             apply,
         );
         let v = &mut particles.velocity_m_s;
-        let (ke_after, _) = sum2_each3(par, rows, v, warm, |i, row, vi, w| {
+        let (ke_after, gain) = sum2_each3(par, rows, v, warm, |i, row, vi, w| {
+            let solved = row.x - *vi;
+            let gain = WarmStart::extrapolation_gain(solved, w.first, w.first_earlier, mass[i]);
             w.first_earlier = w.first;
-            w.first = row.x - *vi;
+            w.first = solved;
             *vi = row.x;
-            (0.5 * mass[i] * vi.norm_squared(), 0.0)
+            (0.5 * mass[i] * vi.norm_squared(), gain)
         });
+        choice.first = comparable && gain > 0.0;
         // With the stages the drag is booked after the second (`solve_second_stage`).
         if !split_on {
             *dissipated_lubrication_j += ke_before - ke_after;
@@ -292,8 +317,10 @@ impl Simulation {
         let lm = model.lubrication.as_ref().expect("lubrication on");
         let dt = model.dt_s;
         let mass = &particles.mass_kg;
-        let LubState { blocks: kept, wall_c, precond, rows, warm, consecutive_solves, p, q, kicked, .. } = st;
-        let extrapolate = *consecutive_solves >= 2;
+        let LubState { blocks: kept, wall_c, precond, rows, warm, warm_choice: choice, p, q, kicked, .. } =
+            st;
+        let comparable = choice.consecutive_solves >= 2;
+        let extrapolate = comparable && choice.second;
         let b_norm2 = {
             let v = &particles.velocity_m_s;
             sum2_each3(par, rows, p, warm, |i, row, pi, w| {
@@ -337,13 +364,17 @@ impl Simulation {
             apply,
         );
         let (g, r2) = (SDIRK_GAMMA, std::f64::consts::SQRT_2);
-        {
+        let (gain, _) = {
             let (rows, v) = (&*rows, &particles.velocity_m_s);
-            each(par, warm, |i, w| {
+            sum2_each(par, warm, |i, w| {
+                let solved = rows[i].x - v[i];
+                let gain = WarmStart::extrapolation_gain(solved, w.second, w.second_earlier, mass[i]);
                 w.second_earlier = w.second;
-                w.second = rows[i].x - v[i];
-            });
-        }
+                w.second = solved;
+                (gain, 0.0)
+            })
+        };
+        choice.second = comparable && gain > 0.0;
         let v = &mut particles.velocity_m_s;
         sum2_each3(par, rows, v, kicked, |_, row, vi, end| {
             let (y1, y2) = (*vi, row.x);

@@ -48,10 +48,10 @@ impl WarmStart {
     /// A stage's starting correction from its `last` and `earlier` ones: their linear
     /// extrapolation to this step (`extrapolate`), else the last. The drag's correction follows
     /// the drop's motion smoothly while the same pairs stay lubricated: from the extrapolation a
-    /// packed drop at 10 Pa·s took about half the iterations over its two-stage steps; where
-    /// pairs come and go every few steps (a 2D drop of 43 discs resting on the wall) the last
-    /// is the closer (`docs/performance-log.md`), so each stage takes the guess that was closer
-    /// at its last solve ([`WarmStart::extrapolation_gain`]).
+    /// packed drop at 10 Pa·s took about half the iterations over its two-stage steps; in the
+    /// 2D bounce of 43 discs, whose few pairs come and go, the last was often the closer
+    /// (`docs/performance-log.md`), so each stage takes the guess that was closer at its last
+    /// solve ([`WarmStart::extrapolation_gain`]).
     #[inline(always)]
     fn guess(last: V3, earlier: V3, extrapolate: bool) -> V3 {
         if extrapolate {

@@ -18,12 +18,15 @@
 //! A drop that never moves is part of every frame, so no honest background can be made from the
 //! recording: when nothing in it changes by more than the noise, [`estimate`] refuses.
 
+use super::frames::Frames;
 use crate::error::{Error, Result};
 use crate::video::{Frame, FrameSource};
 use serde::{Deserialize, Serialize};
+use std::borrow::{Borrow, Cow};
 use std::path::PathBuf;
 
 use super::segment::{self, PIXELS_PER_TASK};
+use super::select::mad_sigma;
 use rayon::prelude::*;
 
 /// Where the background comes from.
@@ -103,21 +106,31 @@ pub fn estimate(
     max_leading: usize,
     min_changed_px: u64,
 ) -> Result<Background> {
-    let info = source.info().clone();
+    estimate_from(&Frames::new(source), how, max_leading, min_changed_px)
+}
+
+/// [`estimate`] over frames that worker threads read themselves.
+pub(crate) fn estimate_from(
+    frames: &Frames,
+    how: &BackgroundSource,
+    max_leading: usize,
+    min_changed_px: u64,
+) -> Result<Background> {
+    let info = frames.info();
     let path = info.path.clone();
-    let n = source.len();
+    let n = frames.len();
     let size = (info.width, info.height);
     match how {
         BackgroundSource::File(file) => {
-            let frames = read_background_file(file, size)?;
-            let image = segment::median_background(&frames);
-            let (a, b) = (source.read_frame(0)?, source.read_frame(1.min(n - 1))?);
-            let noise = noise_against(&[a, b], &image);
+            let images = read_background_file(file, size)?;
+            let image = segment::median_background(&images);
+            let pair = frames.get_many(&[0, 1.min(n - 1)])?;
+            let noise = noise_against(&pair, &image);
             Ok(Background {
                 image,
                 noise_relative: noise,
                 method: BackgroundMethod::File,
-                frames_used: frames.len(),
+                frames_used: images.len(),
                 leading_empty_frames: 0,
             })
         }
@@ -128,24 +141,23 @@ pub fn estimate(
                     format!("expected a range A..B of frames within 0..{n} with A < B, got {start}..{end}"),
                 ));
             }
-            let frames: Vec<Frame> = (start..end).map(|i| source.read_frame(i)).collect::<Result<_>>()?;
-            let image = segment::median_background(&frames);
-            let noise = if frames.len() >= 2 {
-                segment::relative_noise(&frames[0], &frames[1], &image)
+            let given = frames.get_many(&(start..end).collect::<Vec<_>>())?;
+            let image = segment::median_background(&given);
+            let noise = if given.len() >= 2 {
+                segment::relative_noise(&given[0], &given[1], &image)
             } else {
-                noise_against(&frames, &image)
+                noise_against(&given, &image)
             };
             Ok(Background {
                 image,
                 noise_relative: noise,
                 method: BackgroundMethod::GivenFrames,
-                frames_used: frames.len(),
+                frames_used: given.len(),
                 leading_empty_frames: 0,
             })
         }
         BackgroundSource::Auto => {
-            let first: Vec<Frame> =
-                (0..(max_leading + 1).min(n)).map(|i| source.read_frame(i)).collect::<Result<_>>()?;
+            let first = frames.get_many(&(0..(max_leading + 1).min(n)).collect::<Vec<_>>())?;
             let leading = leading_empty_frames(&first, min_changed_px);
             if leading == n {
                 return Err(nothing_moves(&path, n));
@@ -155,7 +167,7 @@ pub fn estimate(
             // recording that starts with held frames of a drop in view shows none arriving.
             let median = (leading >= 2).then(|| segment::median_background(&first[..leading]));
             let held_drop = match &median {
-                Some(m) => match compare_with_later(source, m, min_changed_px)? {
+                Some(m) => match compare_with_later(frames, m, min_changed_px)? {
                     Later::Unchanged => return Err(nothing_moves(&path, n)),
                     Later::DarkLeaves => true,
                     Later::DarkArrives => false,
@@ -172,11 +184,12 @@ pub fn estimate(
                     leading_empty_frames: leading,
                 });
             }
+            drop(first);
             let (w, h) = (size.0 as usize, size.1 as usize);
             let k = MAX_SAMPLED_FRAMES.min(n).min((MAX_SAMPLED_VALUES / (w * h).max(1)).max(3));
             let picks: Vec<usize> = (0..k).map(|j| j * (n - 1) / (k - 1).max(1)).collect();
-            let frames: Vec<Frame> = picks.iter().map(|&i| source.read_frame(i)).collect::<Result<_>>()?;
-            let (image, noise, moving_px) = uncovered_median(&frames);
+            let sampled = frames.get_many(&picks)?;
+            let (image, noise, moving_px) = uncovered_median(&sampled);
             if moving_px < min_changed_px {
                 return Err(nothing_moves(&path, k));
             }
@@ -184,7 +197,7 @@ pub fn estimate(
                 image,
                 noise_relative: noise,
                 method: BackgroundMethod::UncoveredMedian,
-                frames_used: frames.len(),
+                frames_used: sampled.len(),
                 leading_empty_frames: leading,
             })
         }
@@ -221,26 +234,49 @@ enum Later {
 
 /// Compare frames spread across the recording with the leading frames' median `leading`: at
 /// least `min_px` pixels much brighter in some frame mean something dark there left.
-fn compare_with_later(source: &mut dyn FrameSource, leading: &[f32], min_px: u64) -> Result<Later> {
-    let n = source.len();
+fn compare_with_later(frames: &Frames, leading: &[f32], min_px: u64) -> Result<Later> {
+    let n = frames.len();
     let k = LEADING_CHECK_FRAMES.min(n);
+    let later = frames.get_many(&(0..k).map(|j| j * (n - 1) / (k - 1).max(1)).collect::<Vec<_>>())?;
+    let raws: Vec<&[u16]> = later.iter().map(|f| f.as_raw().as_slice()).collect();
+    // Per pixel, the brightest and darkest over the frames: chunks of pixels in parallel, each
+    // chunk read once from every frame.
     let mut brightest: Vec<f32> = leading.to_vec();
     let mut darkest: Vec<f32> = leading.to_vec();
-    for j in 0..k {
-        let f = source.read_frame(j * (n - 1) / (k - 1).max(1))?;
-        brightest.par_iter_mut().zip(darkest.par_iter_mut()).zip(f.as_raw()).for_each(|((b, d), &v)| {
-            *b = b.max(v as f32);
-            *d = d.min(v as f32);
+    brightest
+        .par_chunks_mut(PIXELS_PER_TASK)
+        .zip(darkest.par_chunks_mut(PIXELS_PER_TASK))
+        .enumerate()
+        .for_each(|(c, (bs, ds))| {
+            let (start, len) = (c * PIXELS_PER_TASK, bs.len());
+            for raw in &raws {
+                for ((b, d), &v) in bs.iter_mut().zip(ds.iter_mut()).zip(&raw[start..start + len]) {
+                    *b = b.max(v as f32);
+                    *d = d.min(v as f32);
+                }
+            }
         });
-    }
     let floor = segment::lit_floor_of(&brightest);
-    let count = |f: &dyn Fn(f32, f32, f32) -> bool| {
-        leading.iter().zip(&brightest).zip(&darkest).filter(|((&l, &b), &d)| b >= floor && f(l, b, d)).count()
-            as u64
-    };
-    if count(&|l, b, _| b - l > LEFT_DARKNESS * b) >= min_px {
+    // Pixels where something dark left, and where something dark arrived (exact counts, so in
+    // any grouping).
+    let (left, arrived) = leading
+        .par_chunks(PIXELS_PER_TASK)
+        .zip(brightest.par_chunks(PIXELS_PER_TASK))
+        .zip(darkest.par_chunks(PIXELS_PER_TASK))
+        .map(|((ls, bs), ds)| {
+            let (mut left, mut arrived) = (0u64, 0u64);
+            for ((&l, &b), &d) in ls.iter().zip(bs).zip(ds) {
+                if b >= floor {
+                    left += (b - l > LEFT_DARKNESS * b) as u64;
+                    arrived += (l - d > LEFT_DARKNESS * l) as u64;
+                }
+            }
+            (left, arrived)
+        })
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    if left >= min_px {
         Ok(Later::DarkLeaves)
-    } else if count(&|l, _, d| l - d > LEFT_DARKNESS * l) >= min_px {
+    } else if arrived >= min_px {
         Ok(Later::DarkArrives)
     } else {
         Ok(Later::Unchanged)
@@ -249,7 +285,7 @@ fn compare_with_later(source: &mut dyn FrameSource, leading: &[f32], min_px: u64
 
 /// How many frames from frame 0 on show nothing new: frames whose difference from frame 0 stays
 /// within the shot noise at all but fewer than `min_changed_px` pixels.
-fn leading_empty_frames(first: &[Frame], min_changed_px: u64) -> usize {
+fn leading_empty_frames(first: &[Cow<Frame>], min_changed_px: u64) -> usize {
     if first.len() < 2 {
         return first.len();
     }
@@ -257,26 +293,52 @@ fn leading_empty_frames(first: &[Frame], min_changed_px: u64) -> usize {
     // frame 0 are compared in units of √I: one noise scale for bright and dark parts alike.
     let z_noise = segment::shot_noise_scale(&first[0], &first[1]);
     let floor = segment::lit_floor(&first[0]);
-    let changed = |f: &Frame| -> u64 {
-        f.as_raw()
-            .par_iter()
-            .zip(first[0].as_raw())
-            .filter(|(&p, &q)| {
-                let (p, q) = (p as f32, q as f32);
-                q >= floor && (q - p) > 6.0 * z_noise * q.sqrt() && (q - p) > 0.02 * q
-            })
-            .count() as u64
-    };
-    (1..first.len()).find(|&i| changed(&first[i]) >= min_changed_px).unwrap_or(first.len())
+    // Every frame's count of changed pixels in one pass over the pixels: chunks in parallel,
+    // each pixel's least change that counts worked out once for all frames (exact counts, so
+    // the same in any grouping).
+    let zero = first[0].as_raw();
+    let counts = zero
+        .par_chunks(PIXELS_PER_TASK)
+        .enumerate()
+        .map(|(c, qs)| {
+            let start = c * PIXELS_PER_TASK;
+            // A change counts where it exceeds both 6 noise σ and 2 % of the light, on lit pixels.
+            let least: Vec<f32> = qs
+                .iter()
+                .map(|&q| {
+                    let q = q as f32;
+                    if q >= floor {
+                        (6.0 * z_noise * q.sqrt()).max(0.02 * q)
+                    } else {
+                        f32::INFINITY
+                    }
+                })
+                .collect();
+            let mut counts = vec![0u64; first.len()];
+            for (f, n) in first.iter().zip(counts.iter_mut()).skip(1) {
+                let ps = &f.as_raw()[start..start + qs.len()];
+                *n = ps.iter().zip(qs).zip(&least).filter(|((&p, &q), &m)| (q as f32 - p as f32) > m).count()
+                    as u64;
+            }
+            counts
+        })
+        .reduce(
+            || vec![0u64; first.len()],
+            |mut a, b| {
+                a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
+                a
+            },
+        );
+    (1..first.len()).find(|&i| counts[i] >= min_changed_px).unwrap_or(first.len())
 }
 
 /// The per-pixel median over the frames in which the pixel is not covered, the noise of one
 /// frame's relative darkness, and the number of pixels covered in some frames and clear in
 /// others.
-fn uncovered_median(frames: &[Frame]) -> (Vec<f32>, f64, u64) {
+fn uncovered_median<F: Borrow<Frame>>(frames: &[F]) -> (Vec<f32>, f64, u64) {
     let k = frames.len();
-    let npx = frames[0].as_raw().len();
-    let raws: Vec<&[u16]> = frames.iter().map(|f| f.as_raw().as_slice()).collect();
+    let raws: Vec<&[u16]> = frames.iter().map(|f| f.borrow().as_raw().as_slice()).collect();
+    let npx = raws[0].len();
     let rank = ((k - 1) as f64 * FIRST_ESTIMATE_QUANTILE).round() as usize;
     // Pixels are independent: chunks of them in parallel (the same values on any thread count).
     let mut first = vec![0f32; npx];
@@ -348,28 +410,19 @@ fn uncovered_median(frames: &[Frame]) -> (Vec<f32>, f64, u64) {
 
 /// The noise of `frames` against a background made elsewhere: the MAD of their relative
 /// darkness, a standard deviation.
-fn noise_against(frames: &[Frame], background: &[f32]) -> f64 {
+fn noise_against<F: Borrow<Frame>>(frames: &[F], background: &[f32]) -> f64 {
     let mut d: Vec<f32> = frames
         .iter()
         .flat_map(|f| {
-            f.as_raw().iter().zip(background).filter(|(_, &b)| b > 0.0).map(|(&v, &b)| (b - v as f32) / b)
+            f.borrow()
+                .as_raw()
+                .iter()
+                .zip(background)
+                .filter(|(_, &b)| b > 0.0)
+                .map(|(&v, &b)| (b - v as f32) / b)
         })
         .collect();
     mad_sigma(&mut d)
-}
-
-/// 1.4826 × the median absolute deviation from the median: a standard deviation robust to the
-/// few values a drop adds.
-fn mad_sigma(d: &mut [f32]) -> f64 {
-    if d.is_empty() {
-        return 0.0;
-    }
-    let mid = d.len() / 2;
-    let med = *d.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1;
-    for v in d.iter_mut() {
-        *v = (*v - med).abs();
-    }
-    1.4826 * *d.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1 as f64
 }
 
 /// The frames of a background file: a single image (PNG, TIFF, BMP, JPEG) or any recording the

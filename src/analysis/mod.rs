@@ -23,12 +23,14 @@ pub mod background;
 pub mod batch;
 pub mod bounce;
 pub mod ejecta;
+pub mod frames;
 pub mod impact;
 pub mod metrics;
 pub mod output;
 pub mod overlay_labels;
 pub mod review;
 pub mod segment;
+mod select;
 pub mod track;
 
 pub use crate::view::View;
@@ -36,6 +38,7 @@ pub use track::CentroidMode;
 
 use crate::error::{Error, Result};
 use crate::video::{Frame, FrameSource};
+use frames::Frames;
 use rayon::prelude::*;
 pub use segment::Roi;
 use segment::{Component, Segmenter};
@@ -403,10 +406,21 @@ pub fn analyze_with_progress(
     }
     let (w, h) = (info.width, info.height);
     let mut warnings = Vec::new();
+    let times: Vec<f64> = (0..n)
+        .map(|i| {
+            if info.fps.is_none() || settings.fps.is_some() {
+                i as f64 / fps
+            } else {
+                source.frame_time_s(i)
+            }
+        })
+        .collect();
+    // From here on each frame is read by the worker that works on it.
+    let frames = Frames::new(source);
 
     // 1. Background: empty leading frames, the recording's own frames, or what the user gave.
-    let bg = background::estimate(
-        source,
+    let bg = background::estimate_from(
+        &frames,
         &settings.background,
         settings.background_frames,
         settings.min_object_area_px,
@@ -452,32 +466,25 @@ pub fn analyze_with_progress(
     };
 
     // 3. Threshold.
-    let (threshold, threshold_source) = match settings.threshold {
-        Some(t) => (t, "given"),
+    let (segmenter, threshold_source) = match settings.threshold {
+        Some(t) => {
+            (Segmenter::new(w, h, rows, bg.image, t, settings.min_object_area_px).with_roi(roi), "given")
+        }
         None => {
-            let probe = Segmenter::new(w, h, rows, bg.image.clone(), 0.5, 1).with_roi(roi);
+            let probe = Segmenter::new(w, h, rows, bg.image, 0.5, 1).with_roi(roi);
             let start = bg.leading_empty_frames.min(n - 1);
             let samples = 24.min(n - start);
-            let sampled: Vec<Frame> = (0..samples)
-                .map(|k| source.read_frame(start + k * (n - start) / samples))
-                .collect::<Result<_>>()?;
+            let picks: Vec<usize> = (0..samples).map(|k| start + k * (n - start) / samples).collect();
             // Counts add exactly, so the frames' histograms may be summed in any grouping.
-            let hist = sampled
-                .par_iter()
-                .fold(
-                    || vec![0u64; segment::DARKNESS_BINS],
-                    |mut h, f| {
-                        probe.add_to_histogram(f, &mut h);
-                        h
-                    },
-                )
-                .reduce(
-                    || vec![0u64; segment::DARKNESS_BINS],
-                    |mut a, b| {
-                        a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
-                        a
-                    },
-                );
+            let hist = frames.fold(
+                &picks,
+                || vec![0u64; segment::DARKNESS_BINS],
+                |h, f| probe.add_to_histogram(f, h),
+                |mut a, b| {
+                    a.iter_mut().zip(&b).for_each(|(x, y)| *x += y);
+                    a
+                },
+            )?;
             let otsu = segment::otsu_level(&hist) as f64 / 65535.0;
             // Never inside the noise: at least 6 σ, and 5 % in any case.
             let floor = (6.0 * noise).max(0.05);
@@ -486,97 +493,75 @@ pub fn analyze_with_progress(
                     "Otsu's threshold {otsu:.3} lies within the noise; using {floor:.3} (6 σ of the noise)"
                 ));
             }
-            (otsu.max(floor).min(0.95), "otsu")
+            let threshold = otsu.max(floor).min(0.95);
+            (probe.with_threshold(threshold, settings.min_object_area_px), "otsu")
         }
     };
-    let segmenter =
-        Segmenter::new(w, h, rows, bg.image.clone(), threshold, settings.min_object_area_px).with_roi(roi);
+    let threshold = segmenter.threshold();
 
-    // 4. Every frame's objects (segmented in parallel, frames read in order).
+    // 4. Every frame's objects: frames in parallel, each read and segmented by one worker.
+    let objects = |f: &Frame| -> FrameObjects {
+        let c = segmenter.segment(f);
+        // Per large object, what only its pixels tell: the weighted centre and the footprint.
+        let big = |x: &Component| x.area_px >= settings.min_drop_area_px;
+        let wc = c
+            .iter()
+            .map(|x| {
+                (big(x) && settings.centroid == CentroidMode::Intensity)
+                    .then(|| segmenter.weighted_centroid(f, x))
+            })
+            .collect();
+        let fp = c
+            .iter()
+            .map(|x| {
+                (big(x) && settings.view == View::Bottom)
+                    .then(|| segmenter.count_darker(f, x, settings.footprint_darkness))
+            })
+            .collect();
+        let outline = c.iter().map(|x| big(x).then(|| segmenter.silhouette(f, x))).collect();
+        (c, wc, fp, outline)
+    };
     let mut comps: Vec<Vec<Component>> = Vec::with_capacity(n);
-    let mut times = Vec::with_capacity(n);
     let mut com_weighted: Vec<Vec<Option<(f64, f64)>>> = Vec::with_capacity(n);
     let mut footprints: Vec<Vec<Option<u64>>> = Vec::with_capacity(n);
     let mut outlines: Vec<Vec<Option<segment::Silhouette>>> = Vec::with_capacity(n);
-    // A frame identical to the one before is a held copy (animations repeat stills), not a new
-    // exposure: no noise-bearing camera frame repeats exactly.
-    let mut repeated = vec![false; n];
-    let mut previous: Option<Frame> = None;
-    let chunk = 4 * rayon::current_num_threads().max(1);
-    let read_chunk = |source: &mut dyn FrameSource, i0: usize| -> Result<Vec<Frame>> {
-        (i0..(i0 + chunk).min(n)).map(|i| source.read_frame(i)).collect()
-    };
-    let mut next = read_chunk(source, 0)?;
-    let mut i0 = 0;
-    while i0 < n {
-        let frames = std::mem::take(&mut next);
-        let i1 = i0 + frames.len();
-        for (k, f) in frames.iter().enumerate() {
-            if (f.width(), f.height()) != (w, h) {
-                return Err(Error::input(
-                    &path,
-                    format!("frame {}", i0 + k),
-                    "frame size differs from the first frame's",
-                ));
-            }
-        }
-        for (k, f) in frames.iter().enumerate() {
-            let before = if k == 0 { previous.as_ref() } else { Some(&frames[k - 1]) };
-            repeated[i0 + k] = before.is_some_and(|p| p.as_raw() == f.as_raw());
-        }
-        // Per large object, what only its pixels tell: the weighted centre and the footprint.
-        // The next chunk is read (decoded, for files) while this one is segmented.
-        let (segs, read) = rayon::join(
-            || -> Vec<FrameObjects> {
-                frames
-                    .par_iter()
-                    .map(|f| {
-                        let c = segmenter.segment(f);
-                        let big = |x: &Component| x.area_px >= settings.min_drop_area_px;
-                        let wc = c
-                            .iter()
-                            .map(|x| {
-                                (big(x) && settings.centroid == CentroidMode::Intensity)
-                                    .then(|| segmenter.weighted_centroid(f, x))
-                            })
-                            .collect();
-                        let fp = c
-                            .iter()
-                            .map(|x| {
-                                (big(x) && settings.view == View::Bottom)
-                                    .then(|| segmenter.count_darker(f, x, settings.footprint_darkness))
-                            })
-                            .collect();
-                        let outline = c.iter().map(|x| big(x).then(|| segmenter.silhouette(f, x))).collect();
-                        (c, wc, fp, outline)
-                    })
-                    .collect()
-            },
-            || if i1 < n { read_chunk(&mut *source, i1) } else { Ok(Vec::new()) },
-        );
-        next = read?;
-        // Only the chunk's last frame is kept for the next chunk's first.
-        previous = frames.into_iter().last();
-        for (k, (mut c, wc, fp, outline)) in segs.into_iter().enumerate() {
-            let i = i0 + k;
-            if repeated[i] {
-                c.clear();
-            }
-            let t = if info.fps.is_none() || settings.fps.is_some() {
-                i as f64 / fps
-            } else {
-                source.frame_time_s(i)
-            };
-            times.push(t);
+    // Each frame's sample of pixels: a frame can repeat the one before only where they agree.
+    let mut samples: Vec<Vec<u16>> = Vec::with_capacity(n);
+    // Chunks of frames between progress reports, large enough that the workers' last frames
+    // of a chunk cost little idle time.
+    let chunk = 32 * rayon::current_num_threads().max(1);
+    for i0 in (0..n).step_by(chunk) {
+        let i1 = (i0 + chunk).min(n);
+        let done: Vec<Result<(FrameObjects, Vec<u16>)>> = (i0..i1)
+            .into_par_iter()
+            .map(|i| {
+                let f = frames.get(i)?;
+                frames.check_size(i, &f)?;
+                Ok((objects(&f), repeat_sample(&f)))
+            })
+            .collect();
+        for (o, sample) in frames::first_error(done)? {
+            let (c, wc, fp, outline) = o;
             comps.push(c);
             com_weighted.push(wc);
             footprints.push(fp);
             outlines.push(outline);
+            samples.push(sample);
         }
-        i0 = i1;
-        progress(i0, n);
+        progress(i1, n);
     }
-
+    // A frame identical to the one before is a held copy (animations repeat stills), not a new
+    // exposure: no noise-bearing camera frame repeats exactly. Frames whose samples agree are
+    // compared whole.
+    let mut repeated = vec![false; n];
+    for i in 1..n {
+        if samples[i] == samples[i - 1] {
+            repeated[i] = frames.get(i - 1)?.as_raw() == frames.get(i)?.as_raw();
+        }
+        if repeated[i] {
+            comps[i].clear();
+        }
+    }
     // 5. The drop: one track of large objects, followed from frame to frame, never swapped.
     let held = repeated.iter().filter(|&&r| r).count();
     if held > 0 {
@@ -691,6 +676,15 @@ const G_CHECK_SIGMAS: f64 = 4.0;
 const G_CHECK_FRACTION: f64 = 0.5;
 /// A free-fall fit residual above this (px RMS) is no free fall of a tracked drop.
 const MAX_FIT_RMS_PX: f64 = 3.0;
+
+/// Pixels of a frame sampled across it, to tell frames apart without comparing them whole.
+fn repeat_sample(f: &Frame) -> Vec<u16> {
+    let raw = f.as_raw();
+    raw.iter().step_by((raw.len() / REPEAT_SAMPLE_PX).max(1)).copied().collect()
+}
+
+/// Pixels in [`repeat_sample`].
+const REPEAT_SAMPLE_PX: usize = 256;
 
 /// One frame's components, with each large one's weighted centre and footprint when asked for,
 /// and its sub-pixel outline.

@@ -19,6 +19,7 @@
 //!
 //! Coordinates: pixel centres at integers, (0, 0) the centre of the top-left pixel, y down.
 
+use super::select::{mad_sigma, median_abs_deviation, nth_smallest};
 use crate::union_find::UnionFind;
 use crate::video::Frame;
 use rayon::prelude::*;
@@ -101,6 +102,8 @@ pub struct Segmenter {
     rows: u32,
     /// Background brightness per pixel.
     background: Vec<f32>,
+    /// Below this background level a pixel is unlit ([`lit_floor_of`]).
+    lit_floor: f32,
     /// Foreground where the grey value is below this (exclusive, so that 0 means never: a pixel
     /// outside the region of interest, or one the background leaves unlit).
     cutoff: Vec<u16>,
@@ -127,28 +130,26 @@ impl Segmenter {
     ) -> Self {
         assert_eq!(background.len(), width as usize * height as usize);
         let floor = lit_floor_of(&background);
-        let cutoff = background
-            .par_iter()
-            .map(|&b| {
-                // A pixel the backlight leaves (almost) unlit, such as an opaque plate's rough
-                // top edge, can never show a drop: its darkness is noise over nothing.
-                if b < floor {
-                    0
-                } else {
-                    // ⌊x⌋ + 1 clamped to u16, x = b (1 − T): for x ≥ 0 the integer cast
-                    // truncates, which is ⌊x⌋, without f64::floor's libm call; below (or NaN)
-                    // the clamp gives 0.
-                    let x = b as f64 * (1.0 - threshold);
-                    if x >= 0.0 {
-                        (x as u64 + 1).min(u16::MAX as u64) as u16
-                    } else {
-                        0
-                    }
-                }
-            })
-            .collect();
+        let cutoff = cutoffs(&background, floor, threshold);
         let roi = Roi { x0: 0, y0: 0, x1: width, y1: height };
-        Segmenter { width, height, rows: rows.min(height), background, cutoff, roi, threshold, min_area_px }
+        Segmenter {
+            width,
+            height,
+            rows: rows.min(height),
+            background,
+            lit_floor: floor,
+            cutoff,
+            roi,
+            threshold,
+            min_area_px,
+        }
+    }
+
+    /// The same segmenter (background, rows, region) with another threshold and smallest area.
+    pub fn with_threshold(self, threshold: f64, min_area_px: u64) -> Self {
+        let roi = self.roi;
+        let cutoff = cutoffs(&self.background, self.lit_floor, threshold);
+        Segmenter { cutoff, threshold, min_area_px, ..self }.with_roi(roi)
     }
 
     /// The same segmenter restricted to `roi` (clipped to the frame): pixels outside are never
@@ -161,10 +162,13 @@ impl Segmenter {
             y1: roi.y1.min(self.height),
         };
         let w = self.width as usize;
-        for (i, c) in self.cutoff.iter_mut().enumerate() {
-            let (x, y) = ((i % w) as u32, (i / w) as u32);
-            if x < roi.x0 || x >= roi.x1 || y < roi.y0 || y >= roi.y1 {
-                *c = 0;
+        for (y, row) in self.cutoff.chunks_mut(w).enumerate() {
+            let y = y as u32;
+            if y < roi.y0 || y >= roi.y1 || roi.x0 >= roi.x1 {
+                row.fill(0);
+            } else {
+                row[..roi.x0 as usize].fill(0);
+                row[roi.x1 as usize..].fill(0);
             }
         }
         self.roi = roi;
@@ -553,6 +557,30 @@ impl Segmenter {
     }
 }
 
+/// The cut-off image: foreground below ⌊b (1 − T)⌋ + 1, never (0) where the background is unlit.
+fn cutoffs(background: &[f32], floor: f32, threshold: f64) -> Vec<u16> {
+    background
+        .par_iter()
+        .map(|&b| {
+            // A pixel the backlight leaves (almost) unlit, such as an opaque plate's rough
+            // top edge, can never show a drop: its darkness is noise over nothing.
+            if b < floor {
+                0
+            } else {
+                // ⌊x⌋ + 1 clamped to u16, x = b (1 − T): for x ≥ 0 the integer cast
+                // truncates, which is ⌊x⌋, without f64::floor's libm call; below (or NaN)
+                // the clamp gives 0.
+                let x = b as f64 * (1.0 - threshold);
+                if x >= 0.0 {
+                    (x as u64 + 1).min(u16::MAX as u64) as u16
+                } else {
+                    0
+                }
+            }
+        })
+        .collect()
+}
+
 /// Otsu's threshold of a histogram of any length (here 65536 bins, full bit depth): the bin k
 /// that maximises the between-class variance of {< k} and {≥ k}. Returns 0 for an empty or
 /// one-valued histogram.
@@ -658,19 +686,19 @@ fn lit_sample_step(pixels: usize) -> usize {
 }
 
 /// [`lit_floor_of`] from its sample of the background.
-fn lit_floor_of_sampled(mut v: Vec<f32>) -> f32 {
+fn lit_floor_of_sampled(v: Vec<f32>) -> f32 {
     if v.is_empty() {
         return 1.0;
     }
     let k = (v.len() - 1) * 9 / 10;
-    let bright = *v.select_nth_unstable_by(k, |a, b| a.total_cmp(b)).1;
+    let bright = nth_smallest(&v, k);
     (bright * UNLIT_FRACTION).max(1.0)
 }
 
 /// Per-pixel median of a few frames (the background). Needs at least one frame.
-pub fn median_background(frames: &[Frame]) -> Vec<f32> {
+pub fn median_background<F: std::borrow::Borrow<Frame>>(frames: &[F]) -> Vec<f32> {
     assert!(!frames.is_empty());
-    let raws: Vec<&[u16]> = frames.iter().map(|f| f.as_raw().as_slice()).collect();
+    let raws: Vec<&[u16]> = frames.iter().map(|f| f.borrow().as_raw().as_slice()).collect();
     let m = raws.len();
     let network = sorting_network(m);
     let mut out = vec![0f32; raws[0].len()];
@@ -752,22 +780,13 @@ fn sorting_network(m: usize) -> Vec<(usize, usize)> {
 pub fn relative_noise(a: &Frame, b: &Frame, background: &[f32]) -> f64 {
     let mut d: Vec<f32> = a
         .as_raw()
-        .iter()
+        .par_iter()
         .zip(b.as_raw())
         .zip(background)
         .filter(|(_, &bg)| bg > 0.0)
         .map(|((&p, &q), &bg)| (p as f32 - q as f32) / bg)
         .collect();
-    if d.is_empty() {
-        return 0.0;
-    }
-    let mid = d.len() / 2;
-    let med = *d.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1;
-    for v in d.iter_mut() {
-        *v = (*v - med).abs();
-    }
-    let mad = *d.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1 as f64;
-    1.4826 * mad / std::f64::consts::SQRT_2
+    mad_sigma(&mut d) / std::f64::consts::SQRT_2
 }
 
 /// The noise of the difference of two frames without objects in units of √I (shot noise makes
@@ -779,13 +798,8 @@ pub fn shot_noise_scale(a: &Frame, b: &Frame) -> f32 {
         .zip(b.as_raw())
         .map(|(&p, &q)| (p as f32 - q as f32) / (q as f32).max(1.0).sqrt())
         .collect();
-    let mid = z.len() / 2;
-    let med = *z.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1;
-    for v in z.iter_mut() {
-        *v = (*v - med).abs();
-    }
     // Never zero: a perfectly clean synthetic frame still has quantisation.
-    (1.4826 * *z.select_nth_unstable_by(mid, |x, y| x.total_cmp(y)).1).max(0.05)
+    (1.4826 * median_abs_deviation(&mut z)).max(0.05)
 }
 
 /// The plate line in a side view's background: the strongest bright-to-dark step between
@@ -811,14 +825,17 @@ pub fn find_plate_line_in(
     if h < 12 || x1 <= x0 {
         return None;
     }
-    let mut row = Vec::with_capacity(x1 - x0);
     let profile: Vec<f64> = (0..h)
-        .map(|y| {
-            row.clear();
-            row.extend_from_slice(&background[y * w + x0..y * w + x1]);
-            let m = row.len() / 2;
-            *row.select_nth_unstable_by(m, |a, b| a.total_cmp(b)).1 as f64
-        })
+        .into_par_iter()
+        .map_init(
+            || Vec::with_capacity(x1 - x0),
+            |row, y| {
+                row.clear();
+                row.extend_from_slice(&background[y * w + x0..y * w + x1]);
+                let m = row.len() / 2;
+                *row.select_nth_unstable_by(m, |a, b| a.total_cmp(b)).1 as f64
+            },
+        )
         .collect();
     let k = (4..h - 5).max_by(|&a, &b| {
         let (da, db) = (profile[a - 1] - profile[a], profile[b - 1] - profile[b]);

@@ -1,8 +1,9 @@
 //! Frames held in memory: for tests and for the synthetic camera before (or instead of) writing
 //! a file.
 
-use super::{Frame, FrameSource, VideoInfo};
+use super::{Frame, FrameSource, SharedFrames, VideoInfo};
 use crate::error::{Error, Result};
+use std::borrow::Cow;
 
 /// A [`FrameSource`] over frames in memory.
 #[derive(Debug, Clone)]
@@ -66,7 +67,18 @@ impl FrameSource for MemorySource {
     }
 
     fn read_frame(&mut self, index: usize) -> Result<Frame> {
-        self.frames.get(index).cloned().ok_or_else(|| {
+        self.frame_at(index).map(Cow::into_owned)
+    }
+
+    fn shared_frames(&self) -> Option<&dyn SharedFrames> {
+        Some(self)
+    }
+}
+
+impl SharedFrames for MemorySource {
+    /// The frame itself, not a copy.
+    fn frame_at(&self, index: usize) -> Result<Cow<'_, Frame>> {
+        self.frames.get(index).map(Cow::Borrowed).ok_or_else(|| {
             Error::input(
                 &self.info.path,
                 format!("frame {index}"),

@@ -224,6 +224,13 @@ pub trait FrameSource: Send {
     /// Read frame `index` (0-based, from the first frame in the file).
     fn read_frame(&mut self, index: usize) -> Result<Frame>;
 
+    /// The frames for readers on several threads at once, when the source serves them without a
+    /// cursor (frames held in memory, positional reads of a file); `None` when they are read one
+    /// at a time through [`FrameSource::read_frame`].
+    fn shared_frames(&self) -> Option<&dyn SharedFrames> {
+        None
+    }
+
     /// Whether the file carries each frame's own time, so that frame times are known even
     /// where the rate is not.
     fn has_frame_times(&self) -> bool {
@@ -244,6 +251,13 @@ pub trait FrameSource: Send {
     fn is_empty(&self) -> bool {
         self.len() == 0
     }
+}
+
+/// Frames read through a shared reference, from any number of threads at once.
+pub trait SharedFrames: Sync {
+    /// Frame `index`, borrowed where the source holds it in memory: the same frame
+    /// [`FrameSource::read_frame`] returns.
+    fn frame_at(&self, index: usize) -> Result<std::borrow::Cow<'_, Frame>>;
 }
 
 /// Saturate values above `max`: readers promise frames within their bit depth, and a file whose

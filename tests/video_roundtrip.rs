@@ -26,8 +26,19 @@ fn frames(w: u32, h: u32, n: usize, seed: u64, pick: impl Fn(u16) -> u16) -> Vec
 fn read_all(path: &Path) -> (VideoInfo, Vec<Frame>, Vec<f64>) {
     let mut src = video::open(path).unwrap();
     let info = src.info().clone();
-    let frames = (0..src.len()).map(|i| src.read_frame(i).unwrap()).collect();
+    let frames: Vec<Frame> = (0..src.len()).map(|i| src.read_frame(i).unwrap()).collect();
     let times = (0..src.len()).map(|i| src.frame_time_s(i)).collect();
+    // Readers that serve frames to several threads at once serve the same frames, in any order.
+    if let Some(shared) = src.shared_frames() {
+        let again: Vec<Frame> = std::thread::scope(|s| {
+            let reads: Vec<_> = (0..frames.len())
+                .rev()
+                .map(|i| s.spawn(move || shared.frame_at(i).unwrap().into_owned()))
+                .collect();
+            reads.into_iter().rev().map(|r| r.join().unwrap()).collect()
+        });
+        assert!(again == frames, "{}: frames through shared_frames differ from read_frame's", path.display());
+    }
     (info, frames, times)
 }
 
@@ -40,6 +51,13 @@ fn check(format: VideoFormat, file: &str, bits: u32, pick: impl Fn(u16) -> u16) 
     let want = frames(w, h, n, 7, pick);
     video::write_video(&path, format, &meta, want.clone()).unwrap();
     let (got_info, got, times) = read_all(&path);
+    #[cfg(unix)]
+    if matches!(format, VideoFormat::Cine8 | VideoFormat::Cine16 | VideoFormat::CinePacked10) {
+        assert!(
+            video::open(&path).unwrap().shared_frames().is_some(),
+            "{format:?}: .cine frames are read positionally"
+        );
+    }
     assert_eq!(got.len(), n, "{format:?}");
     for (i, (a, b)) in got.iter().zip(&want).enumerate() {
         assert!(a == b, "{format:?}: frame {i} differs");

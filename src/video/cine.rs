@@ -13,11 +13,10 @@
 //! and the frame times (8 bytes per frame each) stay in memory.
 
 use super::lut::lut_10bit_to_12bit;
-use super::{Frame, FrameSource, VideoInfo};
+use super::{Frame, FrameSource, SharedFrames, VideoInfo};
 use crate::error::{Error, Result};
 use serde::Serialize;
 use std::fs::File;
-use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 /// Size of CINEFILEHEADER.
@@ -176,7 +175,17 @@ impl Fields<'_> {
     }
 }
 
-fn read_at(file: &mut File, path: &Path, offset: u64, buf: &mut [u8]) -> Result<()> {
+/// `buf.len()` bytes at `offset`. A positional read, which moves no cursor, so that threads can
+/// share the file ([`CineReader`]'s [`SharedFrames`]).
+#[cfg(unix)]
+fn read_at(file: &File, path: &Path, offset: u64, buf: &mut [u8]) -> Result<()> {
+    use std::os::unix::fs::FileExt;
+    file.read_exact_at(buf, offset).map_err(|e| Error::read(path, e))
+}
+
+/// `buf.len()` bytes at `offset` (where positional reads are not available: through the cursor).
+#[cfg(not(unix))]
+fn read_at(mut file: &File, path: &Path, offset: u64, buf: &mut [u8]) -> Result<()> {
     file.seek(SeekFrom::Start(offset)).map_err(|e| Error::read(path, e))?;
     file.read_exact(buf).map_err(|e| Error::read(path, e))
 }
@@ -190,7 +199,7 @@ fn time64_diff_s(frac: u32, secs: u32, ref_frac: u32, ref_secs: u32) -> f64 {
 impl CineReader {
     /// Open `path` and check its headers, offsets table and tagged blocks against its size.
     pub fn open(path: &Path) -> Result<Self> {
-        let mut file = File::open(path).map_err(|e| Error::read(path, e))?;
+        let file = File::open(path).map_err(|e| Error::read(path, e))?;
         let file_len = file.metadata().map_err(|e| Error::read(path, e))?.len();
         let bad = |at: u64, msg: String| Error::input(path, format!("byte {at}"), msg);
 
@@ -202,7 +211,7 @@ impl CineReader {
             ));
         }
         let mut head = [0u8; FILE_HEADER_BYTES as usize];
-        read_at(&mut file, path, 0, &mut head)?;
+        read_at(&file, path, 0, &mut head)?;
         let h = Fields { path, bytes: &head, base: 0 };
         if &head[..2] != b"CI" {
             return Err(bad(
@@ -248,7 +257,7 @@ impl CineReader {
             ));
         }
         let mut bmp = [0u8; BITMAP_HEADER_BYTES as usize];
-        read_at(&mut file, path, bih, &mut bmp)?;
+        read_at(&file, path, bih, &mut bmp)?;
         let b = Fields { path, bytes: &bmp, base: bih };
         let bi_width = b.i32(4)?;
         let bi_height = b.i32(8)?;
@@ -301,7 +310,7 @@ impl CineReader {
             ));
         }
         let mut setup_head = [0u8; SETUP_MIN_BYTES as usize];
-        read_at(&mut file, path, so, &mut setup_head)?;
+        read_at(&file, path, so, &mut setup_head)?;
         if &setup_head[setup::MARK..setup::MARK + 2] != b"ST" {
             return Err(bad(so + setup::MARK as u64, "expected the setup mark \"ST\"".into()));
         }
@@ -315,7 +324,7 @@ impl CineReader {
             ));
         }
         let mut setup_bytes = vec![0u8; setup_length as usize];
-        read_at(&mut file, path, so, &mut setup_bytes)?;
+        read_at(&file, path, so, &mut setup_bytes)?;
         let s = Fields { path, bytes: &setup_bytes, base: so };
         let frame_rate16 = s.u16(setup::FRAME_RATE16)?;
         let cfa = s.opt_u32(setup::CFA);
@@ -382,7 +391,7 @@ impl CineReader {
             ));
         }
         let mut table = vec![0u8; (count * entry) as usize];
-        read_at(&mut file, path, table_at, &mut table)?;
+        read_at(&file, path, table_at, &mut table)?;
         let offsets: Vec<u64> = if entry == 8 {
             table.chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap())).collect()
         } else {
@@ -415,7 +424,7 @@ impl CineReader {
         let mut pos = so + setup_length as u64;
         while pos + 8 <= table_at {
             let mut bh = [0u8; 8];
-            read_at(&mut file, path, pos, &mut bh)?;
+            read_at(&file, path, pos, &mut bh)?;
             let size = u32::from_le_bytes(bh[..4].try_into().unwrap()) as u64;
             let kind = u16::from_le_bytes([bh[4], bh[5]]);
             if size < 8 || pos + size > table_at {
@@ -443,7 +452,7 @@ impl CineReader {
                     ));
                 }
                 let mut data = vec![0u8; (count * per_frame) as usize];
-                read_at(&mut file, path, pos + 8, &mut data)?;
+                read_at(&file, path, pos + 8, &mut data)?;
                 if kind == BLOCK_TIME64 {
                     times_s = Some(
                         data.chunks_exact(8)
@@ -578,7 +587,7 @@ impl CineReader {
 
     /// Read frame `index` without linearising or flipping: the stored codes (10-bit codes for
     /// packed 10-bit files), rows in the order the file stores them.
-    fn read_stored(&mut self, index: usize) -> Result<()> {
+    fn read_stored(&self, index: usize, buf: &mut Vec<u8>) -> Result<()> {
         let off = *self.offsets.get(index).ok_or_else(|| {
             Error::input(
                 &self.path,
@@ -587,7 +596,7 @@ impl CineReader {
             )
         })?;
         let mut ann = [0u8; 4];
-        read_at(&mut self.file, &self.path, off, &mut ann)?;
+        read_at(&self.file, &self.path, off, &mut ann)?;
         let ann = u32::from_le_bytes(ann) as u64;
         // AnnotationSize counts itself and the ImageSize field that follows the annotation.
         // ImageSize itself is not trusted (it is corrupt in some files): the size comes from
@@ -602,29 +611,14 @@ impl CineReader {
                 ),
             ));
         }
-        self.buf.resize(self.image_bytes, 0);
-        read_at(&mut self.file, &self.path, off + ann, &mut self.buf)
-    }
-}
-
-impl FrameSource for CineReader {
-    fn info(&self) -> &VideoInfo {
-        &self.info
+        buf.resize(self.image_bytes, 0);
+        read_at(&self.file, &self.path, off + ann, buf)
     }
 
-    fn own_frame_times_s(&self) -> Option<&[f64]> {
-        self.times_s.as_deref()
-    }
-
-    fn details(&self) -> Option<serde_json::Value> {
-        serde_json::to_value(&self.header).ok()
-    }
-
-    fn read_frame(&mut self, index: usize) -> Result<Frame> {
-        self.read_stored(index)?;
+    /// The frame from its stored bytes.
+    fn decode(&self, src: &[u8]) -> Frame {
         let (w, h) = (self.info.width as usize, self.info.height as usize);
         let mut out = vec![0u16; w * h];
-        let src = &self.buf;
         // Unpacked rows are flipped while they are converted (one pass over the pixels).
         let max = self.info.max_value().min(u16::MAX as u32) as u16;
         match self.header.packing {
@@ -645,7 +639,44 @@ impl FrameSource for CineReader {
             CinePacking::Packed10 => unpack10(src, &mut out, lut_10bit_to_12bit()),
             CinePacking::Packed12 => unpack12(src, &mut out),
         }
-        Ok(Frame::from_raw(w as u32, h as u32, out).expect("buffer sized w×h"))
+        Frame::from_raw(w as u32, h as u32, out).expect("buffer sized w×h")
+    }
+}
+
+#[cfg(unix)]
+impl SharedFrames for CineReader {
+    /// Read with positional reads into a buffer of its own: any number of threads at once.
+    fn frame_at(&self, index: usize) -> Result<std::borrow::Cow<'_, Frame>> {
+        let mut buf = Vec::new();
+        self.read_stored(index, &mut buf)?;
+        Ok(std::borrow::Cow::Owned(self.decode(&buf)))
+    }
+}
+
+impl FrameSource for CineReader {
+    fn info(&self) -> &VideoInfo {
+        &self.info
+    }
+
+    fn own_frame_times_s(&self) -> Option<&[f64]> {
+        self.times_s.as_deref()
+    }
+
+    fn details(&self) -> Option<serde_json::Value> {
+        serde_json::to_value(&self.header).ok()
+    }
+
+    fn read_frame(&mut self, index: usize) -> Result<Frame> {
+        let mut buf = std::mem::take(&mut self.buf);
+        let read = self.read_stored(index, &mut buf);
+        let frame = read.map(|_| self.decode(&buf));
+        self.buf = buf;
+        frame
+    }
+
+    #[cfg(unix)]
+    fn shared_frames(&self) -> Option<&dyn SharedFrames> {
+        Some(self)
     }
 }
 

@@ -8,8 +8,9 @@
 //! 2. the plate line (side views): found in the background, or given (`plate_row`);
 //! 3. the threshold: Otsu's method on a 16-bit histogram of relative darkness pooled over up to
 //!    24 frames spread over the recording, or given;
-//! 4. per frame (in parallel with rayon, frames read in order): components ([`segment`]) inside
-//!    the region of interest; frames that repeat the one before exactly are left out;
+//! 4. per frame (in parallel with rayon, each frame read and segmented by one worker:
+//!    [`frames`]): components ([`segment`]) inside the region of interest; frames that repeat
+//!    the one before exactly are left out;
 //! 5. the drop: the large objects linked into tracks ([`track::link_objects`]) and one chosen,
 //!    the one that reaches the plate (side) or leaves a footprint (bottom), never swapped for
 //!    another object; the other objects as ejecta candidates;

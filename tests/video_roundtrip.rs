@@ -51,13 +51,14 @@ fn check(format: VideoFormat, file: &str, bits: u32, pick: impl Fn(u16) -> u16) 
     let want = frames(w, h, n, 7, pick);
     video::write_video(&path, format, &meta, want.clone()).unwrap();
     let (got_info, got, times) = read_all(&path);
-    #[cfg(unix)]
-    if matches!(format, VideoFormat::Cine8 | VideoFormat::Cine16 | VideoFormat::CinePacked10) {
-        assert!(
-            video::open(&path).unwrap().shared_frames().is_some(),
-            "{format:?}: .cine frames are read positionally"
-        );
-    }
+    // Files read positionally, and folders of images (a file per frame), serve frames to
+    // several threads at once; TIFF stacks are read through one decoder.
+    let shared = match format {
+        VideoFormat::Tiff => false,
+        VideoFormat::PngFolder => true,
+        _ => cfg!(unix),
+    };
+    assert_eq!(video::open(&path).unwrap().shared_frames().is_some(), shared, "{format:?}");
     assert_eq!(got.len(), n, "{format:?}");
     for (i, (a, b)) in got.iter().zip(&want).enumerate() {
         assert!(a == b, "{format:?}: frame {i} differs");

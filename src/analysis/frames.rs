@@ -55,7 +55,9 @@ impl<'a> Frames<'a> {
     pub fn get(&self, index: usize) -> Result<Cow<'_, Frame>> {
         match &self.reader {
             Reader::Shared(s) => s.frame_at(index),
-            // A reader that panicked left nothing half-done that a later read depends on.
+            // A reader that panicked left nothing half-done that a later read depends on. The
+            // lock is held only inside `read_frame`, which never waits on rayon work (no reader
+            // does), so a worker cannot block on a lock that a job it stole holds.
             Reader::Locked(m) => {
                 m.lock().unwrap_or_else(|e| e.into_inner()).read_frame(index).map(Cow::Owned)
             }

@@ -11,8 +11,9 @@
 
 use super::camera_files::CameraFiles;
 use super::tiff_write::{StoredMetadata, SEQUENCE_METADATA_FILE};
-use super::{Frame, FrameSource, VideoInfo};
+use super::{Frame, FrameSource, SharedFrames, VideoInfo};
 use crate::error::{Error, Result};
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 /// File extensions read as frames (lower case).
@@ -181,6 +182,17 @@ impl FrameSource for SequenceReader {
     }
 
     fn read_frame(&mut self, index: usize) -> Result<Frame> {
+        self.frame_at(index).map(Cow::into_owned)
+    }
+
+    fn shared_frames(&self) -> Option<&dyn SharedFrames> {
+        Some(self)
+    }
+}
+
+impl SharedFrames for SequenceReader {
+    /// Each frame its own file: any number of threads read and decode at once.
+    fn frame_at(&self, index: usize) -> Result<Cow<'_, Frame>> {
         let at = format!("frame {index}");
         let path = self.files.get(index).ok_or_else(|| {
             Error::input(&self.info.path, at.clone(), format!("the folder holds {} images", self.files.len()))
@@ -201,7 +213,7 @@ impl FrameSource for SequenceReader {
                 ),
             ));
         }
-        Ok(frame)
+        Ok(Cow::Owned(frame))
     }
 }
 

@@ -593,6 +593,11 @@ pub fn otsu_level(hist: &[u64]) -> usize {
     let (mut w0, mut sum0) = (0f64, 0f64);
     let (mut best, mut best_k) = (-1f64, 0usize);
     for k in 1..hist.len() {
+        // An empty bin leaves both classes as they were, so the variance as it was, which
+        // never beats the best so far: skipped (most of the 65536 bins are empty).
+        if k > 1 && hist[k - 1] == 0 {
+            continue;
+        }
         // Class 0 is bins 0..k.
         w0 += hist[k - 1] as f64;
         sum0 += (k - 1) as f64 * hist[k - 1] as f64;

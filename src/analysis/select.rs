@@ -30,8 +30,10 @@ pub fn nth_smallest(v: &[f32], k: usize) -> f32 {
         let mut c = v.to_vec();
         return *c.select_nth_unstable_by(k, f32::total_cmp).1;
     }
+    // One task per thread (each zeroes a table of its own), at least VALUES_PER_TASK values.
+    let per_task = v.len().div_ceil(rayon::current_num_threads().max(1)).max(VALUES_PER_TASK);
     let counts = v
-        .par_chunks(VALUES_PER_TASK)
+        .par_chunks(per_task)
         .fold(
             || vec![0u32; BUCKETS],
             |mut h, c| {
